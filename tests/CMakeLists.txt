@@ -1,0 +1,24 @@
+# Unit and closed-loop tests (doctest from Debian's doctest-dev).
+find_package(doctest REQUIRED)
+
+# Every tests/unit/*.cpp and tests/closed_loop/*.cpp is a test file; they are linked into one
+# runner per C++ standard, so the suite is built and run as C++17 and as C++20.
+file(GLOB POISE_TEST_SOURCES CONFIGURE_DEPENDS
+  ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/closed_loop/*.cpp)
+
+set(POISE_TEST_STANDARDS 17 20)
+foreach(std IN LISTS POISE_TEST_STANDARDS)
+  set(target poise_tests_cxx${std})
+  add_executable(${target} main.cpp ${POISE_TEST_SOURCES})
+  target_link_libraries(${target} PRIVATE poise::poise doctest::doctest)
+  target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  set_target_properties(${target} PROPERTIES CXX_STANDARD ${std} CXX_STANDARD_REQUIRED ON CXX_EXTENSIONS OFF)
+  if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+    target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Werror -Wno-deprecated-copy)
+  endif()
+  add_test(NAME unit_cxx${std} COMMAND ${target})
+endforeach()
+
+add_subdirectory(headers)
+add_subdirectory(packaging)

@@ -1,0 +1,21 @@
+# Every public header compiles on its own (it includes what it uses): one translation unit
+# per header, each including only that header, twice (to catch a missing include guard).
+file(GLOB_RECURSE POISE_PUBLIC_HEADERS CONFIGURE_DEPENDS
+  RELATIVE ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/include/poise/*.hpp)
+set(sources)
+foreach(header IN LISTS POISE_PUBLIC_HEADERS)
+  string(MAKE_C_IDENTIFIER ${header} id)
+  set(src ${CMAKE_CURRENT_BINARY_DIR}/${id}.cpp)
+  file(CONFIGURE OUTPUT ${src} CONTENT "#include <${header}>\n#include <${header}>\n")
+  list(APPEND sources ${src})
+endforeach()
+add_library(poise_header_check OBJECT ${sources})
+target_link_libraries(poise_header_check PRIVATE poise::poise)
+set_target_properties(poise_header_check PROPERTIES CXX_STANDARD 17 CXX_EXTENSIONS OFF)
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(poise_header_check PRIVATE -Wall -Wextra -Wpedantic -Werror)
+endif()
+# The check is the build itself; this test makes it visible in CTest and fails when a header
+# stops compiling on its own.
+add_test(NAME headers_self_contained
+  COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target poise_header_check)
