@@ -15,3 +15,4 @@
 #include <poise/contact/double_support.hpp>
 #include <poise/estimation/cop_estimator.hpp>
 #include <poise/control/integral_cop_law.hpp>
+#include <poise/model/closed_chain.hpp>

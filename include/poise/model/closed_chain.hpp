@@ -1,0 +1,248 @@
+// SPDX-License-Identifier: MIT
+#pragma once
+
+/// @file closed_chain.hpp
+/// The frontal-plane closed chain of Fig. 3 (double support): two feet on the ground at
+/// -x_f and +x_f, two legs of length L, a body link of width 2 l_B. One degree of freedom,
+/// described by the sway angle phi (eqs. 20-25). Frames and signs: docs/conventions.md.
+///
+/// Joint order everywhere: theta = [theta_RA, theta_RH, theta_LH, theta_LA].
+
+#include <poise/core/scalar.hpp>
+#include <poise/core/status.hpp>
+#include <poise/core/validation.hpp>
+
+#include <Eigen/Core>
+
+namespace poise {
+
+/// Index of each joint in the 4-vectors theta, thetadot and tau.
+enum Joint : int { right_ankle = 0, right_hip = 1, left_hip = 2, left_ankle = 3 };
+
+/// Geometry and masses of the Fig. 3 model (run-time values). Defaults: the paper's
+/// simulated robot (Section IV.E) with x_f = l_B = 0.07 m (the paper gives no x_f; see
+/// docs/conventions.md and the Box2D example for the choice).
+template <typename Scalar>
+struct ClosedChainParams {
+  Scalar body_mass = Scalar(2.5);        ///< M [kg] body link, CoM at the hip midpoint
+  Scalar leg_mass = Scalar(1.25);        ///< m [kg] each leg
+  Scalar foot_mass = Scalar(0);          ///< m_f [kg] each foot (0 in the paper), at its ankle
+  Scalar leg_length = Scalar(0.20);      ///< L [m] ankle to hip
+  Scalar leg_com = Scalar(0.10);         ///< l [m] ankle to the leg's CoM
+  Scalar half_hip_width = Scalar(0.07);  ///< l_B [m] half the hip-to-hip distance
+  Scalar half_foot_width = Scalar(0.02); ///< l_f [m] ankle to either sole edge
+  Scalar half_stance = Scalar(0.07);     ///< x_f [m] ankle midpoint to each ankle
+
+  ValidationReport validate() const noexcept {
+    ValidationReport r;
+    auto positive = [](const Scalar& v) { return is_finite(v) && v > Scalar(0); };
+    auto non_negative = [](const Scalar& v) { return is_finite(v) && !(v < Scalar(0)); };
+    r.require(non_negative(body_mass), "model.body_mass", "must be finite and >= 0");
+    r.require(non_negative(leg_mass), "model.leg_mass", "must be finite and >= 0");
+    r.require(non_negative(foot_mass), "model.foot_mass", "must be finite and >= 0");
+    r.require(positive(body_mass + Scalar(2) * leg_mass), "model.body_mass",
+              "body plus legs must have a positive mass");
+    r.require(positive(leg_length), "model.leg_length", "must be finite and > 0");
+    r.require(non_negative(leg_com) && !(leg_length < leg_com), "model.leg_com",
+              "must be finite and in [0, leg_length]");
+    r.require(positive(half_hip_width), "model.half_hip_width", "must be finite and > 0");
+    r.require(positive(half_foot_width), "model.half_foot_width", "must be finite and > 0");
+    r.require(positive(half_stance), "model.half_stance", "must be finite and > 0");
+    return r;
+  }
+};
+
+/// Result of the Jacobian, eqs. (33)-(36).
+template <typename Scalar>
+struct ChainJacobian {
+  Eigen::Matrix<Scalar, 4, 1> j = Eigen::Matrix<Scalar, 4, 1>::Zero();  ///< dtheta/dphi
+  Scalar j1 = Scalar(0);  ///< J_1 = 2 l_B sin theta_LH (eq. 34) [m]
+  Scalar j2 = Scalar(0);  ///< J_2 = L sin(theta_LH + theta_RH) (eq. 35) [m]
+  Scalar j3 = Scalar(0);  ///< J_3 = 2 l_B sin theta_RH (eq. 36) [m]
+  Status status = Status::ok;  ///< singular: |J_1 + J_3| below the threshold (bounded J)
+};
+
+/// Result of the inverse map phi -> theta.
+template <typename Scalar>
+struct ChainPosture {
+  Eigen::Matrix<Scalar, 4, 1> theta = Eigen::Matrix<Scalar, 4, 1>::Zero();  ///< [rad]
+  Status status = Status::ok;  ///< no_solution (theta left at zero) or out_of_range
+};
+
+/// Hip positions computed both ways of eq. (31).
+template <typename Scalar>
+struct ChainHips {
+  Eigen::Matrix<Scalar, 2, 1> right = Eigen::Matrix<Scalar, 2, 1>::Zero();  ///< (x_RH, y_RH) via the right leg [m]
+  Eigen::Matrix<Scalar, 2, 1> right_via_left = Eigen::Matrix<Scalar, 2, 1>::Zero();  ///< (x_RH, y_RH) via the left leg and body [m]
+  Eigen::Matrix<Scalar, 2, 1> left = Eigen::Matrix<Scalar, 2, 1>::Zero();  ///< (x_LH, y_LH) via the left leg [m]
+};
+
+/// Kinematics of the closed chain: sway angle, CoG, closure, Jacobian, inverse map.
+/// Every function is noexcept, allocation-free and scalar-generic.
+template <typename Scalar>
+class ClosedChain {
+ public:
+  using Params = ClosedChainParams<Scalar>;
+  using Joints = Eigen::Matrix<Scalar, 4, 1>;
+  using Vec2 = Eigen::Matrix<Scalar, 2, 1>;
+
+  explicit ClosedChain(const Params& params = Params()) : params_(params) {}
+  const Params& params() const noexcept { return params_; }
+  ValidationReport validate() const noexcept { return params_.validate(); }
+
+  /// Eq. (25): phi = (theta_RA - theta_LA) / 2 [rad].
+  static Scalar phi(const Joints& theta) noexcept {
+    return (theta(right_ankle) - theta(left_ankle)) / Scalar(2);  // Eq. (25)
+  }
+  /// Eq. (28): phidot = (thetadot_RA - thetadot_LA) / 2 [rad/s].
+  static Scalar phi_rate(const Joints& theta_dot) noexcept {
+    return (theta_dot(right_ankle) - theta_dot(left_ankle)) / Scalar(2);  // Eq. (28)
+  }
+  /// Eq. (29) residual: -theta_RA + theta_RH + theta_LH - theta_LA - pi [rad] (0 when closed).
+  static Scalar closure_residual(const Joints& theta) noexcept {
+    return -theta(right_ankle) + theta(right_hip) + theta(left_hip) - theta(left_ankle) -
+           pi<Scalar>();  // Eq. (29)
+  }
+
+  /// Eq. (23), generalised to foot mass m_f: rho = (2 m l + M L) / (2 (2 m + M + 2 m_f)) [m].
+  Scalar rho() const noexcept {
+    const Params& p = params_;
+    return (Scalar(2) * p.leg_mass * p.leg_com + p.body_mass * p.leg_length) /
+           (Scalar(2) * (Scalar(2) * p.leg_mass + p.body_mass + Scalar(2) * p.foot_mass));  // Eq. (23)
+  }
+
+  /// CoG (x_G, y_G) [m] from the ankle angles, eqs. (21)-(22).
+  Vec2 cog(const Joints& theta) const noexcept {
+    using std::cos;
+    using std::sin;
+    const Scalar half_sum = (theta(right_ankle) + theta(left_ankle)) / Scalar(2);
+    const Scalar half_diff = (theta(right_ankle) - theta(left_ankle)) / Scalar(2);
+    const Scalar r2 = Scalar(2) * rho();
+    Vec2 g;
+    g << r2 * cos(half_sum) * sin(half_diff),  // Eq. (21)
+        r2 * cos(half_sum) * cos(half_diff);   // Eq. (22)
+    return g;
+  }
+
+  /// Eq. (20): phi = atan(x_G / y_G) from the CoG (equals eq. 25 for this mass model).
+  Scalar phi_from_cog(const Joints& theta) const noexcept {
+    using std::atan2;
+    const Vec2 g = cog(theta);
+    return atan2(g(0), g(1));  // Eq. (20)
+  }
+
+  /// Hip positions, eq. (31): the right hip from the right leg, again from the left leg and
+  /// the body link, and the left hip from the left leg.
+  ChainHips<Scalar> hips(const Joints& theta) const noexcept {
+    using std::cos;
+    using std::sin;
+    const Params& p = params_;
+    ChainHips<Scalar> h;
+    h.right << -p.half_stance + p.leg_length * sin(theta(right_ankle)),
+        p.leg_length * cos(theta(right_ankle));  // Eq. (31), first form
+    h.left << p.half_stance - p.leg_length * sin(theta(left_ankle)),
+        p.leg_length * cos(theta(left_ankle));
+    const Scalar body = theta(left_hip) - theta(left_ankle);
+    h.right_via_left << h.left(0) - Scalar(2) * p.half_hip_width * sin(body),
+        h.left(1) - Scalar(2) * p.half_hip_width * cos(body);  // Eq. (31), second form
+    return h;
+  }
+
+  /// Position residual of the loop: right hip via the right leg minus via the left leg [m].
+  Vec2 position_residual(const Joints& theta) const noexcept {
+    const ChainHips<Scalar> h = hips(theta);
+    return h.right - h.right_via_left;
+  }
+
+  /// Status::out_of_range unless 0 < theta_RH < pi and 0 < theta_LH < pi (the range where
+  /// theta is a function of phi, Section III.C); non_finite_input for NaN/Inf angles.
+  static Status range_status(const Joints& theta) noexcept {
+    if (!all_finite(theta)) return Status::non_finite_input;
+    const Scalar p = pi<Scalar>();
+    const bool ok = theta(right_hip) > Scalar(0) && theta(right_hip) < p &&
+                    theta(left_hip) > Scalar(0) && theta(left_hip) < p;
+    return ok ? Status::ok : Status::out_of_range;
+  }
+
+  /// Jacobian dtheta/dphi of eqs. (33)-(36). When |J_1 + J_3| < singular_threshold (default
+  /// 1e-4 * 2 l_B, i.e. both hips within about 1e-4 rad of 0 or pi with opposite signs) the
+  /// denominator is replaced by +-threshold and Status::singular is set: J stays bounded by
+  /// 2 (|J_1| + |J_2| + |J_3|) / threshold. Non-finite angles give J = 0 and non_finite_input.
+  ChainJacobian<Scalar> jacobian(const Joints& theta) const noexcept {
+    using std::sin;
+    ChainJacobian<Scalar> out;
+    if (!all_finite(theta)) {
+      out.status = Status::non_finite_input;
+      return out;
+    }
+    const Params& p = params_;
+    out.j1 = Scalar(2) * p.half_hip_width * sin(theta(left_hip));                  // Eq. (34)
+    out.j2 = p.leg_length * sin(theta(left_hip) + theta(right_hip));               // Eq. (35)
+    out.j3 = Scalar(2) * p.half_hip_width * sin(theta(right_hip));                 // Eq. (36)
+    Scalar den = out.j1 + out.j3;
+    const Scalar threshold = singular_threshold();
+    if (!(threshold < den) && !(den < Scalar(-threshold))) {
+      den = den < Scalar(0) ? Scalar(-threshold) : threshold;
+      out.status = Status::singular;
+    }
+    const Scalar k = Scalar(2) / den;
+    out.j << k * out.j1, k * (out.j1 - out.j2), k * (out.j2 - out.j3), -k * out.j3;  // Eq. (33)
+    return out;
+  }
+
+  /// |J_1 + J_3| below which the posture counts as singular [m].
+  Scalar singular_threshold() const noexcept {
+    return Scalar(2e-4) * params_.half_hip_width;
+  }
+
+  /// Inverse map: the closed-chain posture with sway angle phi (solves eqs. 25, 29, 31).
+  /// With sigma = (theta_RA + theta_LA) / 2, the loop closes when
+  ///   L^2 sin^2(sigma) - 2 x_f L cos(phi) sin(sigma) + x_f^2 - l_B^2 = 0,
+  /// whose root continuous with the upright posture is
+  ///   sin(sigma) = (x_f cos(phi) - sqrt(l_B^2 - x_f^2 sin^2(phi))) / L.
+  /// Status::no_solution when no real root exists (|x_f sin(phi)| > l_B or |sin sigma| > 1),
+  /// Status::out_of_range when the posture leaves 0 < theta_RH, theta_LH < pi.
+  ChainPosture<Scalar> inverse(const Scalar& phi_value) const noexcept {
+    using std::asin;
+    using std::atan2;
+    using std::cos;
+    using std::sin;
+    using std::sqrt;
+    ChainPosture<Scalar> out;
+    if (!is_finite(phi_value)) {
+      out.status = Status::non_finite_input | Status::no_solution;
+      return out;
+    }
+    const Params& p = params_;
+    const Scalar xs = p.half_stance * sin(phi_value);
+    const Scalar disc = p.half_hip_width * p.half_hip_width - xs * xs;
+    if (disc < Scalar(0)) {
+      out.status = Status::no_solution;
+      return out;
+    }
+    const Scalar s = (p.half_stance * cos(phi_value) - sqrt(disc)) / p.leg_length;
+    if (s < Scalar(-1) || Scalar(1) < s) {
+      out.status = Status::no_solution;
+      return out;
+    }
+    const Scalar sigma = asin(s);
+    Joints theta;
+    theta(right_ankle) = sigma + phi_value;  // Eq. (25) with theta_RA + theta_LA = 2 sigma
+    theta(left_ankle) = sigma - phi_value;
+    const Scalar lx = p.half_stance - p.leg_length * sin(theta(left_ankle));
+    const Scalar ly = p.leg_length * cos(theta(left_ankle));
+    const Scalar rx = -p.half_stance + p.leg_length * sin(theta(right_ankle));
+    const Scalar ry = p.leg_length * cos(theta(right_ankle));
+    // Eq. (31): right hip - left hip = -2 l_B (sin(theta_LH - theta_LA), cos(theta_LH - theta_LA)).
+    theta(left_hip) = theta(left_ankle) + atan2(lx - rx, ly - ry);
+    theta(right_hip) = pi<Scalar>() + theta(right_ankle) + theta(left_ankle) - theta(left_hip);  // Eq. (29)
+    out.theta = theta;
+    out.status = range_status(theta);
+    return out;
+  }
+
+ private:
+  Params params_;
+};
+
+}  // namespace poise
