@@ -1,1 +1,29 @@
+# Example programs. Each builds one executable into ${CMAKE_BINARY_DIR}/examples, named
+# poise-example-<topic>, and (with POISE_BUILD_TESTS) runs as a CTest test.
 
+function(poise_add_example target output_name source)
+  add_executable(${target} ${source})
+  target_link_libraries(${target} PRIVATE poise::poise)
+  set_target_properties(${target} PROPERTIES
+    OUTPUT_NAME ${output_name}
+    CXX_STANDARD 17
+    CXX_STANDARD_REQUIRED ON
+    CXX_EXTENSIONS OFF
+    RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/examples)
+  # Multi-config generators: keep the binary in the same place for every configuration.
+  foreach(config IN LISTS CMAKE_CONFIGURATION_TYPES)
+    string(TOUPPER ${config} config_upper)
+    set_target_properties(${target} PROPERTIES
+      RUNTIME_OUTPUT_DIRECTORY_${config_upper} ${CMAKE_BINARY_DIR}/examples)
+  endforeach()
+  if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+    target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic)
+  endif()
+endfunction()
+
+poise_add_example(poise_example_cop_torque poise-example-cop-torque 01_cop_and_torque.cpp)
+
+if(POISE_BUILD_TESTS)
+  add_test(NAME example_cop_torque COMMAND poise_example_cop_torque)
+  set_tests_properties(example_cop_torque PROPERTIES LABELS example)
+endif()

@@ -1,0 +1,31 @@
+# The installed poiseConfigVersion.cmake (SameMajorVersion) must reject another major version
+# and a newer minor version, and accept 0.1 (packaging_version_mismatch).
+cmake_minimum_required(VERSION 3.16)
+project(poise_version_consumer LANGUAGES NONE)
+
+get_filename_component(expected_dir "${POISE_EXPECTED_PREFIX}" REALPATH)
+foreach(requested 1.0 0.2)
+  find_package(poise ${requested} CONFIG QUIET)
+  if(poise_FOUND)
+    message(FATAL_ERROR "find_package(poise ${requested}) accepted poise ${poise_VERSION}")
+  endif()
+  # It must have been rejected for its version, not merely missing from the prefix.
+  if(NOT poise_CONSIDERED_VERSIONS)
+    message(FATAL_ERROR "find_package(poise ${requested}) found no poise config at all")
+  endif()
+  foreach(config IN LISTS poise_CONSIDERED_CONFIGS)
+    get_filename_component(config "${config}" REALPATH)
+    string(FIND "${config}" "${expected_dir}/" at)
+    if(NOT at EQUAL 0)
+      message(FATAL_ERROR "considered a poise config outside the test prefix: ${config}")
+    endif()
+  endforeach()
+  message(STATUS "find_package(poise ${requested}): rejected (considered ${poise_CONSIDERED_VERSIONS})")
+  unset(poise_DIR CACHE)
+endforeach()
+
+find_package(poise 0.1 CONFIG QUIET)
+if(NOT poise_FOUND)
+  message(FATAL_ERROR "find_package(poise 0.1) failed")
+endif()
+message(STATUS "find_package(poise 0.1): found ${poise_VERSION}")
