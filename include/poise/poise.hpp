@@ -16,3 +16,10 @@
 #include <poise/estimation/cop_estimator.hpp>
 #include <poise/control/integral_cop_law.hpp>
 #include <poise/model/closed_chain.hpp>
+#include <poise/model/single_support.hpp>
+#include <poise/control/references.hpp>
+#include <poise/control/phase_machine.hpp>
+#include <poise/control/static_map.hpp>
+#include <poise/control/torque_allocator.hpp>
+#include <poise/control/lateral_stepping_controller.hpp>
+#include <poise/analysis/theorem1.hpp>

@@ -22,7 +22,8 @@
 /// 4. anti-windup by conditional integration: while the output is saturated, the integral
 ///    does not move further in the saturating direction (Status::integrator_frozen);
 /// 5. the integral torque is clamped to +-integral_limit (Status::integrator_clamped);
-/// 6. the output is clamped to +-tau_limit (Status::torque_saturated).
+/// 6. the output is clamped to +-tau_limit, or to the tighter per-tick `Input::tau_limit`
+///    (Status::torque_saturated).
 
 #include <poise/core/scalar.hpp>
 #include <poise/core/status.hpp>
@@ -64,6 +65,9 @@ struct IntegralCopLawInput {
   Scalar error = Scalar(0);  ///< e: [m] P_d - P (CoP form) or [N] F_H - F_T (force form)
   Scalar dt = Scalar(0.001); ///< [s] time since the previous update
   bool integrate = true;     ///< false freezes the integral (foot unloaded, CoP invalid)
+  /// [N m] this tick's torque limit, if tighter than the configured one (e.g. what the
+  /// support foot can carry, a fraction of l_f times its load); negative or NaN: ignored.
+  Scalar tau_limit = Scalar(-1);
 };
 
 /// Output of one tick.
@@ -115,7 +119,13 @@ class IntegralCopLaw {
   /// Bumpless initialisation: choose the integral so that the law's output at (q, qdot, q_d)
   /// equals `tau_now` (the torque applied just before switching to this law). Returns
   /// Status::integrator_clamped when the needed integral exceeds its limit, and
-  /// Status::non_finite_input (integral unchanged) on non-finite arguments.
+  /// Status::non_finite_input (state unchanged) on non-finite arguments or when the PD term
+  /// overflows for huge finite ones.
+  ///
+  /// Unless clamped, last_torque() is then clamp(tau_now) exactly (the torque being applied).
+  /// The next tick at the same state gives pd + (tau_now - pd) in floating point: tau_now up to
+  /// the rounding of the two operations (at most one ulp of max(|tau_now|, |integral|); an
+  /// exact result is not always representable).
   Status initialize_bumpless(const Scalar& tau_now, const Scalar& q, const Scalar& qdot,
                              const Scalar& q_d) noexcept {
     if (!config_ok_) return Status::invalid_config;
@@ -123,9 +133,16 @@ class IntegralCopLaw {
       return Status::non_finite_input;
     const Scalar pd = pd_term(q, qdot, q_d);
     const Scalar wanted = tau_now - pd;
-    integral_ = clamp_abs(wanted, config_.integral_limit);
-    last_tau_ = clamp_abs(Scalar(pd + integral_), config_.tau_limit);
-    return integral_ == wanted ? Status::ok : Status::integrator_clamped;
+    // inf - inf in the PD term (or an overflowing difference) would poison the integral.
+    if (!is_finite(wanted)) return Status::non_finite_input;
+    if (config_.integral_limit < wanted || wanted < Scalar(-config_.integral_limit)) {
+      integral_ = clamp_abs(wanted, config_.integral_limit);
+      last_tau_ = finite_or(clamp_abs(Scalar(pd + integral_), config_.tau_limit), Scalar(0));
+      return Status::integrator_clamped;
+    }
+    integral_ = wanted;
+    last_tau_ = clamp_abs(tau_now, config_.tau_limit);
+    return Status::ok;
   }
 
   /// One tick of the law.
@@ -145,6 +162,7 @@ class IntegralCopLaw {
     }
     Status st = Status::ok;
     const Scalar pd = pd_term(in.q, in.qdot, in.q_d);
+    const Scalar limit = !(in.tau_limit < Scalar(0)) && in.tau_limit < config_.tau_limit ? in.tau_limit : config_.tau_limit;
     const bool dt_ok = is_finite(in.dt) && in.dt > Scalar(0) && !(config_.max_dt < in.dt);
     if (!dt_ok) {
       st |= Status::invalid_dt;
@@ -153,8 +171,8 @@ class IntegralCopLaw {
     } else {
       const Scalar step = config_.kf * in.error * in.dt;  // Eqs. (4)/(17)/(26): K_f * integral(e) dt
       const Scalar unsat = pd + integral_;
-      const bool pushes_up = step > Scalar(0) && !(unsat < config_.tau_limit);
-      const bool pushes_down = step < Scalar(0) && !(Scalar(-config_.tau_limit) < unsat);
+      const bool pushes_up = step > Scalar(0) && !(unsat < limit);
+      const bool pushes_down = step < Scalar(0) && !(Scalar(-limit) < unsat);
       if (pushes_up || pushes_down) {
         st |= Status::integrator_frozen;  // anti-windup: conditional integration
       } else {
@@ -166,7 +184,7 @@ class IntegralCopLaw {
       st |= Status::integrator_clamped;
     }
     const Scalar raw = pd + integral_;
-    Scalar tau = clamp_abs(raw, config_.tau_limit);
+    Scalar tau = clamp_abs(raw, limit);
     if (!(tau == raw)) st |= Status::torque_saturated;
     if (!is_finite(tau)) {  // overflow of a huge-but-finite input
       tau = last_tau_;
