@@ -75,8 +75,9 @@ struct LateralSteppingConfig {
   /// CoP ends over the support ankle; the switch threshold must lie before it).
   Scalar shift_target_inset = Scalar(0.0);
   bool feedforward = true;              ///< level-ground feedforward of phi_d and G (StaticMap)
-  /// Null-space split of eq. (38) in double support.
-  LoadAwareSplit<Scalar> split{};
+  /// Null-space split of eq. (38) in double support (friction use weighted 3x: with 1 the
+  /// trailing foot slid on slopes when the robot was 50 % heavier than modelled).
+  LoadAwareSplit<Scalar> split = make_split();
   /// After touchdown: the split keeps at least this load on the newly landed foot [N] by
   /// moving the old support foot's CoP outward (at most landing_cop_fraction * l_f).
   Scalar landing_min_load = Scalar(4.0);
@@ -186,6 +187,12 @@ struct LateralSteppingConfig {
     r.require(pos(max_dt), "max_dt", "must be finite and > 0");
     r.require(pos(max_joint_angle), "max_joint_angle", "must be finite and > 0");
     return r;
+  }
+
+  static LoadAwareSplit<Scalar> make_split() noexcept {
+    LoadAwareSplit<Scalar> s;
+    s.friction_weight = Scalar(3);
+    return s;
   }
 
   static IntegralCopLawConfig<Scalar> make_law(Scalar kp, Scalar kd, Scalar kf, Scalar tau_limit,
