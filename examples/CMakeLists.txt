@@ -22,8 +22,12 @@ function(poise_add_example target output_name source)
 endfunction()
 
 poise_add_example(poise_example_cop_torque poise-example-cop-torque 01_cop_and_torque.cpp)
+poise_add_example(poise_example_phase_timeline poise-example-phase-timeline 02_phase_timeline.cpp)
+target_include_directories(poise_example_phase_timeline PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
 if(POISE_BUILD_TESTS)
   add_test(NAME example_cop_torque COMMAND poise_example_cop_torque)
   set_tests_properties(example_cop_torque PROPERTIES LABELS example)
+  add_test(NAME example_phase_timeline COMMAND poise_example_phase_timeline)
+  set_tests_properties(example_phase_timeline PROPERTIES LABELS example)
 endif()

@@ -20,5 +20,19 @@ foreach(std IN LISTS POISE_TEST_STANDARDS)
   add_test(NAME unit_cxx${std} COMMAND ${target})
 endforeach()
 
+# The full controller's zero-allocation test: its own executable (it replaces the global
+# allocation functions and arms EIGEN_RUNTIME_NO_MALLOC for every Eigen helper it contains).
+foreach(std IN LISTS POISE_TEST_STANDARDS)
+  set(target poise_no_alloc_cxx${std})
+  add_executable(${target} no_alloc/test_controller_no_alloc.cpp)
+  target_link_libraries(${target} PRIVATE poise::poise)
+  target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/examples)
+  set_target_properties(${target} PROPERTIES CXX_STANDARD ${std} CXX_STANDARD_REQUIRED ON CXX_EXTENSIONS OFF)
+  if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+    target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Werror)
+  endif()
+  add_test(NAME controller_no_alloc_cxx${std} COMMAND ${target})
+endforeach()
+
 add_subdirectory(headers)
 add_subdirectory(packaging)

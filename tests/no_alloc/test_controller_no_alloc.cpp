@@ -1,0 +1,151 @@
+// The full stepping controller does not allocate after construction: 10^5 ticks through every
+// phase switch and the bad-input branches (NaN, negative forces, dead sensors, invalid dt,
+// stale frames, an out-of-range posture, the safe state), for float and double, with
+//  - Eigen's EIGEN_RUNTIME_NO_MALLOC check armed (Eigen asserts on any heap use), and
+//  - a global counter of operator new and malloc/calloc/realloc that must stay at zero.
+// This is its own executable (not linked with the other tests) so that every Eigen
+// allocation helper in it carries the check, and so that the replaced allocation functions
+// affect nothing else.
+#define EIGEN_RUNTIME_NO_MALLOC
+#include <poise/poise.hpp>
+
+#include "scripted_plant.hpp"
+
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
+#include <new>
+
+#if defined(__SANITIZE_ADDRESS__)
+#define POISE_UNDER_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define POISE_UNDER_ASAN 1
+#endif
+#endif
+#ifndef POISE_UNDER_ASAN
+#define POISE_UNDER_ASAN 0
+#endif
+
+namespace {
+std::atomic<long> g_allocations{0};
+std::atomic<bool> g_counting{false};
+void note_allocation() noexcept {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+}
+}  // namespace
+
+// Under AddressSanitizer the sanitizer owns the allocation functions: the counter is then
+// disabled and only Eigen's check remains (the plain builds run the counter).
+#if !POISE_UNDER_ASAN
+// --- global operator new: count, then allocate normally -------------------------------------
+void* operator new(std::size_t n) {
+  note_allocation();
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) { return operator new(n); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+// --- C allocation (glibc): interpose malloc & co. and forward to the libc implementation ----
+#endif
+#if defined(__GLIBC__) && !POISE_UNDER_ASAN
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* malloc(std::size_t n) {
+  note_allocation();
+  return __libc_malloc(n);
+}
+void* calloc(std::size_t a, std::size_t b) {
+  note_allocation();
+  return __libc_calloc(a, b);
+}
+void* realloc(void* p, std::size_t n) {
+  note_allocation();
+  return __libc_realloc(p, n);
+}
+}
+#define POISE_COUNTS_MALLOC 1
+#else
+#define POISE_COUNTS_MALLOC 0
+#endif
+
+namespace {
+
+int failures = 0;
+void check(bool ok, const char* what) {
+  if (!ok) {
+    std::printf("FAILED: %s\n", what);
+    ++failures;
+  }
+}
+
+template <typename T>
+void run(const char* name) {
+  poise::LateralSteppingConfig<T> cfg;
+  poise::LateralSteppingController<T> ctl(cfg);  // construction may allocate (it does not today)
+  check(ctl.valid(), "default configuration is valid");
+  poise_examples::ScriptedPlant<T> plant(cfg);
+  typename poise::LateralSteppingController<T>::Command cmd;
+  const T nan = std::numeric_limits<T>::quiet_NaN();
+  int switches = 0;
+  bool saw[7] = {false, false, false, false, false, false, false};
+  bool finite = true;
+
+  // Self-test: the counter and Eigen's check are live in this binary.
+  g_allocations = 0;
+  g_counting = true;
+  void* volatile probe = std::malloc(16);
+  std::free(probe);
+  int* volatile probe2 = new int(3);
+  delete probe2;
+  g_counting = false;
+  if (!POISE_UNDER_ASAN)
+    check(g_allocations.load() == (POISE_COUNTS_MALLOC ? 3 : 1), "the allocation counter sees malloc and new");
+
+  g_allocations = 0;
+  Eigen::internal::set_is_malloc_allowed(false);
+  g_counting = true;
+  for (int k = 0; k < 100000; ++k) {
+    auto m = plant.measure(cmd);
+    // Bad-input branches, short enough not to latch the safe state (except at the end).
+    if (k % 997 == 0) m.forces(1) = nan;                 // a NaN reading
+    if (k % 1009 == 0) m.forces(2) = T(-40);             // a large negative reading
+    if (k % 1013 == 0) m.valid_mask = 0b1101u;           // a dead sensor
+    if (k % 1019 == 0) m.dt = T(0);                      // invalid dt
+    if (k % 1021 == 0) m.stale = true;                   // a lost frame
+    if (k % 1031 == 0) m.theta(1) = T(50);               // posture out of range
+    if (k % 1033 == 0) m.theta_dot(3) = std::numeric_limits<T>::infinity();
+    if (k >= 99000) m.theta(0) = nan;                    // persistent fault: safe state
+    const poise::Phase before = cmd.phase;
+    cmd = ctl.update(m);
+    if (cmd.phase != before) ++switches;
+    saw[static_cast<int>(cmd.phase)] = true;
+    for (int i = 0; i < 4; ++i) finite = finite && std::isfinite(double(cmd.tau(i)));
+  }
+  g_counting = false;
+  Eigen::internal::set_is_malloc_allowed(true);
+  std::printf("%s: %d phase switches, %ld allocations, steps %d\n", name, switches,
+              g_allocations.load(), cmd.steps_completed);
+  check(g_allocations.load() == 0, "no allocation in 1e5 ticks");
+  check(switches > 40, "the run went through many phase switches");
+  for (int p = 0; p < 7; ++p) check(saw[p], "every phase was visited");
+  check(cmd.phase == poise::Phase::safe, "a persistent fault latched the safe state");
+  check(finite, "every torque finite");
+}
+
+}  // namespace
+
+int main() {
+  run<double>("double");
+  run<float>("float");
+  if (failures == 0) std::printf("controller no-alloc: all checks passed\n");
+  return failures == 0 ? 0 : 1;
+}
