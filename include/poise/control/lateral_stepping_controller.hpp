@@ -336,7 +336,7 @@ class LateralSteppingController {
     const Transition tr = machine_.update(gi, dt);
     // Keep the last sample before contact: on the first tick of a touchdown run, the
     // previous tick's values are the pre-contact sample (stepping notes, "what closed the cycle").
-    if (is_single_support(machine_.phase()) && machine_.touchdown_guard().first_contact()) {
+    if (machine_.first_contact()) {
       snapshot_tau_ = prev_tau_;
       snapshot_cop_ = prev_cop_;
       snapshot_valid_ = have_last_;

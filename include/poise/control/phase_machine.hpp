@@ -14,7 +14,8 @@
 /// ```
 /// S is the next support side; it alternates after every completed step. The guards are
 /// policies (template parameters), so a user can replace any of them with a struct of the
-/// same shape: `Config`, `reset()`, `bool update(const GuardInput&, const Config&) noexcept`.
+/// same shape: a nested `Config` with `ValidationReport validate() const noexcept`, `reset()`,
+/// and `bool update(const GuardInput&, const Config&) noexcept`.
 
 #include <poise/core/scalar.hpp>
 #include <poise/core/validation.hpp>
@@ -221,7 +222,7 @@ enum class Transition : std::uint8_t {
   start_stepping,     ///< balance -> shift after start_time
   cop_threshold,      ///< shift -> single support
   touchdown,          ///< single support -> touchdown hold
-  hold_elapsed,       ///< touchdown hold -> shift toward the other foot (or balance when done)
+  hold_elapsed,       ///< touchdown hold -> shift toward the other foot
   safety,             ///< -> safe (guard)
   timeout,            ///< single support too long -> safe
   steps_done,         ///< touchdown hold -> balance (all steps taken)
@@ -265,7 +266,11 @@ class PhaseMachine {
 
   explicit PhaseMachine(const Config& config = Config()) noexcept : config_(config) { reset(); }
 
-  void set_config(const Config& c) noexcept { config_ = c; }
+  /// Replace the configuration and restart from the initial balance (reset()).
+  void set_config(const Config& c) noexcept {
+    config_ = c;
+    reset();
+  }
   const Config& config() const noexcept { return config_; }
 
   /// Back to the initial balance, guards reset, no steps taken.
@@ -283,6 +288,7 @@ class PhaseMachine {
   /// Advance by dt [s] with this tick's guard input (its time_in_phase and support fields
   /// are overwritten by the machine's own). Returns the transition taken (none if none).
   Transition update(GuardInput<Scalar> in, const Scalar& dt) noexcept {
+    first_contact_ = false;
     if (is_finite(dt) && dt > Scalar(0)) time_in_phase_ += dt;
     in.time_in_phase = time_in_phase_;
     in.support = support_;
@@ -299,14 +305,17 @@ class PhaseMachine {
           return enter(single_phase(support_), Transition::cop_threshold);
         break;
       case Phase::single_right:
-      case Phase::single_left:
-        if (touchdown_.update(in, config_.touchdown)) {
+      case Phase::single_left: {
+        const bool landed = touchdown_.update(in, config_.touchdown);
+        first_contact_ = touchdown_.first_contact();
+        if (landed) {
           ++steps_completed_;
           return enter(Phase::touchdown_hold, Transition::touchdown);
         }
         if (config_.single_support_timeout < time_in_phase_)
           return enter(Phase::safe, Transition::timeout);
         break;
+      }
       case Phase::touchdown_hold:
         if (!(time_in_phase_ < config_.hold_time)) {
           support_ = other(support_);
@@ -332,6 +341,9 @@ class PhaseMachine {
   Scalar time_in_phase() const noexcept { return time_in_phase_; }
   int steps_completed() const noexcept { return steps_completed_; }
   const TouchdownGuard& touchdown_guard() const noexcept { return touchdown_; }
+  /// True when, during this update, the touchdown guard saw the first tick of a run of
+  /// contact ticks (also when that same tick completed the touchdown).
+  bool first_contact() const noexcept { return first_contact_; }
   const ShiftGuard& shift_guard() const noexcept { return shift_; }
 
  private:
@@ -355,6 +367,7 @@ class PhaseMachine {
   Scalar time_in_phase_ = Scalar(0);
   int steps_completed_ = 0;
   bool stepping_done_ = false;
+  bool first_contact_ = false;
   ShiftGuard shift_;
   TouchdownGuard touchdown_;
   SafetyGuard safety_;
