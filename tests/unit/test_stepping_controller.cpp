@@ -1,0 +1,156 @@
+// The composed stepping controller on the scripted plant (examples/scripted_plant.hpp):
+// configuration validation, the phase cycle, bumpless switches, bad input, the safe state.
+// Closed-loop balance is tested in tests/box2d (Box2D) and tests/closed_loop (RK4 models).
+#include <doctest/doctest.h>
+#include <poise/poise.hpp>
+
+#include "../../examples/scripted_plant.hpp"
+
+#include <cmath>
+#include <limits>
+
+using poise::Phase;
+
+TEST_CASE_TEMPLATE("controller: validate() names every bad field and an invalid config is safe", T, float, double) {
+  poise::LateralSteppingConfig<T> c;
+  CHECK(c.validate().ok());
+  c.double_support_law.kd = T(-1);
+  c.shift_time = T(0);
+  c.torque_limit(2) = std::numeric_limits<T>::quiet_NaN();
+  c.model.leg_length = T(0);
+  c.phase.touchdown.ticks = 0;
+  const auto r = c.validate();
+  CHECK(r.mentions("law.kd"));
+  CHECK(r.mentions("shift_time"));
+  CHECK(r.mentions("torque_limit"));
+  CHECK(r.mentions("model.leg_length"));
+  CHECK(r.mentions("touchdown_guard.ticks"));
+  CHECK_FALSE(r.mentions("hip_kp"));
+  poise::LateralSteppingController<T> ctl(c);
+  CHECK_FALSE(ctl.valid());
+  typename poise::LateralSteppingController<T>::Measurement m;
+  m.forces.setConstant(T(10));
+  const auto cmd = ctl.update(m);
+  CHECK(cmd.phase == Phase::safe);
+  CHECK(poise::has(cmd.status, poise::Status::invalid_config));
+  CHECK(cmd.tau.isZero());
+  // The switch threshold must lie before the CoP target.
+  poise::LateralSteppingConfig<T> d;
+  d.phase.shift.threshold = T(0.08);
+  CHECK(d.validate().mentions("phase.shift.threshold"));
+}
+
+TEST_CASE_TEMPLATE("controller: the scripted cycle visits every phase, alternates feet, and stops after N steps", T, float, double) {
+  poise::LateralSteppingConfig<T> c;
+  c.phase.steps = 3;
+  poise::LateralSteppingController<T> ctl(c);
+  REQUIRE(ctl.valid());
+  poise_examples::ScriptedPlant<T> plant(c);
+  typename poise::LateralSteppingController<T>::Command cmd;
+  Phase order[32];
+  int n = 0;
+  Phase last = Phase::safe;
+  for (int k = 0; k < 30000 && n < 32; ++k) {
+    cmd = ctl.update(plant.measure(cmd));
+    if (cmd.phase != last) order[n++] = last = cmd.phase;
+  }
+  // balance, shift L, single L, hold, shift R, single R, hold, shift L, single L, hold, balance
+  const Phase expected[] = {Phase::balance, Phase::shift_to_left, Phase::single_left,
+                            Phase::touchdown_hold, Phase::shift_to_right, Phase::single_right,
+                            Phase::touchdown_hold, Phase::shift_to_left, Phase::single_left,
+                            Phase::touchdown_hold, Phase::balance};
+  REQUIRE(n == 11);
+  for (int i = 0; i < n; ++i) CHECK(order[i] == expected[i]);
+  CHECK(cmd.steps_completed == 3);
+}
+
+TEST_CASE_TEMPLATE("controller: bumpless switches (no torque jump at any transition)", T, float, double) {
+  // With the blend, the torque on the switching tick equals the previous tick's exactly;
+  // without it (blend_time = 0), the same script jumps by more than 0.1 N m somewhere, so the
+  // check is not vacuous.
+  for (int variant = 0; variant < 2; ++variant) {
+    poise::LateralSteppingConfig<T> c;
+    c.phase.steps = 4;
+    if (variant == 1) c.blend_time = T(0);
+    poise::LateralSteppingController<T> ctl(c);
+    poise_examples::ScriptedPlant<T> plant(c);
+    typename poise::LateralSteppingController<T>::Command cmd, prev;
+    double max_switch_jump = 0.0;
+    int switches = 0;
+    for (int k = 0; k < 25000; ++k) {
+      prev = cmd;
+      cmd = ctl.update(plant.measure(cmd));
+      if (k > 0 && cmd.transition != poise::Transition::none) {
+        ++switches;
+        max_switch_jump = std::fmax(max_switch_jump, double((cmd.tau - prev.tau).cwiseAbs().maxCoeff()));
+      }
+    }
+    CHECK(switches >= 10);
+    if (variant == 0) {
+      CHECK(max_switch_jump < 1e-6);
+    } else {
+      CHECK(max_switch_jump > 0.1);
+    }
+  }
+}
+
+TEST_CASE_TEMPLATE("controller: bad input holds the last torque, persistent bad input latches safe", T, float, double) {
+  poise::LateralSteppingConfig<T> c;
+  poise::LateralSteppingController<T> ctl(c);
+  poise_examples::ScriptedPlant<T> plant(c);
+  typename poise::LateralSteppingController<T>::Command cmd;
+  for (int k = 0; k < 2000; ++k) cmd = ctl.update(plant.measure(cmd));  // into the first shift
+  REQUIRE(cmd.phase == Phase::shift_to_left);
+  const auto good = cmd;
+  auto m = plant.measure(cmd);
+  m.theta(2) = std::numeric_limits<T>::quiet_NaN();
+  cmd = ctl.update(m);
+  CHECK(poise::has(cmd.status, poise::Status::non_finite_input));
+  CHECK((cmd.tau - good.tau).cwiseAbs().maxCoeff() == T(0));
+  CHECK(cmd.phase == Phase::shift_to_left);
+  // dt = 0: rejected, torque held.
+  m = plant.measure(cmd);
+  m.dt = T(0);
+  cmd = ctl.update(m);
+  CHECK(poise::has(cmd.status, poise::Status::invalid_dt));
+  // A stale frame freezes the integrators: the double-support integral does not move.
+  m = plant.measure(cmd);
+  m.stale = true;
+  const T before = ctl.double_support_law().integral_torque();
+  m.forces << T(0), T(0), T(40), T(9);  // a large CoP error
+  cmd = ctl.update(m);
+  CHECK(poise::has(cmd.status, poise::Status::stale_input));
+  CHECK(ctl.double_support_law().integral_torque() == before);
+  // Persistent NaN (default invalid_ticks = 50): safe state, finite torques.
+  for (int k = 0; k < 60; ++k) {
+    m = plant.measure(cmd);
+    m.theta_dot(0) = std::numeric_limits<T>::infinity();
+    cmd = ctl.update(m);
+  }
+  CHECK(cmd.phase == Phase::safe);
+  CHECK(poise::has(cmd.status, poise::Status::safe_state));
+  CHECK(cmd.tau.allFinite());
+  // Safe is latched even when the input is good again; reset() restarts.
+  cmd = ctl.update(plant.measure(cmd));
+  CHECK(cmd.phase == Phase::safe);
+  ctl.reset();
+  cmd = ctl.update(plant.measure(cmd));
+  CHECK(cmd.phase == Phase::balance);
+}
+
+TEST_CASE_TEMPLATE("controller: torque limits hold whatever the input", T, float, double) {
+  poise::LateralSteppingConfig<T> c;
+  poise::LateralSteppingController<T> ctl(c);
+  poise_examples::ScriptedPlant<T> plant(c);
+  typename poise::LateralSteppingController<T>::Command cmd;
+  for (int k = 0; k < 12000; ++k) {
+    auto m = plant.measure(cmd);
+    if (k % 7 == 0) m.theta_dot(k % 4) = T(1e6);            // absurd but finite rates
+    if (k % 11 == 0) m.forces(k % 4) = T(5e3);              // large spikes
+    cmd = ctl.update(m);
+    for (int i = 0; i < 4; ++i) {
+      REQUIRE(std::isfinite(double(cmd.tau(i))));
+      REQUIRE(std::fabs(double(cmd.tau(i))) <= double(c.torque_limit(i)) * (1 + 1e-6));
+    }
+  }
+}
