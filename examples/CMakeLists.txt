@@ -21,6 +21,8 @@ function(poise_add_example target output_name source)
   endif()
 endfunction()
 
+add_subdirectory(box2d)
+
 poise_add_example(poise_example_cop_torque poise-example-cop-torque 01_cop_and_torque.cpp)
 poise_add_example(poise_example_phase_timeline poise-example-phase-timeline 02_phase_timeline.cpp)
 target_include_directories(poise_example_phase_timeline PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -7,6 +7,10 @@ file(GLOB POISE_TEST_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/closed_loop/*.cpp)
 
+# The allocator's no-malloc test needs its own executable: linked with the other files, the
+# linker may keep the Eigen allocation helpers compiled without the check.
+list(REMOVE_ITEM POISE_TEST_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_allocator_no_malloc.cpp)
+
 set(POISE_TEST_STANDARDS 17 20)
 foreach(std IN LISTS POISE_TEST_STANDARDS)
   set(target poise_tests_cxx${std})
@@ -18,6 +22,16 @@ foreach(std IN LISTS POISE_TEST_STANDARDS)
     target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Werror -Wno-deprecated-copy)
   endif()
   add_test(NAME unit_cxx${std} COMMAND ${target})
+
+  set(target poise_no_malloc_cxx${std})
+  add_executable(${target} main.cpp unit/test_allocator_no_malloc.cpp)
+  target_link_libraries(${target} PRIVATE poise::poise doctest::doctest)
+  target_compile_definitions(${target} PRIVATE POISE_STRICT_NO_MALLOC_TEST)
+  set_target_properties(${target} PROPERTIES CXX_STANDARD ${std} CXX_STANDARD_REQUIRED ON CXX_EXTENSIONS OFF)
+  if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+    target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Werror -Wno-deprecated-copy)
+  endif()
+  add_test(NAME allocator_no_malloc_cxx${std} COMMAND ${target})
 endforeach()
 
 # The full controller's zero-allocation test: its own executable (it replaces the global
@@ -35,4 +49,5 @@ foreach(std IN LISTS POISE_TEST_STANDARDS)
 endforeach()
 
 add_subdirectory(headers)
+add_subdirectory(box2d)
 add_subdirectory(packaging)

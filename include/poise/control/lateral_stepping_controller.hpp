@@ -92,8 +92,11 @@ struct LateralSteppingConfig {
   Scalar support_cop_target = Scalar(0);     ///< p_d [m] inward of the support ankle
   Scalar ankle_load_fraction = Scalar(0.8);  ///< support-ankle torque <= fraction * l_f * load
   /// Experiment variant (Section V.B): support-ankle angle offset profile [rad], inward
-  /// positive (negative = tilt the support leg outward, toward the support foot).
-  UpHoldDown<Scalar> experiment_ankle{Scalar(-0.2), Scalar(3), Scalar(2), Scalar(3)};
+  /// positive (negative = tilt the support leg outward, toward the support foot). The paper's
+  /// robot used -0.2 rad over 3 s, held 2 s, back over 3 s (`paper()`); the default is scaled
+  /// to the simulated robot's 2 s single support (with the paper's 8 s profile the support leg
+  /// is still tilted outward at touchdown and the robot falls).
+  UpHoldDown<Scalar> experiment_ankle{Scalar(-0.05), Scalar(0.6), Scalar(0.5), Scalar(0.6)};
   Scalar experiment_kp = Scalar(100);  ///< [N m/rad]
   Scalar experiment_kd = Scalar(2);    ///< [N m s/rad]
 
@@ -131,6 +134,7 @@ struct LateralSteppingConfig {
     c.phase.hold_time = Scalar(1);
     c.phase.shift.threshold = Scalar(0.038);
     c.shift_target_inset = c.model.half_stance - Scalar(0.05);
+    c.experiment_ankle = UpHoldDown<Scalar>{Scalar(-0.2), Scalar(3), Scalar(2), Scalar(3)};
     return c;
   }
 
@@ -479,7 +483,11 @@ class LateralSteppingController {
       // Start double support from the last sample before contact: the CoP then as the held
       // reference, and the integrator from the phi-torque of the torques then (no rate term).
       const Vec4 tau0 = snapshot_valid_ ? snapshot_tau_ : last_tau_;
-      const Scalar p0 = snapshot_valid_ ? snapshot_cop_ : est.cop;
+      // The sample can be a glitch (a contact point dropping out for one tick reads as the
+      // sole's edge); the CoM at touchdown is over the support foot, so the held reference is
+      // kept between the ankles.
+      const Scalar p_raw = snapshot_valid_ ? snapshot_cop_ : est.cop;
+      const Scalar p0 = clamp_abs(p_raw, Scalar(x_f - config_.shift_target_inset));
       ramp_ = SmoothRamp<Scalar>{p0, p0, config_.shift_time};
       Scalar phi_d, ff;
       reference_terms(p0, phi_d, ff);

@@ -12,8 +12,9 @@
 /// inverse of the 1x4 matrix J^T (so J^T G = 1). The paper prints the projector as
 /// `I - J^T (J^T)^*`, which is the 1x1 number 1 - 1 = 0; the 4x4 projector onto the null
 /// space of J^T is `I - (J^T)^* J^T = I - G J^T`, used here. For any p, J^T (I - G J^T) p = 0:
-/// the null-space term does no work along the chain's motion and leaves tau_phi (and hence
-/// the total CoP, see /docs) unchanged; it only redistributes the load among the contacts.
+/// the null-space term does no work along the chain's motion and leaves tau_phi unchanged
+/// (the total CoP depends on phi and its derivatives only); it redistributes the load among
+/// the four contacts: each foot's own CoP and sideways force.
 ///
 /// Policies (no virtual functions; each is a small struct with a const noexcept member):
 /// - generalized inverse `G = inverse.generalized_inverse(J)`:
@@ -32,7 +33,7 @@
 /// Sideways ground force H (+x) on each foot, from the quasi-static moment balance of each
 /// leg about its hip (leg weight m g at l from the ankle, foot weight m_f g at the ankle,
 /// ground force (H, V) on the foot, inertia neglected):
-///   right: L cos(theta_RA) H_R = -L sin(theta_RA) (V_R - m_f g) + tau_RA + tau_RH
+///   right: L cos(theta_RA) H_R = +L sin(theta_RA) (V_R - m_f g) + tau_RA + tau_RH
 ///                                 - m g (L - l) sin(theta_RA)
 ///   left:  L cos(theta_LA) H_L = -L sin(theta_LA) (V_L - m_f g) - tau_LA - tau_LH
 ///                                 + m g (L - l) sin(theta_LA)
@@ -484,6 +485,7 @@ struct AllocatorOutput {
   Eigen::Matrix<Scalar, 2, 1> sideways_force = Eigen::Matrix<Scalar, 2, 1>::Zero();
   Scalar tau_phi_achieved = Scalar(0);  ///< J^T tau [N m] after the limits
   std::array<bool, 2> ankle_limited{};  ///< the null-space policy clamped this ankle (right, left)
+  bool ankle_limit_missed = false;  ///< an ankle exceeded its load limit and the hips could not take over
   Status status = Status::ok;
 };
 
@@ -606,6 +608,7 @@ class TorqueAllocator {
     out.null_space_vector = p;
     out.tau_phi_achieved = j.dot(tau);  // Eq. (37)
     out.ankle_limited = nsr.ankle_limited;
+    out.ankle_limit_missed = nsr.ankle_limit_missed;
     // Massless-foot moment balance about the ankle: c_R = -tau_RA / V_R, c_L = +tau_LA / V_L.
     if (loaded[0]) out.foot_cop_local(0) = -tau(right_ankle) / load(0);
     if (loaded[1]) out.foot_cop_local(1) = tau(left_ankle) / load(1);
@@ -613,9 +616,10 @@ class TorqueAllocator {
     const SidewaysForceMap<Scalar> hm = force_model_.map(in.theta, load);
     st |= hm.status;
     out.sideways_force = hm.gain * tau + hm.offset;
-    if (!all_finite(out.sideways_force) || !all_finite(out.null_space_vector) ||
-        !all_finite(out.generalized_inverse)) {
+    if (!all_finite(out.sideways_force) || !all_finite(out.foot_cop_local)) {  // overflow guard
       out.sideways_force.setZero();
+      out.foot_cop_local.setZero();
+      out.foot_cop_inward.setZero();
       st |= Status::non_finite_input;
     }
     out.status = st;

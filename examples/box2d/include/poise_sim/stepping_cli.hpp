@@ -1,0 +1,36 @@
+// SPDX-License-Identifier: MIT
+#pragma once
+
+/// @file stepping_cli.hpp
+/// Command-line parsing of `poise-lateral-stepping` (kept in the library so that the tests
+/// can check it without starting a process).
+
+#include <poise_sim/stepping_runner.hpp>
+
+#include <optional>
+#include <string>
+
+namespace poise_sim {
+
+struct SteppingCliOptions {
+  SteppingScenario scenario;
+  std::string summary_path;  ///< --summary FILE (empty: the JSON goes to stdout)
+  std::string plot_dir;      ///< --plot DIR (empty: no figures)
+  std::string name;          ///< --name NAME: figure file prefix (default: CSV stem or "stepping")
+  bool help = false;         ///< --help / -h
+};
+
+struct SteppingCliParse {
+  std::optional<SteppingCliOptions> options;  ///< set on success
+  std::string error;                          ///< set on failure: what is wrong, one line
+};
+
+/// Parse argv (argv[0] is skipped). Accepts "--flag VALUE" and "--flag=VALUE". Rejects
+/// unknown flags, missing or non-numeric values, out-of-range values (see the usage text)
+/// and --slope together with --slope-schedule. Never throws.
+SteppingCliParse parse_stepping_cli(int argc, const char* const* argv);
+
+/// The --help text.
+std::string stepping_cli_usage(const std::string& program);
+
+}  // namespace poise_sim

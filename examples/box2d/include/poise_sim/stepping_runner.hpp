@@ -1,0 +1,206 @@
+// SPDX-License-Identifier: MIT
+#pragma once
+
+/// @file stepping_runner.hpp
+/// Closed-loop scenario runner: poise::LateralSteppingController (or the trajectory-replay
+/// baseline) driving the Box2D plant on a slope, with a summary of the run. Linked by the
+/// CLI `poise-lateral-stepping`, the stepping tests (tests/box2d/test_stepping*.cpp) and
+/// benchmarks. SI units and the signs of docs/conventions.md throughout.
+///
+/// Controllers (SteppingController):
+/// - `cop`: LateralSteppingConfig defaults, single support by law (17) on the support
+///   foot's CoP (the paper's method).
+/// - `experiment`: the same with `single_support_mode = SingleSupportMode::experiment`
+///   (support ankle position-controlled, Section V.B).
+/// - `replay`: the conventional method the paper argues against. The `cop` controller is
+///   first run on flat ground (alpha = 0, same robot, duration, seed) and theta(t),
+///   thetadot(t) are recorded every tick; then, on the requested slope, that trajectory is
+///   played back by a joint PD (SteppingScenario::replay_gains), with no CoP feedback. The
+///   flat recording is cached for the life of the process (keyed by everything it depends
+///   on), so a second replay of the same robot does not pay for it again.
+///
+/// What the controller is told of the robot: the nominal model
+/// `robot.to_closed_chain_params(false)` with the half stance replaced by the nominal
+/// RobotParams().half_stance. So `mass_scale` (all masses) and `half_stance` (x_f) are plant
+/// mismatches the controller does not know; `body_mass`, `leg_mass` and `half_foot_width`
+/// define another robot whose values the controller does get (the sole width is the force
+/// sensors' geometry). The slope is never given to any controller.
+
+#include <poise_sim/box2d_robot.hpp>
+#include <poise_sim/robot_model.hpp>
+#include <poise_sim/scenario.hpp>
+
+#include <poise/control/lateral_stepping_controller.hpp>
+#include <poise/control/phase_machine.hpp>
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <string_view>
+
+namespace poise_sim {
+
+/// Which controller drives the plant.
+enum class SteppingController : std::uint8_t { cop = 0, experiment = 1, replay = 2 };
+
+/// "cop", "experiment", "replay".
+const char* controller_name(SteppingController c) noexcept;
+/// Inverse of controller_name (exact, lower case); std::nullopt otherwise.
+std::optional<SteppingController> parse_controller(std::string_view name) noexcept;
+
+/// What the runner passes to SteppingScenario::on_tick after every control tick.
+struct SteppingTick {
+  long long index = 0;        ///< tick number, 0 for the first step
+  double time = 0.0;          ///< [s] simulated time after the step
+  double slope = 0.0;         ///< [rad] alpha applied in this step
+  const Sensors* sensors = nullptr;  ///< the plant's readings (truth included)
+  /// The controller's command (cop / experiment); nullptr for replay.
+  const poise::SteppingCommand<double>* command = nullptr;
+  std::array<double, 4> tau{};  ///< [N m] torque commanded for the next step (RA RH LH LA)
+  poise::Phase phase = poise::Phase::balance;  ///< controller phase (replay: the recording's)
+  double cop = 0.0;           ///< [m] measured total CoP (nominal sensor geometry)
+  double cop_ref = 0.0;       ///< [m] CoP reference (replay: the recording's)
+  double phi = 0.0;           ///< [rad] eq. (25) from the joint angles
+  int steps_completed = 0;    ///< as in SteppingSummary::steps_completed, so far
+  bool fallen = false;        ///< Box2DRobot::fallen() after this step
+};
+
+/// One closed-loop run.
+struct SteppingScenario {
+  /// The plant. Defaults: the paper's robot (robot_model.hpp). See the file comment for
+  /// which fields the controller is told.
+  RobotParams robot{};
+  /// alpha(t) [rad]. Default: flat.
+  SlopeSchedule slope{};
+  /// How the slope is reported in the summary ("0.2" or "0:0,30:0.2,..."); empty: derived
+  /// from `slope` (one point: the number, else the schedule text).
+  std::string slope_label;
+  double duration = 120.0;    ///< [s] simulated time (> 0)
+  SteppingController controller = SteppingController::cop;
+  /// 0: deterministic nominal run. Otherwise the seed of a std::mt19937_64 that draws the
+  /// initial sway angle uniformly in +-initial_phi_spread and, if force_noise > 0, Gaussian
+  /// noise on the four measured forces.
+  std::uint64_t seed = 0;
+  double initial_phi_spread = 0.005;  ///< [rad] used only with seed != 0
+  double force_noise = 0.0;           ///< [N] standard deviation, used only with seed != 0
+  /// Write one CSV row every `csv_every` ticks to this file (empty: no CSV). Columns:
+  /// csv_header().
+  std::string csv_path;
+  int csv_every = 1;
+  /// Keep simulating this long after a fall [s] (for logs and figures; the controller keeps
+  /// running, usually in its safe state). The metrics stop at the fall.
+  double post_fall_time = 0.5;
+  /// Called after every control tick (optional): logging, pushes (robot.apply_impulse).
+  std::function<void(Box2DRobot&, const SteppingTick&)> on_tick;
+  /// Optional change of the controller configuration (cop / experiment, and the flat run of
+  /// replay). The model is set afterwards (nominal, see the file comment) and
+  /// single_support_mode follows `controller`.
+  std::function<void(poise::LateralSteppingConfig<double>&)> configure;
+  /// Replay: joint PD gains (RA, RH, LH, LA), tau = kp (theta_rec - theta) + kd (thetadot_rec
+  /// - thetadot). Stiffer than run_pd_hold's, ankle damping below 2 I_foot / dt.
+  PdGains replay_gains = default_replay_gains();
+  /// Replay: also add the recorded torques as feedforward (off: pure position playback,
+  /// the conventional method).
+  bool replay_feedforward = false;
+  /// Experiment controller: support-ankle offset profile (amplitude [rad], up, hold, down
+  /// [s]) instead of LateralSteppingConfig::experiment_ankle's default; applied after
+  /// `configure`.
+  std::optional<std::array<double, 4>> experiment_ankle;
+  SimConfig sim{};            ///< plant settings (initial_slope and phi0 are set by the runner)
+
+  static PdGains default_replay_gains() noexcept {
+    PdGains g;
+    g.kp = {60.0, 200.0, 200.0, 60.0};
+    g.kd = {0.8, 5.0, 5.0, 0.8};
+    return g;
+  }
+
+  /// Empty when valid, otherwise one "field: reason" per line.
+  std::string validate() const;
+};
+
+/// Result of run_stepping().
+struct SteppingSummary {
+  std::string error;          ///< non-empty: invalid scenario or internal error (nothing ran)
+  std::string controller;     ///< "cop", "experiment", "replay"
+  std::string slope;          ///< slope label (number or schedule text)
+  bool slope_is_schedule = false;  ///< the label is a schedule, not a number
+  double slope_value = 0.0;   ///< [rad] the constant slope (schedule: alpha at t = 0)
+  double duration_s = 0.0;    ///< [s] requested
+  std::uint64_t seed = 0;
+  double force_noise = 0.0;   ///< [N] force noise std used (0 unless seed != 0)
+  double initial_phi = 0.0;   ///< [rad] sway angle of the build pose (0 unless seed != 0)
+  RobotParams robot{};
+  /// Experiment controller: the support-ankle profile used (amplitude, up, hold, down).
+  std::optional<std::array<double, 4>> experiment_ankle;
+
+  bool fell = false;
+  std::optional<double> fall_time_s;  ///< [s]
+  std::uint32_t fall_reason = fall_none;  ///< FallReason bits
+  std::string fall_phase;     ///< controller phase (replay: the recording's) at the fall
+  /// cop / experiment: Command::steps_completed (single-support phases ended by touchdown).
+  /// replay: the recording's steps whose touchdown was played back before any fall and whose
+  /// swing foot really left the ground (>= 30 ms; compare steps_observed: extra lift-offs
+  /// show as steps_observed > steps_completed).
+  int steps_completed = 0;
+  int steps_right_support = 0;  ///< of those, steps on the right foot (left foot swung)
+  int steps_left_support = 0;
+  /// From the ground truth, for every controller: a foot left the ground for >= 30 ms and
+  /// came back for >= 30 ms while the robot had not fallen.
+  int steps_observed = 0;
+  double sim_time_s = 0.0;    ///< [s] simulated (post-fall time included)
+  double wall_time_s = 0.0;   ///< [s] wall clock of the loop (plant + controller + logging)
+  double realtime_factor = 0.0;  ///< sim_time_s / wall_time_s
+  /// RMS of cop_ref - cop over every tick of the shift_to_left / shift_to_right phases
+  /// before any fall [mm] (replay: the recording's phases and reference).
+  double cop_tracking_rms_mm = 0.0;
+  double cop_tracking_max_mm = 0.0;  ///< max |cop_ref - cop| over the same ticks [mm]
+  long long cop_tracking_ticks = 0;
+  double mean_phi_rad = 0.0;      ///< mean of phi over all ticks before any fall
+  double max_abs_phi_rad = 0.0;   ///< max |phi| over the same ticks
+  /// Median / 99th percentile / max of the wall time of one controller update
+  /// (steady_clock around update(); replay: around the PD) [ns].
+  double controller_update_ns_median = 0.0;
+  double controller_update_ns_p99 = 0.0;
+  double controller_update_ns_max = 0.0;
+  /// Largest sideways slide of a foot while it stayed on the ground [mm] (truth).
+  double max_foot_slip_mm = 0.0;
+  /// Final ankle positions minus the initial ones, max over both feet [mm] (in-place drift).
+  double max_ankle_drift_mm = 0.0;
+  std::array<double, 4> max_abs_tau_nm{};  ///< applied torques, RA RH LH LA [N m]
+  double saturated_fraction = 0.0;  ///< ticks with any plant torque clamp / ticks
+  long long ticks = 0;
+  /// Replay only: the flat recording's outcome and cost.
+  struct Replay {
+    bool used = false;
+    bool reference_fell = false;      ///< the flat cop run fell (its last sample is held)
+    int reference_steps = 0;          ///< steps of the flat cop run
+    double reference_wall_time_s = 0.0;  ///< 0 when the recording came from the cache
+    bool from_cache = false;
+    bool feedforward = false;
+    PdGains gains{};
+  } replay;
+};
+
+/// Run one scenario. Never throws; on invalid input or an internal error the summary's
+/// `error` is set.
+SteppingSummary run_stepping(const SteppingScenario& scenario);
+
+/// Drop the cached flat recordings of replay.
+void clear_replay_cache();
+
+/// The summary as one JSON object (keys as the field names; fall_time_s null if none,
+/// `slope` a number or the schedule string, non-finite numbers as null).
+std::string to_json(const SteppingSummary& summary);
+
+/// The CSV header line (no newline). Required columns first: t, phase, cop_ref, cop, phi,
+/// com_x, com_y, tau_RA, tau_RH, tau_LH, tau_LA, F_RO, F_RI, F_LI, F_LO, slope; then
+/// phase_id, steps, fallen, and the truth needed to draw the robot: ankle_R_x, ankle_R_y,
+/// ankle_L_x, ankle_L_y, foot_R_angle, foot_L_angle, hip_R_x, hip_R_y, hip_L_x, hip_L_y,
+/// body_tilt, contact_R, contact_L, plus half_foot_width, foot_height (constant columns).
+/// `phase` is the name (poise::phase_name), `phase_id` its number.
+const char* csv_header() noexcept;
+
+}  // namespace poise_sim

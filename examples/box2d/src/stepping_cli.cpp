@@ -1,0 +1,287 @@
+// SPDX-License-Identifier: MIT
+#include <poise_sim/stepping_cli.hpp>
+
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <exception>
+#include <string_view>
+#include <system_error>
+
+namespace poise_sim {
+
+namespace {
+
+bool parse_double(std::string_view s, double& out) {
+  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
+  if (s.empty()) return false;
+  double v = 0.0;
+  const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (ec != std::errc() || ptr != s.data() + s.size() || !std::isfinite(v)) return false;
+  out = v;
+  return true;
+}
+
+bool parse_unsigned(std::string_view s, unsigned long long& out) {
+  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
+  if (s.empty()) return false;
+  unsigned long long v = 0;
+  const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (ec != std::errc() || ptr != s.data() + s.size()) return false;
+  out = v;
+  return true;
+}
+
+struct Range {
+  double lo;
+  double hi;
+  bool lo_open;  // lo excluded
+  const char* text;
+};
+
+}  // namespace
+
+std::string stepping_cli_usage(const std::string& program) {
+  return "Usage: " + program + " [options]\n"
+         "\n"
+         "Closed-loop in-place lateral stepping of the paper's robot (Ito et al.) in Box2D,\n"
+         "driven by poise::LateralSteppingController. Prints a JSON summary (or writes it\n"
+         "with --summary). Exit code 0 when the run completed (also if the robot fell: the\n"
+         "summary says so), 2 on invalid arguments, 1 on internal errors.\n"
+         "\n"
+         "Scenario:\n"
+         "  --slope RAD             constant slope alpha, |alpha| < 1.5 (default 0)\n"
+         "  --slope-schedule TEXT   piecewise-linear alpha(t) \"T:RAD,T:RAD,...\" (times\n"
+         "                          non-decreasing, |alpha| < 1.5); not with --slope\n"
+         "  --duration S            simulated time, 0 < S <= 1e6 (default 120)\n"
+         "  --controller NAME       cop (law (17) in single support, default), experiment\n"
+         "                          (support ankle position-controlled, Sec. V.B), replay\n"
+         "                          (flat-ground cop trajectory played back by a joint PD)\n"
+         "  --experiment-ankle AMP:UP:HOLD:DOWN\n"
+         "                          experiment: support-ankle offset profile [rad, s, s, s]\n"
+         "                          (default the controller's -0.2:3:2:3)\n"
+         "  --replay-feedforward    replay: add the recorded torques to the PD\n"
+         "  --seed N                0: deterministic (default); else random initial sway\n"
+         "                          (+-5 mrad) and --force-noise\n"
+         "  --force-noise N         force-sensor noise std [N], 0..100 (needs --seed; default 0)\n"
+         "Robot (plant; the controller keeps the nominal mass_scale and stance):\n"
+         "  --mass-scale K          multiplies all masses, 0 < K <= 10 (default 1)\n"
+         "  --body-mass KG          body link mass, 0 < KG <= 100 (default 2.5)\n"
+         "  --leg-mass KG           each leg's mass, 0 < KG <= 100 (default 1.25)\n"
+         "  --foot-half-width M     l_f, 0 < M <= 0.06 (default 0.02)\n"
+         "  --stance M              x_f of the plant, 0 < M <= 0.3, > l_f, with a build pose\n"
+         "                          for the legs (default 0.07)\n"
+         "Output:\n"
+         "  --csv FILE              one row per tick (or every K-th): t, phase (name),\n"
+         "                          cop_ref, cop, phi, com_x, com_y, tau_RA..tau_LA,\n"
+         "                          F_RO..F_LO, slope, then phase_id and drawing columns\n"
+         "  --csv-every K           write every K-th tick, K >= 1 (default 1)\n"
+         "  --summary FILE          write the JSON summary here instead of stdout\n"
+         "  --plot DIR              PNG figures (and a GIF) into DIR via /usr/bin/python3 and\n"
+         "                          scripts/plot_stepping.py (matplotlib); without --csv the\n"
+         "                          CSV goes to DIR/NAME.csv\n"
+         "  --name NAME             figure file prefix (default: the CSV's stem, or stepping)\n"
+         "  -h, --help              this text\n";
+}
+
+SteppingCliParse parse_stepping_cli(int argc, const char* const* argv) {
+  SteppingCliParse result;
+  try {
+    SteppingCliOptions o;
+    bool have_slope = false;
+    bool have_schedule = false;
+    double slope_value = 0.0;
+    std::string schedule_text;
+    for (int i = 1; i < argc; ++i) {
+      std::string arg = argv[i] != nullptr ? argv[i] : "";
+      std::string value;
+      bool has_inline = false;
+      if (arg.rfind("--", 0) == 0) {
+        const std::size_t eq = arg.find('=');
+        if (eq != std::string::npos) {
+          value = arg.substr(eq + 1);
+          arg = arg.substr(0, eq);
+          has_inline = true;
+        }
+      }
+      const auto fail = [&](const std::string& message) {
+        result.options.reset();
+        result.error = message;
+        return result;
+      };
+      const auto take = [&](std::string& v) -> bool {
+        if (has_inline) {
+          v = value;
+          return true;
+        }
+        if (i + 1 >= argc || argv[i + 1] == nullptr) return false;
+        v = argv[++i];
+        return true;
+      };
+      const auto number = [&](const Range& r, double& out) -> std::string {
+        std::string v;
+        if (!take(v)) return arg + ": missing value (expected " + r.text + ")";
+        double x = 0.0;
+        if (!parse_double(v, x)) return arg + ": \"" + v + "\" is not a finite number";
+        const bool lo_ok = r.lo_open ? x > r.lo : x >= r.lo;
+        if (!lo_ok || x > r.hi) return arg + ": " + v + " is out of range (expected " + r.text + ")";
+        out = x;
+        return {};
+      };
+      const auto flag_only = [&]() -> std::string {
+        return has_inline ? arg + ": takes no value" : std::string();
+      };
+
+      std::string err;
+      if (arg == "-h" || arg == "--help") {
+        err = flag_only();
+        o.help = true;
+      } else if (arg == "--slope") {
+        if (have_slope) return fail("--slope given twice");
+        err = number({-1.5, 1.5, true, "a slope in rad with |alpha| < 1.5"}, slope_value);
+        if (err.empty() && std::fabs(slope_value) >= 1.5) err = "--slope: |alpha| must be < 1.5 rad";
+        have_slope = true;
+      } else if (arg == "--slope-schedule") {
+        if (have_schedule) return fail("--slope-schedule given twice");
+        if (!take(schedule_text)) {
+          err = "--slope-schedule: missing value (expected \"T:RAD,T:RAD,...\")";
+        } else {
+          std::string perr;
+          const auto sched = SlopeSchedule::parse(schedule_text, &perr);
+          if (!sched) {
+            err = "--slope-schedule: " + perr;
+          } else if (!(sched->max_abs() < 1.5)) {
+            err = "--slope-schedule: |alpha| must be < 1.5 rad";
+          } else {
+            o.scenario.slope = *sched;
+          }
+        }
+        have_schedule = true;
+      } else if (arg == "--duration") {
+        err = number({0.0, 1e6, true, "seconds, 0 < S <= 1e6"}, o.scenario.duration);
+      } else if (arg == "--controller") {
+        std::string v;
+        if (!take(v)) {
+          err = "--controller: missing value (expected cop, experiment or replay)";
+        } else if (const auto c = parse_controller(v)) {
+          o.scenario.controller = *c;
+        } else {
+          err = "--controller: unknown controller \"" + v + "\" (expected cop, experiment or replay)";
+        }
+      } else if (arg == "--experiment-ankle") {
+        std::string v;
+        if (!take(v)) {
+          err = "--experiment-ankle: missing value (expected AMP:UP:HOLD:DOWN)";
+        } else {
+          std::array<double, 4> e{};
+          std::string_view rest = v;
+          int n = 0;
+          bool ok = true;
+          while (ok && n < 4) {
+            const std::size_t colon = rest.find(':');
+            ok = parse_double(rest.substr(0, colon), e[static_cast<std::size_t>(n)]);
+            ++n;
+            if (colon == std::string_view::npos) break;
+            rest = rest.substr(colon + 1);
+          }
+          if (!ok || n != 4 || rest.find(':') != std::string_view::npos) {
+            err = "--experiment-ankle: \"" + v + "\" is not AMP:UP:HOLD:DOWN (four numbers)";
+          } else if (!(std::fabs(e[0]) < 1.0 && e[1] > 0.0 && e[2] >= 0.0 && e[3] > 0.0 &&
+                       e[1] <= 1e3 && e[2] <= 1e3 && e[3] <= 1e3)) {
+            err = "--experiment-ankle: out of range (|AMP| < 1 rad, 0 < UP, DOWN <= 1e3 s, 0 <= HOLD <= 1e3 s)";
+          } else {
+            o.scenario.experiment_ankle = e;
+          }
+        }
+      } else if (arg == "--replay-feedforward") {
+        err = flag_only();
+        o.scenario.replay_feedforward = true;
+      } else if (arg == "--seed") {
+        std::string v;
+        unsigned long long seed = 0;
+        if (!take(v)) {
+          err = "--seed: missing value (expected a non-negative integer)";
+        } else if (!parse_unsigned(v, seed)) {
+          err = "--seed: \"" + v + "\" is not a non-negative integer";
+        } else {
+          o.scenario.seed = seed;
+        }
+      } else if (arg == "--force-noise") {
+        err = number({0.0, 100.0, false, "newtons, 0..100"}, o.scenario.force_noise);
+      } else if (arg == "--mass-scale") {
+        err = number({0.0, 10.0, true, "0 < K <= 10"}, o.scenario.robot.mass_scale);
+      } else if (arg == "--body-mass") {
+        err = number({0.0, 100.0, true, "kg, 0 < KG <= 100"}, o.scenario.robot.body_mass);
+      } else if (arg == "--leg-mass") {
+        err = number({0.0, 100.0, true, "kg, 0 < KG <= 100"}, o.scenario.robot.leg_mass);
+      } else if (arg == "--foot-half-width") {
+        err = number({0.0, 0.06, true, "m, 0 < M <= 0.06"}, o.scenario.robot.half_foot_width);
+      } else if (arg == "--stance") {
+        err = number({0.0, 0.3, true, "m, 0 < M <= 0.3"}, o.scenario.robot.half_stance);
+      } else if (arg == "--csv") {
+        if (!take(o.scenario.csv_path) || o.scenario.csv_path.empty()) err = "--csv: missing file name";
+      } else if (arg == "--csv-every") {
+        std::string v;
+        unsigned long long k = 0;
+        if (!take(v)) {
+          err = "--csv-every: missing value (expected an integer >= 1)";
+        } else if (!parse_unsigned(v, k) || k < 1 || k > 1000000000ULL) {
+          err = "--csv-every: \"" + v + "\" is not an integer in 1..1e9";
+        } else {
+          o.scenario.csv_every = static_cast<int>(k);
+        }
+      } else if (arg == "--summary") {
+        if (!take(o.summary_path) || o.summary_path.empty()) err = "--summary: missing file name";
+      } else if (arg == "--plot") {
+        if (!take(o.plot_dir) || o.plot_dir.empty()) err = "--plot: missing directory";
+      } else if (arg == "--name") {
+        if (!take(o.name) || o.name.empty()) {
+          err = "--name: missing value";
+        } else if (o.name.find_first_of("/\\") != std::string::npos) {
+          err = "--name: must not contain a path separator";
+        }
+      } else {
+        err = "unknown option \"" + arg + "\" (see --help)";
+      }
+      if (!err.empty()) return fail(err);
+    }
+    if (have_slope && have_schedule) {
+      result.error = "--slope and --slope-schedule are mutually exclusive";
+      return result;
+    }
+    if (have_slope) o.scenario.slope = SlopeSchedule::constant(slope_value);
+    if (have_schedule) o.scenario.slope_label = schedule_text;
+    if (!(o.scenario.robot.half_stance > o.scenario.robot.half_foot_width)) {
+      result.error = "--stance must be larger than --foot-half-width (the feet would overlap)";
+      return result;
+    }
+    if (o.scenario.force_noise > 0.0 && o.scenario.seed == 0) {
+      result.error = "--force-noise needs --seed N with N > 0";
+      return result;
+    }
+    const std::string invalid = o.scenario.validate();
+    if (!invalid.empty() && !o.help) {
+      result.error = "invalid scenario: " + invalid.substr(0, invalid.find('\n'));
+      return result;
+    }
+    if (!o.help) {
+      // The plant must have a closed-chain build pose for this geometry (e.g. a stance too
+      // wide for the legs has none): an invalid value, not an internal error.
+      std::string build_error;
+      SimConfig sim = o.scenario.sim;
+      sim.initial_slope = o.scenario.slope.at(0.0);
+      if (!Box2DRobot::create(o.scenario.robot, sim, &build_error)) {
+        result.error = "the robot cannot be built with these values: " +
+                       build_error.substr(0, build_error.find('\n'));
+        return result;
+      }
+    }
+    result.options = std::move(o);
+  } catch (const std::exception& e) {
+    result.options.reset();
+    result.error = std::string("argument parsing failed: ") + e.what();
+  }
+  return result;
+}
+
+}  // namespace poise_sim

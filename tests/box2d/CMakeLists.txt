@@ -1,0 +1,59 @@
+# Tests of the Box2D plant (examples/box2d): executable poise_box2d_tests, CTest box2d_plant.
+if(NOT TARGET doctest::doctest)
+  find_package(doctest REQUIRED)
+endif()
+if(NOT TARGET poise_box2d_sim)
+  # The examples are off (or added later): build the simulation library here. Its
+  # CMakeLists returns early when the target already exists.
+  add_subdirectory(${CMAKE_CURRENT_SOURCE_DIR}/../../examples/box2d
+                   ${CMAKE_CURRENT_BINARY_DIR}/poise_box2d_sim)
+endif()
+
+add_executable(poise_box2d_tests
+  main.cpp
+  test_build_pose.cpp
+  test_torque_mapping.cpp
+  test_statics.cpp
+  test_hold_and_fall.cpp
+  test_slope_schedule.cpp
+  test_cost.cpp)
+target_link_libraries(poise_box2d_tests PRIVATE poise::box2d_sim doctest::doctest)
+set_target_properties(poise_box2d_tests PROPERTIES
+  CXX_STANDARD 17
+  CXX_STANDARD_REQUIRED ON
+  CXX_EXTENSIONS OFF)
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(poise_box2d_tests PRIVATE -Wall -Wextra -Wpedantic -Werror)
+endif()
+add_test(NAME box2d_plant COMMAND poise_box2d_tests)
+set_tests_properties(box2d_plant PROPERTIES LABELS box2d TIMEOUT 300)
+
+# Closed-loop stepping scenarios (poise_sim::run_stepping) and the poise-lateral-stepping
+# CLI: executable poise_box2d_stepping_tests, one CTest test per doctest suite so that
+# `ctest -j` runs the 120 s scenarios in parallel.
+add_executable(poise_box2d_stepping_tests
+  main.cpp
+  test_stepping.cpp
+  test_stepping_cli.cpp)
+target_link_libraries(poise_box2d_stepping_tests PRIVATE poise::box2d_sim doctest::doctest)
+set_target_properties(poise_box2d_stepping_tests PROPERTIES
+  CXX_STANDARD 17
+  CXX_STANDARD_REQUIRED ON
+  CXX_EXTENSIONS OFF)
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(poise_box2d_stepping_tests PRIVATE -Wall -Wextra -Wpedantic -Werror)
+endif()
+foreach(suite stepping_slopes stepping_robustness stepping_runner)
+  add_test(NAME box2d_${suite} COMMAND poise_box2d_stepping_tests --test-suite=${suite})
+  set_tests_properties(box2d_${suite} PROPERTIES LABELS box2d TIMEOUT 300)
+endforeach()
+
+if(TARGET poise_lateral_stepping)
+  foreach(mode help bad summary plot_missing)
+    add_test(NAME box2d_stepping_cli_${mode}
+             COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:poise_lateral_stepping> -DMODE=${mode}
+                     -DWORK=${CMAKE_CURRENT_BINARY_DIR}/stepping_cli_${mode}
+                     -P ${CMAKE_CURRENT_SOURCE_DIR}/test_stepping_cli.cmake)
+    set_tests_properties(box2d_stepping_cli_${mode} PROPERTIES LABELS "box2d;example" TIMEOUT 120)
+  endforeach()
+endif()

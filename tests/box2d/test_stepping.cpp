@@ -1,0 +1,247 @@
+// SPDX-License-Identifier: MIT
+// Closed-loop lateral stepping in the Box2D plant (poise_sim::run_stepping): the cop
+// controller on slopes -0.2..0.2 rad, with a mass mismatch and on a slope schedule; the
+// replay baseline; the runner's CSV, callback and error paths. The realtime factor is
+// reported, never asserted (machines are noisy).
+
+#include <poise_sim/stepping_runner.hpp>
+
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <string>
+
+using poise_sim::run_stepping;
+using poise_sim::SlopeSchedule;
+using poise_sim::SteppingController;
+using poise_sim::SteppingScenario;
+using poise_sim::SteppingSummary;
+
+namespace {
+
+constexpr double kDuration = 120.0;  // [s] the default scenario length (about 1-3 s CPU each)
+
+SteppingSummary run_cop(double alpha, double mass_scale = 1.0, double duration = kDuration) {
+  SteppingScenario sc;
+  sc.controller = SteppingController::cop;
+  sc.slope = SlopeSchedule::constant(alpha);
+  sc.robot.mass_scale = mass_scale;
+  sc.duration = duration;
+  return run_stepping(sc);
+}
+
+void report(const std::string& what, const SteppingSummary& s) {
+  MESSAGE(what << ": fell " << s.fell << ", steps " << s.steps_completed << " (observed "
+               << s.steps_observed << "), CoP RMS " << s.cop_tracking_rms_mm << " mm, mean phi "
+               << s.mean_phi_rad << " rad, max foot slip " << s.max_foot_slip_mm << " mm, "
+               << s.realtime_factor << "x real time, update median "
+               << s.controller_update_ns_median << " ns");
+  if (s.realtime_factor < 50.0) {
+    MESSAGE("note: realtime factor " << s.realtime_factor
+                                     << " below 50 (timing is reported only; a Debug build or "
+                                        "a loaded machine is slower)");
+  }
+}
+
+
+/// The flat run every lean is measured against (run once per process).
+const SteppingSummary& flat_cop() {
+  static const SteppingSummary flat = run_cop(0.0);
+  return flat;
+}
+
+/// 120 s on a constant slope: no fall, >= 20 steps, CoP RMS <= 3 mm, lean = alpha +- 0.02.
+void check_slope(double alpha) {
+  const SteppingSummary& flat = flat_cop();
+  REQUIRE_MESSAGE(flat.error.empty(), flat.error);
+  const SteppingSummary s = alpha == 0.0 ? flat : run_cop(alpha);
+  REQUIRE_MESSAGE(s.error.empty(), s.error);
+  CAPTURE(alpha);
+  report("alpha " + std::to_string(alpha), s);
+  CHECK_FALSE(s.fell);
+  if (s.fell) MESSAGE("fell at " << *s.fall_time_s << " s in " << s.fall_phase);
+  CHECK(s.steps_completed >= 20);
+  CHECK(s.steps_observed == s.steps_completed);
+  CHECK(s.steps_right_support + s.steps_left_support == s.steps_completed);
+  CHECK(s.cop_tracking_rms_mm <= 3.0);
+  const double lean = s.mean_phi_rad - flat.mean_phi_rad;
+  CAPTURE(lean);
+  CHECK(std::fabs(lean - alpha) <= 0.02);
+  CHECK(s.sim_time_s == doctest::Approx(kDuration));
+}
+
+}  // namespace
+
+TEST_SUITE("stepping_slopes") {
+  TEST_CASE("cop controller steps on flat ground for 120 s") {
+    check_slope(0.0);
+    CHECK(std::fabs(flat_cop().mean_phi_rad) < 0.02);
+  }
+  TEST_CASE("cop controller steps on alpha = -0.2 rad and leans by alpha") { check_slope(-0.2); }
+  TEST_CASE("cop controller steps on alpha = +0.1 rad and leans by alpha") { check_slope(0.1); }
+  TEST_CASE("cop controller steps on alpha = +0.2 rad and leans by alpha") { check_slope(0.2); }
+  // Regression: at t = 108.6 s a touchdown bounce met a one-tick Box2D contact dropout whose
+  // CoP read as the outer sole edge; the touchdown snapshot latched it and the robot fell at
+  // 109.3 s, until the controller kept the held reference between the ankles.
+  TEST_CASE("cop controller steps on alpha = -0.1 rad and leans by alpha") {
+    check_slope(-0.1);
+  }
+}
+
+
+TEST_SUITE("stepping_robustness") {
+  TEST_CASE("cop controller keeps stepping with a 0.7x and 1.5x mass mismatch on 0.2 rad") {
+    for (const double k : {0.7, 1.5}) {
+      CAPTURE(k);
+      const SteppingSummary s = run_cop(0.2, k);
+      REQUIRE_MESSAGE(s.error.empty(), s.error);
+      report("mass_scale " + std::to_string(k), s);
+      CHECK_FALSE(s.fell);
+      CHECK(s.steps_completed >= 15);
+    }
+  }
+
+  TEST_CASE("cop controller follows the slope schedule 0 -> 0.2 -> -0.2 -> 0 rad") {
+    SteppingScenario sc;
+    std::string error;
+    const auto schedule = SlopeSchedule::parse("0:0,30:0.2,60:-0.2,120:0", &error);
+    REQUIRE_MESSAGE(schedule, error);
+    sc.slope = *schedule;
+    sc.duration = kDuration;
+    double max_alpha = 0.0;
+    double min_alpha = 0.0;
+    sc.on_tick = [&](poise_sim::Box2DRobot&, const poise_sim::SteppingTick& t) {
+      max_alpha = std::max(max_alpha, t.slope);
+      min_alpha = std::min(min_alpha, t.slope);
+    };
+    const SteppingSummary s = run_stepping(sc);
+    REQUIRE_MESSAGE(s.error.empty(), s.error);
+    report("schedule", s);
+    CHECK_FALSE(s.fell);
+    CHECK(s.steps_completed >= 15);
+    CHECK(s.slope_is_schedule);
+    CHECK(max_alpha == doctest::Approx(0.2).epsilon(1e-3));
+    CHECK(min_alpha == doctest::Approx(-0.2).epsilon(1e-3));
+  }
+}
+
+TEST_SUITE("stepping_runner") {
+  TEST_CASE("replay: the flat cop trajectory replays on flat ground and falls on 0.2 rad") {
+    poise_sim::clear_replay_cache();
+    SteppingScenario sc;
+    sc.controller = SteppingController::replay;
+    sc.duration = 20.0;
+    sc.slope = SlopeSchedule::constant(0.0);
+    const SteppingSummary flat = run_stepping(sc);
+    REQUIRE_MESSAGE(flat.error.empty(), flat.error);
+    report("replay alpha 0", flat);
+    CHECK(flat.replay.used);
+    CHECK_FALSE(flat.replay.from_cache);
+    CHECK_FALSE(flat.replay.reference_fell);
+    CHECK_FALSE(flat.fell);
+    CHECK(flat.steps_completed >= 2);
+    CHECK(flat.steps_completed <= flat.replay.reference_steps);
+
+    sc.slope = SlopeSchedule::constant(0.2);
+    const SteppingSummary slope = run_stepping(sc);
+    REQUIRE_MESSAGE(slope.error.empty(), slope.error);
+    report("replay alpha 0.2", slope);
+    CHECK(slope.replay.from_cache);  // the flat recording is reused within the process
+    CHECK(slope.fell);               // no CoP feedback: the expected failure on a slope
+    REQUIRE(slope.fall_time_s);
+    MESSAGE("replay on 0.2 rad fell at " << *slope.fall_time_s << " s in " << slope.fall_phase);
+    CHECK(slope.cop_tracking_rms_mm > 3.0 * flat.cop_tracking_rms_mm);
+  }
+
+  TEST_CASE("experiment controller runs (support ankle position-controlled)") {
+    SteppingScenario sc;
+    sc.controller = SteppingController::experiment;
+    sc.experiment_ankle = std::array<double, 4>{-0.05, 0.6, 0.5, 0.6};
+    sc.duration = 12.0;
+    sc.slope = SlopeSchedule::constant(0.2);
+    const SteppingSummary s = run_stepping(sc);
+    REQUIRE_MESSAGE(s.error.empty(), s.error);
+    report("experiment (matched profile) alpha 0.2, 12 s", s);
+    CHECK(s.controller == "experiment");
+    REQUIRE(s.experiment_ankle);
+    CHECK((*s.experiment_ankle)[0] == doctest::Approx(-0.05));
+    CHECK_FALSE(s.fell);
+    CHECK(s.steps_completed >= 1);
+  }
+
+  TEST_CASE("CSV rows, per-tick callback, summary JSON") {
+    const std::string path = "poise_test_stepping_runner.csv";
+    SteppingScenario sc;
+    sc.duration = 2.0;
+    sc.csv_path = path;
+    sc.csv_every = 10;
+    long long ticks = 0;
+    bool commands = true;
+    sc.on_tick = [&](poise_sim::Box2DRobot&, const poise_sim::SteppingTick& t) {
+      ++ticks;
+      commands = commands && t.command != nullptr && t.sensors != nullptr;
+    };
+    const SteppingSummary s = run_stepping(sc);
+    REQUIRE_MESSAGE(s.error.empty(), s.error);
+    CHECK(ticks == 2000);
+    CHECK(s.ticks == 2000);
+    CHECK(commands);
+    CHECK(s.controller_update_ns_median > 0.0);
+    CHECK(s.controller_update_ns_median <= s.controller_update_ns_p99);
+    CHECK(s.controller_update_ns_p99 <= s.controller_update_ns_max);
+
+    std::ifstream in(path);
+    REQUIRE(in);
+    std::string line;
+    REQUIRE(std::getline(in, line));
+    CHECK(line == poise_sim::csv_header());
+    CHECK(line.rfind("t,phase,cop_ref,cop,phi,com_x,com_y,tau_RA,tau_RH,tau_LH,tau_LA,F_RO,F_RI,"
+                     "F_LI,F_LO,slope",
+                     0) == 0);
+    int rows = 0;
+    bool same_width = true;
+    const auto commas = [](const std::string& l) { return std::count(l.begin(), l.end(), ','); };
+    const auto width = commas(line);
+    while (std::getline(in, line)) {
+      ++rows;
+      same_width = same_width && commas(line) == width;
+    }
+    CHECK(rows == 200);
+    CHECK(same_width);
+    in.close();
+    std::remove(path.c_str());
+
+    const std::string json = poise_sim::to_json(s);
+    for (const char* key : {"\"fell\": false", "\"fall_time_s\": null", "\"steps_completed\"",
+                            "\"sim_time_s\"", "\"wall_time_s\"", "\"realtime_factor\"",
+                            "\"cop_tracking_rms_mm\"", "\"mean_phi_rad\"", "\"max_abs_phi_rad\"",
+                            "\"controller\": \"cop\"", "\"slope\": 0,", "\"controller_update_ns_median\""}) {
+      CAPTURE(key);
+      CHECK(json.find(key) != std::string::npos);
+    }
+  }
+
+  TEST_CASE("invalid scenarios are reported, not run") {
+    SteppingScenario sc;
+    sc.duration = -1.0;
+    SteppingSummary s = run_stepping(sc);
+    CHECK(s.error.find("duration") != std::string::npos);
+    sc = SteppingScenario();
+    sc.robot.body_mass = -2.0;
+    s = run_stepping(sc);
+    CHECK(s.error.find("body_mass") != std::string::npos);
+    sc = SteppingScenario();
+    sc.csv_every = 0;
+    s = run_stepping(sc);
+    CHECK(s.error.find("csv_every") != std::string::npos);
+    sc = SteppingScenario();
+    sc.duration = 0.1;
+    sc.csv_path = "no_such_directory_poise/x.csv";
+    s = run_stepping(sc);
+    CHECK(s.error.find("CSV") != std::string::npos);
+  }
+}
