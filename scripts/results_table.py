@@ -226,17 +226,16 @@ def main(argv):
     if exp_default and any(s["fell"] for s in exp_default):
         p("## Experiment variant")
         p()
-        p("With the controller's default support-ankle profile (-0.2 rad; 3 s up, 2 s hold, 3 s")
-        p("down: 8 s in all) the simulated single support ends at touchdown after about 2 s,")
+        p("With the paper's support-ankle profile (-0.2 rad; 3 s up, 2 s hold, 3 s down: 8 s in")
+        p("all, `LateralSteppingConfig::paper()`) the simulated single support ends at touchdown after about 2 s,")
         p("long before the profile has come back: the position-controlled support ankle tilts")
         p("the support leg outward, the foot's CoP runs to its outer edge (outer corner about")
         p("44 N, inner about 7 N) and the robot falls at the end of the first single support:")
         for s in exp_default:
             if s["fell"]:
                 p("alpha %+.2f at %.2f s (%s);" % (s["slope"], s["fall_time_s"], s.get("fall_phase") or "?"))
-        p("on flat ground as well, so this is the profile, not the slope. The")
-        p("`experiment_matched` runs use a profile matched to the simulated swing (-0.05 rad,")
-        p("0.6/0.5/0.6 s, `--experiment-ankle=-0.05:0.6:0.5:0.6`).")
+        p("on flat ground as well, so this is the profile, not the slope. The controller's")
+        p("default profile is matched to the simulated swing (-0.05 rad, 0.6/0.5/0.6 s).")
         p()
 
     figs = os.path.join(outdir, "figures")
