@@ -23,3 +23,4 @@
 #include <poise/control/torque_allocator.hpp>
 #include <poise/control/lateral_stepping_controller.hpp>
 #include <poise/analysis/theorem1.hpp>
+#include <poise/analysis/double_support_model.hpp>

@@ -228,18 +228,12 @@ inline T real_root_of_scaled_cubic(const T& a, const T& b, const T& c) noexcept 
   if (f == T(0)) return t;
   if (f < T(0)) lo = t; else hi = t;
   for (int it = 0; it < 200; ++it) {
-    T next = t - f / df;
-    const bool newton_ok = df != T(0) && lo < next && next < hi && is_finite(next);
-    if (!newton_ok) next = lo + (hi - lo) / T(2);
-    if (next == t || next == lo || next == hi) {
-      // No representable progress: t is as accurate as the bracket allows.
-      if (!newton_ok) break;
-      next = lo + (hi - lo) / T(2);
-      if (next == lo || next == hi) break;
-    }
+    T next = df != T(0) ? T(t - f / df) : t;
+    if (!(lo < next && next < hi)) next = lo + (hi - lo) / T(2);  // bisection fallback
+    if (next == t) break;  // no representable progress: converged
     t = next;
     monic_cubic_eval(a, b, c, t, f, df);
-    if (f == T(0)) return t;
+    if (f == T(0)) break;
     if (f < T(0)) lo = t; else hi = t;
     if (hi - lo <= std::numeric_limits<T>::epsilon() * abs(t)) break;
   }
@@ -371,11 +365,15 @@ Theorem1Result<Scalar> analyze_theorem1(const Theorem1Plant<Scalar>& plant,
   // Theorem 1, in the form of the gains.
   res.condition5 = kp > gravity_stiffness && gravity_stiffness > W(0);  // Eq. (5)
   if (cop_form) {
-    res.condition6 = normal * kd / inertia > kf && kf > W(0);  // Eq. (6), CoP form
-    res.condition7 = (normal * kd - kf * inertia) * kp > normal * kd * gravity_stiffness;  // Eq. (7), CoP form
+    // Eq. (6), CoP form: 0 < K_fP < Fbar K_d / I
+    res.condition6 = normal * kd / inertia > kf && kf > W(0);
+    // Eq. (7), CoP form: (Fbar K_d - K_fP I) K_p > Fbar K_d A L
+    res.condition7 = (normal * kd - kf * inertia) * kp > normal * kd * gravity_stiffness;
   } else {
-    res.condition6 = half_foot * kd / inertia > kf && kf > W(0);  // Eq. (6)
-    res.condition7 = (kd * half_foot - kf * inertia) * kp > kd * half_foot * gravity_stiffness;  // Eq. (7)
+    // Eq. (6): l K_d / I > K_f > 0
+    res.condition6 = half_foot * kd / inertia > kf && kf > W(0);
+    // Eq. (7): (K_d l - K_f I) K_p > K_d l A L
+    res.condition7 = (kd * half_foot - kf * inertia) * kp > kd * half_foot * gravity_stiffness;
   }
   res.stable = res.condition5 && res.condition6 && res.condition7;
 
