@@ -23,7 +23,7 @@ set_target_properties(poise_box2d_tests PROPERTIES
   CXX_STANDARD_REQUIRED ON
   CXX_EXTENSIONS OFF)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  target_compile_options(poise_box2d_tests PRIVATE -Wall -Wextra -Wpedantic -Werror)
+  target_compile_options(poise_box2d_tests PRIVATE -Wall -Wextra -Wpedantic -Werror $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 endif()
 add_test(NAME box2d_plant COMMAND poise_box2d_tests)
 set_tests_properties(box2d_plant PROPERTIES LABELS box2d TIMEOUT 300)
@@ -41,7 +41,7 @@ set_target_properties(poise_box2d_stepping_tests PROPERTIES
   CXX_STANDARD_REQUIRED ON
   CXX_EXTENSIONS OFF)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  target_compile_options(poise_box2d_stepping_tests PRIVATE -Wall -Wextra -Wpedantic -Werror)
+  target_compile_options(poise_box2d_stepping_tests PRIVATE -Wall -Wextra -Wpedantic -Werror $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 endif()
 foreach(suite stepping_slopes stepping_robustness stepping_runner)
   add_test(NAME box2d_${suite} COMMAND poise_box2d_stepping_tests --test-suite=${suite})

@@ -13,7 +13,7 @@ add_library(poise_header_check OBJECT ${sources})
 target_link_libraries(poise_header_check PRIVATE poise::poise)
 set_target_properties(poise_header_check PROPERTIES CXX_STANDARD 17 CXX_EXTENSIONS OFF)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  target_compile_options(poise_header_check PRIVATE -Wall -Wextra -Wpedantic -Werror -Wno-maybe-uninitialized)
+  target_compile_options(poise_header_check PRIVATE -Wall -Wextra -Wpedantic -Werror $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 endif()
 # The check is the build itself; this test makes it visible in CTest and fails when a header
 # stops compiling on its own.
