@@ -95,6 +95,8 @@ void run(const char* name) {
   poise_examples::ScriptedPlant<T> plant(cfg);
   typename poise::LateralSteppingController<T>::Command cmd;
   const T nan = std::numeric_limits<T>::quiet_NaN();
+  const poise::ClosedChain<T> chain(cfg.model);
+  double mapper_sum = 0.0;
   int switches = 0;
   bool saw[7] = {false, false, false, false, false, false, false};
   bool finite = true;
@@ -126,6 +128,10 @@ void run(const char* name) {
     if (k >= 99000) m.theta(0) = nan;                    // persistent fault: safe state
     const poise::Phase before = cmd.phase;
     cmd = ctl.update(m);
+    // The generalized-coordinate mapper on its own (eqs. 20-36), also allocation-free.
+    const auto post = chain.inverse(cmd.phi);
+    mapper_sum += double(chain.cog(post.theta)(0) + chain.jacobian(post.theta).j(1) +
+                         chain.hips(post.theta).left(0) + chain.closure_residual(post.theta));
     if (cmd.phase != before) ++switches;
     saw[static_cast<int>(cmd.phase)] = true;
     for (int i = 0; i < 4; ++i) finite = finite && std::isfinite(double(cmd.tau(i)));
@@ -139,6 +145,7 @@ void run(const char* name) {
   for (int p = 0; p < 7; ++p) check(saw[p], "every phase was visited");
   check(cmd.phase == poise::Phase::safe, "a persistent fault latched the safe state");
   check(finite, "every torque finite");
+  check(std::isfinite(mapper_sum), "mapper outputs finite");
 }
 
 }  // namespace
