@@ -129,6 +129,23 @@ TEST_SUITE("stepping_robustness") {
   }
 }
 
+TEST_SUITE("stepping_robustness") {
+  TEST_CASE("joint-space swing (the paper's hip extension, legs parallel) steps on 0 and +-0.2 rad") {
+    for (double alpha : {0.0, 0.2, -0.2}) {
+      SteppingScenario sc;
+      sc.slope = SlopeSchedule::constant(alpha);
+      sc.duration = 60.0;
+      sc.configure = [](poise::LateralSteppingConfig<double>& c) { c.swing_mode = poise::SwingMode::joint_space; };
+      const SteppingSummary s = run_stepping(sc);
+      REQUIRE_MESSAGE(s.error.empty(), s.error);
+      report("joint-space swing, alpha " + std::to_string(alpha), s);
+      CHECK_FALSE(s.fell);
+      CHECK(s.steps_completed >= 10);
+      CHECK(s.cop_tracking_rms_mm <= 3.0);
+    }
+  }
+}
+
 TEST_SUITE("stepping_runner") {
   TEST_CASE("replay: the flat cop trajectory replays on flat ground and falls on 0.2 rad") {
     poise_sim::clear_replay_cache();
