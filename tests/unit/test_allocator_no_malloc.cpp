@@ -63,7 +63,12 @@ void report_dead_check() {
       "Eigen's runtime no-malloc check is NOT live in this binary (NDEBUG, no fork(), or the "
       "linker kept another translation unit's unchecked Eigen allocator): the no-malloc test "
       "verified nothing. Build tests/unit/test_allocator_no_malloc.cpp as its own executable.";
-#ifdef POISE_STRICT_NO_MALLOC_TEST
+#if defined(NDEBUG)
+  // Eigen's check is an eigen_assert, compiled out in release builds: nothing to verify here
+  // (tests/no_alloc counts allocations with a global counter in every build type).
+  (void)msg;
+  MESSAGE("NDEBUG build: Eigen's no-malloc check is compiled out; see controller_no_alloc");
+#elif defined(POISE_STRICT_NO_MALLOC_TEST)
   FAIL_CHECK(msg);
 #else
   WARN_MESSAGE(false, msg);
