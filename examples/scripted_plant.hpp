@@ -24,8 +24,8 @@ class ScriptedPlant {
 
   explicit ScriptedPlant(const poise::LateralSteppingConfig<Scalar>& config,
                          double swing_time = 1.2, double total_weight = 49.05)
-      : chain_(config.model), x_f_(double(config.model.half_stance)),
-        l_f_(double(config.model.half_foot_width)), swing_time_(swing_time), weight_(total_weight) {}
+      : chain_(config.model), x_f_(double(config.model.half_stance)), swing_time_(swing_time),
+        weight_(total_weight) {}
 
   /// The measurement for this tick, given the previous command.
   Measurement measure(const Command& previous, double dt = 0.001) {
@@ -44,7 +44,7 @@ class ScriptedPlant {
     m.theta = post.theta;
     m.theta_dot.setZero();
     const double w = weight_;
-    double fr = 0, fl = 0, cr = 0, cl = 0;  // foot loads and foot CoPs relative to the ankle
+    double fr = 0, fl = 0;  // foot loads [N]
     if (poise::is_single_support(ph)) {
       const bool left = ph == poise::Phase::single_left;
       const double swing = ss_time_ > swing_time_ ? 5.0 : 0.0;  // touchdown after swing_time
@@ -56,17 +56,14 @@ class ScriptedPlant {
       fl = w * s;
       fr = w - fl;
     }
-    (void)cr;
-    (void)cl;
     // Corner forces RO, RI, LI, LO with each foot's CoP at its ankle.
     m.forces << Scalar(fr / 2), Scalar(fr / 2), Scalar(fl / 2), Scalar(fl / 2);
-    (void)l_f_;
     return m;
   }
 
  private:
   poise::ClosedChain<Scalar> chain_;
-  double x_f_, l_f_, swing_time_, weight_;
+  double x_f_, swing_time_, weight_;
   double ss_time_ = 0.0;
   poise::Phase last_phase_ = poise::Phase::balance;
 };

@@ -22,6 +22,13 @@ std::string_view trim(std::string_view s) {
   return s;
 }
 
+bool fail(std::string* error, const std::string& message) {
+  if (error != nullptr) *error = message;
+  return false;
+}
+
+}  // namespace
+
 // Locale-independent parse of a whole token as a finite double.
 bool parse_number(std::string_view s, double& out) {
   s = trim(s);
@@ -34,12 +41,6 @@ bool parse_number(std::string_view s, double& out) {
   return true;
 }
 
-bool fail(std::string* error, const std::string& message) {
-  if (error != nullptr) *error = message;
-  return false;
-}
-
-}  // namespace
 
 SlopeSchedule SlopeSchedule::constant(double alpha) {
   SlopeSchedule s;

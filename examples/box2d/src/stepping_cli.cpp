@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: MIT
 #include <poise_sim/stepping_cli.hpp>
+#include <poise_sim/scenario.hpp>
 
 #include <array>
 #include <charconv>
@@ -11,16 +12,6 @@
 namespace poise_sim {
 
 namespace {
-
-bool parse_double(std::string_view s, double& out) {
-  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
-  if (s.empty()) return false;
-  double v = 0.0;
-  const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (ec != std::errc() || ptr != s.data() + s.size() || !std::isfinite(v)) return false;
-  out = v;
-  return true;
-}
 
 bool parse_unsigned(std::string_view s, unsigned long long& out) {
   if (!s.empty() && s.front() == '+') s.remove_prefix(1);
@@ -122,7 +113,7 @@ SteppingCliParse parse_stepping_cli(int argc, const char* const* argv) {
         std::string v;
         if (!take(v)) return arg + ": missing value (expected " + r.text + ")";
         double x = 0.0;
-        if (!parse_double(v, x)) return arg + ": \"" + v + "\" is not a finite number";
+        if (!parse_number(v, x)) return arg + ": \"" + v + "\" is not a finite number";
         const bool lo_ok = r.lo_open ? x > r.lo : x >= r.lo;
         if (!lo_ok || x > r.hi) return arg + ": " + v + " is out of range (expected " + r.text + ")";
         out = x;
@@ -179,7 +170,7 @@ SteppingCliParse parse_stepping_cli(int argc, const char* const* argv) {
           bool ok = true;
           while (ok && n < 4) {
             const std::size_t colon = rest.find(':');
-            ok = parse_double(rest.substr(0, colon), e[static_cast<std::size_t>(n)]);
+            ok = parse_number(rest.substr(0, colon), e[static_cast<std::size_t>(n)]);
             ++n;
             if (colon == std::string_view::npos) break;
             rest = rest.substr(colon + 1);

@@ -547,7 +547,7 @@ class LateralSteppingController {
         w = Scalar(1) - (since_touchdown_ - config_.landing_active_time) /
                             (config_.landing_fade_time > Scalar(0) ? config_.landing_fade_time : Scalar(1));
       Vec4 prot;
-      if (landing_split(m.theta, tau_phi, est, prot)) tau = w * prot + (Scalar(1) - w) * tau;
+      if (landing_split(m.theta, out.jacobian, tau_phi, est, prot)) tau = w * prot + (Scalar(1) - w) * tau;
     }
     return tau;
   }
@@ -557,8 +557,8 @@ class LateralSteppingController {
   /// CoP moves outward (up to landing_cop_fraction l_f) until it does; the ankle torques
   /// follow from those loads; the hips supply the rest of tau_phi (J^T tau = tau_phi) with
   /// their remaining freedom keeping each foot's sideways force proportional to its load.
-  bool landing_split(const Vec4& theta, const Scalar& tau_phi, const CopEstimate<Scalar, points, 2>& est,
-                     Vec4& tau) const noexcept {
+  bool landing_split(const Vec4& theta, const Vec4& j, const Scalar& tau_phi,
+                     const CopEstimate<Scalar, points, 2>& est, Vec4& tau) const noexcept {
     const int n = foot_index(landing_side_);  // new foot
     const int o = 1 - n;                      // old support foot
     const Scalar total = est.total_force;
@@ -583,8 +583,7 @@ class LateralSteppingController {
     // Ankle torques from the foot CoPs (massless foot): c_R = -tau_RA / V_R, c_L = tau_LA / V_L.
     Vec4 t = Vec4::Zero();
     if (o == 0) t(right_ankle) = -c_o * vo; else t(left_ankle) = c_o * vo;
-    const Vec4 j = jacobian_of(theta);
-    // Hips: J_RH tau_RH + J_LH tau_LH = tau_phi - J_A . tau_A, and H_R / V_R = H_L / V_L.
+    // Hips (j: the allocator's Jacobian of this tick): J_RH tau_RH + J_LH tau_LH = tau_phi - J_A . tau_A, and H_R / V_R = H_L / V_L.
     Eigen::Matrix<Scalar, 2, 1> load;
     load(o) = vo;
     load(n) = vn;
