@@ -284,6 +284,7 @@ SteppingSummary run_loop(const SteppingScenario& sc, SteppingController kind,
     double cop_ref = 0.0;
     poise::Phase phase = poise::Phase::balance;
     if (ctl) {
+      if (sc.on_measurement) sc.on_measurement(m);
       const auto t0 = Clock::now();
       cmd = ctl->update(m);
       const auto t1 = Clock::now();

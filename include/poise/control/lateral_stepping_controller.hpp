@@ -415,6 +415,21 @@ class LateralSteppingController {
   const IntegralCopLaw<Scalar>& single_support_law() const noexcept { return ss_law_; }
   const StaticMap<Scalar>& static_map() const noexcept { return static_map_; }
 
+  /// True when every internal state value (time, integrators, references, held torques,
+  /// blend, swing state) is finite: the invariant docs/robustness.md promises for any input.
+  bool internal_state_finite() const noexcept {
+    const Scalar values[] = {time_, phase_t0_, ramp_.start, ramp_.target, ramp_.duration,
+                             last_cop_, prev_cop_, last_phi_, snapshot_cop_, blend_left_,
+                             since_touchdown_, swing_integral_, ds_law_.integral_torque(),
+                             ds_law_.last_torque(), ss_law_.integral_torque(), ss_law_.last_torque()};
+    for (const Scalar& v : values)
+      if (!is_finite(v)) return false;
+    return all_finite(last_tau_) && all_finite(prev_tau_) && all_finite(snapshot_tau_) &&
+           all_finite(blend_offset_) && all_finite(swing_start_) && all_finite(safe_posture_) &&
+           is_finite(ss_q0_.support_ankle) && is_finite(ss_q0_.support_hip) &&
+           is_finite(ss_q0_.swing_hip) && is_finite(ss_q0_.swing_ankle);
+  }
+
  private:
   static Geometry default_geometry(const Config& c) {
     return make_geometry(c, std::is_constructible<Foot<Scalar>, Scalar>());

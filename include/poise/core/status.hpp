@@ -32,6 +32,11 @@ enum class Status : std::uint32_t {
   // --- controller -----------------------------------------------------------------------
   safe_state = 1u << 16,        ///< the controller is latched in its safe state
   stale_input = 1u << 17,       ///< the measurement was flagged stale by the caller
+  // --- per-sensor validation (SensorMonitor) ----------------------------------------------
+  sensor_fault = 1u << 18,      ///< a contact point failed validation (stuck, spike, range, NaN)
+  reconstructed = 1u << 19,     ///< one missing point was rebuilt from the weight estimate
+  cop_held = 1u << 20,          ///< too few good points: last good readings held (bounded time)
+  sensor_lost = 1u << 21,       ///< too few good points for longer than the hold time
 };
 
 constexpr Status operator|(Status a, Status b) noexcept {

@@ -94,6 +94,9 @@ struct SteppingScenario {
   double post_fall_time = 0.5;
   /// Called after every control tick (optional): logging, pushes (robot.apply_impulse).
   std::function<void(Box2DRobot&, const SteppingTick&)> on_tick;
+  /// Called with the exact measurement given to the controller, just before every update
+  /// (cop / experiment): records traces (benchmarks/ replays them for the worst-case mode).
+  std::function<void(const poise::SteppingMeasurement<double, 4>&)> on_measurement;
   /// Optional change of the controller configuration (cop / experiment, and the flat run of
   /// replay). The model is set afterwards (nominal, see the file comment) and
   /// single_support_mode follows `controller`.
