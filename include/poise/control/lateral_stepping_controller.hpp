@@ -33,6 +33,7 @@
 #include <poise/core/status.hpp>
 #include <poise/core/validation.hpp>
 #include <poise/estimation/cop_estimator.hpp>
+#include <poise/estimation/sensor_monitor.hpp>
 #include <poise/model/closed_chain.hpp>
 #include <poise/model/single_support.hpp>
 
@@ -65,6 +66,9 @@ struct LateralSteppingConfig {
   ClosedChainParams<Scalar> model{};
   Scalar gravity = Scalar(9.81);  ///< [m/s^2] used by the optional model-based terms
   CopEstimatorConfig<Scalar> cop{};
+  /// Per-sensor validation before the CoP (stuck, spike, range; one missing point rebuilt
+  /// from the weight estimate; hold, then sensor_lost -> safe state). See sensor_monitor.hpp.
+  SensorMonitorConfig<Scalar> sensors{};
 
   // --- double support ---------------------------------------------------------------------
   /// Law (26) on phi: K_p [N m/rad], K_d [N m s/rad], K_f [N m/(m s)], limits [N m].
@@ -145,6 +149,7 @@ struct LateralSteppingConfig {
     auto nonneg = [](const Scalar& v) { return is_finite(v) && !(v < Scalar(0)); };
     r.require(pos(gravity), "gravity", "must be finite and > 0");
     r.merge(cop.validate());
+    r.merge(sensors.validate());
     r.merge(double_support_law.validate());
     r.merge(single_support_law.validate());
     r.merge(split.validate());
@@ -232,6 +237,8 @@ struct SteppingCommand {
   int steps_completed = 0;
   Status status = Status::ok;          ///< the controller's own bits (input, limits, safe state)
   Status cop_status = Status::ok;      ///< CopEstimator
+  Status sensor_status = Status::ok;   ///< SensorMonitor (sensor_fault, reconstructed, cop_held, sensor_lost)
+  std::uint32_t failed_points = 0;     ///< bit i: contact point i failed validation or was masked
   Status law_status = Status::ok;      ///< the active balance law
   Status allocator_status = Status::ok;///< TorqueAllocator (double support)
   // Diagnostics
@@ -257,6 +264,7 @@ class LateralSteppingController {
   using Config = LateralSteppingConfig<Scalar>;
   using Geometry = Layout<Scalar>;
   using Estimator = CopEstimator<Scalar, Layout>;
+  using Monitor = SensorMonitor<Scalar, Geometry::points>;
   static constexpr int points = Geometry::points;
   using Measurement = SteppingMeasurement<Scalar, points>;
   using Command = SteppingCommand<Scalar>;
@@ -283,6 +291,8 @@ class LateralSteppingController {
   /// Back to the initial balance (integrators zero, no steps).
   void reset() noexcept {
     machine_.reset();
+    monitor_.reset();
+    have_check_ = false;
     ds_law_.reset();
     ss_law_.reset();
     time_ = Scalar(0);
@@ -317,11 +327,20 @@ class LateralSteppingController {
     const Scalar dt = dt_ok ? m.dt : Scalar(0);
     time_ += dt;
 
-    const CopEstimate<Scalar, points, 2> est = estimator_.update(m.forces, m.valid_mask);
+    // Per-sensor validation; a stale frame repeats the previous verdict (no new history).
+    if (!m.stale || !have_check_) {
+      check_ = monitor_.update(m.forces, m.valid_mask, dt);
+      have_check_ = true;
+    }
+    cmd.sensor_status = check_.status;
+    cmd.failed_points = check_.failed_mask;
+    const bool sensors_ok = !has(check_.status, Status::sensor_lost);
+    if (!sensors_ok) st |= Status::sensor_lost;
+    const CopEstimate<Scalar, points, 2> est = estimator_.update(check_.forces, check_.valid_mask);
     cmd.cop_status = est.status;
     cmd.cop = est.cop;
     cmd.foot_load = est.foot_force;
-    const bool cop_ok = est.loaded && !has(est.status, Status::invalid_config);
+    const bool cop_ok = est.loaded && !has(est.status, Status::invalid_config) && sensors_ok;
 
     const Scalar phi = input_ok ? ClosedChain<Scalar>::phi(m.theta) : last_phi_;           // Eq. (25)
     const Scalar phi_dot = input_ok ? ClosedChain<Scalar>::phi_rate(m.theta_dot) : Scalar(0);  // Eq. (28)
@@ -335,7 +354,7 @@ class LateralSteppingController {
     gi.cop_valid = cop_ok;
     gi.swing_load = est.foot_force(foot_index(other(machine_.support())));
     gi.total_load = est.total_force;
-    gi.input_valid = input_ok && dt_ok;
+    gi.input_valid = input_ok && dt_ok && sensors_ok;  // sensor_lost latches safe like bad input
     gi.phi = phi;
     const Transition tr = machine_.update(gi, dt);
     // Keep the last sample before contact: on the first tick of a touchdown run, the
@@ -375,6 +394,15 @@ class LateralSteppingController {
       st |= Status::safe_state;
       cmd.cop_ref = est.cop;
     }
+    // Huge finite rates times the gains can overflow the phase torque: limit it before it
+    // reaches tau_phi and the blend offset (internal state), not only after the blend.
+    for (int i = 0; i < 4; ++i) {
+      tau(i) = clamp_abs(tau(i), Scalar(config_.torque_limit(i)));
+      if (!is_finite(tau(i))) {
+        tau(i) = Scalar(0);
+        st |= Status::non_finite_input;
+      }
+    }
     if (!is_double_support(ph)) cmd.tau_phi = jacobian_of(m.theta).dot(tau);
 
     // ---- bumpless blend and limits ------------------------------------------------------
@@ -388,7 +416,7 @@ class LateralSteppingController {
     }
     for (int i = 0; i < 4; ++i) {
       const Scalar lim = config_.torque_limit(i);
-      if (lim < tau(i) || tau(i) < Scalar(-lim)) {
+      if (!(tau(i) < lim) || !(Scalar(-lim) < tau(i))) {  // at or beyond the limit
         tau(i) = clamp_abs(tau(i), lim);
         st |= Status::torque_saturated;
       }
@@ -411,6 +439,7 @@ class LateralSteppingController {
 
   const Machine& phase_machine() const noexcept { return machine_; }
   const Estimator& estimator() const noexcept { return estimator_; }
+  const Monitor& sensor_monitor() const noexcept { return monitor_; }
   const IntegralCopLaw<Scalar>& double_support_law() const noexcept { return ds_law_; }
   const IntegralCopLaw<Scalar>& single_support_law() const noexcept { return ss_law_; }
   const StaticMap<Scalar>& static_map() const noexcept { return static_map_; }
@@ -424,6 +453,7 @@ class LateralSteppingController {
                              ds_law_.last_torque(), ss_law_.integral_torque(), ss_law_.last_torque()};
     for (const Scalar& v : values)
       if (!is_finite(v)) return false;
+    if (!is_finite(monitor_.weight())) return false;
     return all_finite(last_tau_) && all_finite(prev_tau_) && all_finite(snapshot_tau_) &&
            all_finite(blend_offset_) && all_finite(swing_start_) && all_finite(safe_posture_) &&
            is_finite(ss_q0_.support_ankle) && is_finite(ss_q0_.support_hip) &&
@@ -444,6 +474,7 @@ class LateralSteppingController {
   void configure() {
     validation_ = config_.validate();
     validation_.merge(estimator_.validate());
+    monitor_.set_config(config_.sensors);
     chain_ = ClosedChain<Scalar>(config_.model);
     kin_ = SingleSupportKinematics<Scalar>(config_.model);
     typename Allocator::Config ac;
@@ -703,6 +734,9 @@ class LateralSteppingController {
   Config config_;
   ValidationReport validation_;
   Estimator estimator_;
+  Monitor monitor_;
+  typename Monitor::Check check_{};
+  bool have_check_ = false;
   ClosedChain<Scalar> chain_;
   SingleSupportKinematics<Scalar> kin_;
   Allocator allocator_;

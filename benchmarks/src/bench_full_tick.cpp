@@ -1,0 +1,61 @@
+// SPDX-License-Identifier: MIT
+// The library's full controller update, LateralSteppingController<S>::update:
+// - FullTick/<S>: the balance configuration (bench_inputs.hpp) on the recorded balance trace:
+//   the tick the baselines (bench_baselines.cpp) implement too;
+// - FullTick_Stepping/<S>: the default (stepping) configuration on the recorded stepping
+//   trace, every phase and switch included.
+// Each iteration is one update on the next sample; at the end of a trace the controller is
+// reset, so the replay reproduces the closed-loop run.
+#include "bench_inputs.hpp"
+
+#include <poise/poise.hpp>
+
+#include <benchmark/benchmark.h>
+
+#include <cstddef>
+#include <string>
+
+namespace {
+
+template <typename S>
+void bm_full_tick(benchmark::State& state, bool stepping) {
+  const auto trace = poise_bench::cast_trace<S>(stepping ? poise_bench::stepping_trace()
+                                                         : poise_bench::balance_trace());
+  poise::LateralSteppingConfig<S> config;
+  if (!stepping) config.phase.steps = 0;
+  poise::LateralSteppingController<S> controller(config);
+  if (!controller.valid()) {
+    state.SkipWithError("invalid configuration");
+    return;
+  }
+  std::size_t k = 0;
+  for (auto _ : state) {
+    auto cmd = controller.update(trace[k]);
+    benchmark::DoNotOptimize(cmd);
+    if (++k == trace.size()) {
+      k = 0;
+      controller.reset();
+    }
+  }
+  state.counters["trace_ticks"] = static_cast<double>(trace.size());
+}
+
+template <typename S>
+void bm_balance(benchmark::State& state) {
+  bm_full_tick<S>(state, false);
+}
+template <typename S>
+void bm_stepping(benchmark::State& state) {
+  bm_full_tick<S>(state, true);
+}
+
+}  // namespace
+
+namespace poise_bench {
+void register_full_tick_benchmarks() {
+  benchmark::RegisterBenchmark("FullTick/double", bm_balance<double>);
+  benchmark::RegisterBenchmark("FullTick/float", bm_balance<float>);
+  benchmark::RegisterBenchmark("FullTick_Stepping/double", bm_stepping<double>);
+  benchmark::RegisterBenchmark("FullTick_Stepping/float", bm_stepping<float>);
+}
+}  // namespace poise_bench

@@ -1,0 +1,319 @@
+// SPDX-License-Identifier: MIT
+#pragma once
+
+/// @file sensor_monitor.hpp
+/// Per-sensor validation of the contact-point force readings, run before the CoP estimator
+/// (eqs. 16, 18, 19 need every loaded point). Stateful, allocation-free, noexcept.
+///
+/// Checks, per point i and per tick, on the raw reading r_i [N]:
+/// - range: r_i non-finite, below -negative_tolerance or above max_force (Status::sensor_fault,
+///   plus non_finite_input for NaN/Inf). Cleared as soon as the reading is in range again.
+/// - stuck: |r_i - r_i(previous tick)| <= stuck_tolerance on stuck_ticks consecutive ticks
+///   while some other point changed by more than change_tolerance on at least half of them.
+///   A reading inside the zero band (|r_i| <= zero_band: an unloaded point legitimately reads
+///   a constant zero) counts as stuck only while the sum of the readings disagrees with the
+///   weight estimate (a dead cell under a loaded foot). Cleared by the next change.
+/// - jump (spike, dead or biased cell from one tick to the next): the point's change since its
+///   last accepted value exceeds jump_threshold, the sum of the readings leaves the weight
+///   estimate by more than consistency_band in the same direction (a redistribution of load
+///   between points keeps the sum and is never flagged; several points jumping together are
+///   all flagged). Cleared once the reading agrees with its reconstruction
+///   (below) within consistency_band: a spike is dropped, a dead or biased cell stays out
+///   until it reads right again.
+/// - points whose bit in the caller's valid_mask is clear count as failed too.
+///
+/// What replaces a failed point (the "fallback ladder"):
+/// 1. exactly one failed point and a valid weight estimate W: the point is rebuilt from the
+///    weight, r_i := clamp(W - sum of the others, 0, max_force) (Status::reconstructed). The
+///    CoP is then exact for a quasi-static robot of constant mass, whatever the geometry.
+/// 2. otherwise (two or more failed, or no weight yet): each failed point holds its last
+///    accepted value (Status::cop_held), at most hold_time seconds in a row;
+/// 3. beyond hold_time: the failed points are excluded (valid_mask bit cleared) and
+///    Status::sensor_lost is set; the stepping controller treats that as invalid input and
+///    latches its safe state after its safety guard's invalid_ticks.
+///
+/// The weight estimate W is a first-order low-pass (time constant weight_time_constant) of
+/// the sum of the readings on ticks with no failed point, a sum of at least min_weight and a
+/// sum within the consistency band of W (or outside it, with no verdict, for longer than
+/// relearn_time: a real change of load); it is valid after weight_warmup seconds of such
+/// ticks. It assumes the robot's mass does not
+/// change (picking up a payload: reset() the monitor). A small bias (below jump_threshold at
+/// its onset) is not detectable from the readings; its effect on the CoP is documented in
+/// docs/robustness.md.
+
+#include <poise/core/scalar.hpp>
+#include <poise/core/status.hpp>
+#include <poise/core/validation.hpp>
+
+#include <Eigen/Core>
+
+#include <cstdint>
+
+namespace poise {
+
+/// Thresholds of the SensorMonitor. Forces in [N], times in [s].
+template <typename Scalar>
+struct SensorMonitorConfig {
+  bool enabled = true;                   ///< false: readings pass through untouched
+  Scalar negative_tolerance = Scalar(0.5);  ///< [N] readings below -tol are out of range
+  Scalar max_force = Scalar(1.0e4);      ///< [N] readings above are out of range
+  int stuck_ticks = 100;                 ///< consecutive unchanged ticks for a stuck verdict (>= 2)
+  Scalar stuck_tolerance = Scalar(0);    ///< [N] a change this small counts as "unchanged"
+  Scalar change_tolerance = Scalar(0.01);///< [N] another point "changes" above this
+  Scalar zero_band = Scalar(0.5);        ///< [N] readings this close to 0 may be legitimately constant
+  Scalar jump_fraction = Scalar(0.2);    ///< jump threshold = max(min_jump, fraction * W)
+  Scalar min_jump = Scalar(2.0);         ///< [N]
+  Scalar band_fraction = Scalar(0.1);    ///< consistency band = max(min_band, fraction * W)
+  Scalar min_band = Scalar(1.0);         ///< [N]
+  Scalar min_weight = Scalar(2.0);       ///< [N] the weight estimate learns only above this
+  Scalar weight_time_constant = Scalar(2.0);  ///< [s] low-pass of the weight estimate
+  Scalar weight_warmup = Scalar(0.2);    ///< [s] of fault-free loaded ticks before W is used
+  Scalar relearn_time = Scalar(1.0);     ///< [s] an unexplained departure of the sum this long is learned
+  Scalar hold_time = Scalar(0.2);        ///< [s] longest hold of last good values
+
+  ValidationReport validate() const noexcept {
+    ValidationReport r;
+    auto pos = [](const Scalar& v) { return is_finite(v) && v > Scalar(0); };
+    auto nonneg = [](const Scalar& v) { return is_finite(v) && !(v < Scalar(0)); };
+    r.require(nonneg(negative_tolerance), "sensors.negative_tolerance", "must be finite and >= 0");
+    r.require(pos(max_force), "sensors.max_force", "must be finite and > 0");
+    r.require(stuck_ticks >= 2, "sensors.stuck_ticks", "must be >= 2");
+    r.require(nonneg(stuck_tolerance), "sensors.stuck_tolerance", "must be finite and >= 0");
+    r.require(nonneg(change_tolerance) && !(change_tolerance < stuck_tolerance),
+              "sensors.change_tolerance", "must be finite and >= stuck_tolerance");
+    r.require(nonneg(zero_band), "sensors.zero_band", "must be finite and >= 0");
+    r.require(nonneg(jump_fraction), "sensors.jump_fraction", "must be finite and >= 0");
+    r.require(pos(min_jump), "sensors.min_jump", "must be finite and > 0");
+    r.require(nonneg(band_fraction), "sensors.band_fraction", "must be finite and >= 0");
+    r.require(pos(min_band), "sensors.min_band", "must be finite and > 0");
+    r.require(pos(min_weight), "sensors.min_weight", "must be finite and > 0");
+    r.require(pos(weight_time_constant), "sensors.weight_time_constant", "must be finite and > 0");
+    r.require(nonneg(weight_warmup), "sensors.weight_warmup", "must be finite and >= 0");
+    r.require(nonneg(relearn_time), "sensors.relearn_time", "must be finite and >= 0");
+    r.require(nonneg(hold_time), "sensors.hold_time", "must be finite and >= 0");
+    return r;
+  }
+};
+
+/// Output of SensorMonitor::update. `forces` and `valid_mask` go to CopEstimator::update.
+template <typename Scalar, int Points>
+struct SensorCheck {
+  Eigen::Matrix<Scalar, Points, 1> forces = Eigen::Matrix<Scalar, Points, 1>::Zero();  ///< [N] cleaned readings (finite)
+  std::uint32_t valid_mask = 0;     ///< bit i set: the estimator may use point i
+  std::uint32_t failed_mask = 0;    ///< bit i set: point i failed (any reason below, or the caller's mask)
+  std::uint32_t range_mask = 0;     ///< non-finite or out of range this tick
+  std::uint32_t stuck_mask = 0;     ///< stuck verdict
+  std::uint32_t jump_mask = 0;      ///< rejected jump (spike, dead or biased cell)
+  std::uint32_t held_mask = 0;      ///< holding its last accepted value
+  int reconstructed = -1;           ///< index rebuilt from the weight estimate, -1 if none
+  Scalar weight = Scalar(0);        ///< [N] weight estimate W
+  bool weight_valid = false;        ///< W is usable
+  Scalar held_time = Scalar(0);     ///< [s] how long the hold has lasted
+  Status status = Status::ok;
+};
+
+/// Per-sensor validation for `Points` contact points (any geometry: the checks use only the
+/// readings and their sum).
+template <typename Scalar, int Points>
+class SensorMonitor {
+  static_assert(Points >= 1 && Points <= 32, "poise::SensorMonitor: 1 to 32 points");
+
+ public:
+  using Config = SensorMonitorConfig<Scalar>;
+  using Forces = Eigen::Matrix<Scalar, Points, 1>;
+  using Check = SensorCheck<Scalar, Points>;
+  static constexpr std::uint32_t all_points =
+      Points == 32 ? 0xFFFFFFFFu : ((std::uint32_t{1} << Points) - 1u);
+
+  explicit SensorMonitor(const Config& config = Config()) noexcept : config_(config) { reset(); }
+
+  const Config& config() const noexcept { return config_; }
+  void set_config(const Config& c) noexcept { config_ = c; }
+  ValidationReport validate() const noexcept { return config_.validate(); }
+
+  /// Forget the history (weight estimate, counters, last values).
+  void reset() noexcept {
+    prev_raw_.setZero();
+    accepted_.setZero();
+    for (int i = 0; i < Points; ++i) {
+      same_count_[i] = 0;
+      changing_count_[i] = 0;
+      ever_accepted_[i] = false;
+      jump_[i] = false;
+    }
+    have_prev_ = false;
+    weight_ = Scalar(0);
+    weight_time_ = Scalar(0);
+    held_time_ = Scalar(0);
+    off_time_ = Scalar(0);
+  }
+
+  Scalar weight() const noexcept { return weight_; }
+  bool weight_valid() const noexcept { return weight_time_ >= config_.weight_warmup && weight_ > Scalar(0); }
+
+  /// One tick. `dt` [s] advances the weight filter and the hold timer (non-finite or <= 0:
+  /// neither advances).
+  Check update(const Forces& raw, std::uint32_t caller_mask, const Scalar& dt) noexcept {
+    Check out;
+    if (!config_.enabled) {
+      out.forces = raw;
+      out.valid_mask = caller_mask & all_points;
+      out.status = Status::ok;
+      return out;
+    }
+    const bool dt_ok = is_finite(dt) && dt > Scalar(0);
+    const Scalar t_step = dt_ok ? dt : Scalar(0);
+    const bool w_ok = weight_valid();
+    const Scalar jump_th = max_of(config_.min_jump, Scalar(config_.jump_fraction * weight_));
+    const Scalar band = max_of(config_.min_band, Scalar(config_.band_fraction * weight_));
+    Status st = Status::ok;
+
+    // Range, and the finite readings' changes.
+    bool finite[Points];
+    Scalar change[Points];
+    int changed_points = 0;
+    for (int i = 0; i < Points; ++i) {
+      const Scalar r = raw(i);
+      finite[i] = is_finite(r);
+      const bool in_range = finite[i] && !(r < Scalar(-config_.negative_tolerance)) && !(config_.max_force < r);
+      if (!in_range) {
+        out.range_mask |= bit(i);
+        st |= Status::sensor_fault | (finite[i] ? Status::ok : Status::non_finite_input);
+      }
+      change[i] = finite[i] && have_prev_ && is_finite(prev_raw_(i)) ? abs_of(Scalar(r - prev_raw_(i))) : Scalar(0);
+      if (change[i] > config_.change_tolerance) ++changed_points;
+    }
+    // The consistency checks' total: points in range that the caller lets us use.
+    const std::uint32_t usable = caller_mask & all_points & ~out.range_mask;
+    Scalar sum_raw = Scalar(0);
+    for (int i = 0; i < Points; ++i)
+      if (usable & bit(i)) sum_raw += raw(i);
+    const bool sum_off = w_ok && abs_of(Scalar(sum_raw - weight_)) > band;
+
+    // Stuck.
+    for (int i = 0; i < Points; ++i) {
+      if (!(usable & bit(i)) || !have_prev_ || change[i] > config_.stuck_tolerance) {
+        same_count_[i] = 0;
+        changing_count_[i] = 0;
+        continue;
+      }
+      if (same_count_[i] < config_.stuck_ticks) ++same_count_[i];
+      const bool others_changed = changed_points > 0;
+      if (others_changed && changing_count_[i] < config_.stuck_ticks) ++changing_count_[i];
+      const bool long_enough = same_count_[i] >= config_.stuck_ticks &&
+                               2 * changing_count_[i] >= config_.stuck_ticks;
+      const bool zero = !(config_.zero_band < abs_of(raw(i)));
+      if (long_enough && (!zero || sum_off)) out.stuck_mask |= bit(i);
+    }
+
+    // Jumps: clear those that read right again, then look for one new jump.
+    for (int i = 0; i < Points; ++i) {
+      if (!jump_[i]) continue;
+      if (!(usable & bit(i))) continue;  // stays flagged while unusable
+      const Scalar recon = Scalar(weight_ - (sum_raw - raw(i)));
+      if (!w_ok || !(band < abs_of(Scalar(raw(i) - recon)))) jump_[i] = false;
+    }
+    if (sum_off) {
+      const Scalar off = sum_raw - weight_;
+      for (int i = 0; i < Points; ++i) {
+        if (jump_[i] || !(usable & bit(i)) || !ever_accepted_[i]) continue;
+        const Scalar d = raw(i) - accepted_(i);
+        const bool same_direction = (d > Scalar(0)) == (off > Scalar(0));
+        if (same_direction && abs_of(d) > jump_th) jump_[i] = true;
+      }
+    }
+    for (int i = 0; i < Points; ++i)
+      if (jump_[i]) out.jump_mask |= bit(i);
+
+    // The verdict and the fallback ladder.
+    const std::uint32_t user_failed = ~caller_mask & all_points;
+    out.failed_mask = user_failed | out.range_mask | out.stuck_mask | out.jump_mask;
+    if ((out.range_mask | out.stuck_mask | out.jump_mask) != 0u) st |= Status::sensor_fault;
+    int failed = 0;
+    int last_failed = -1;
+    for (int i = 0; i < Points; ++i)
+      if (out.failed_mask & bit(i)) {
+        ++failed;
+        last_failed = i;
+      }
+    out.valid_mask = all_points;
+    for (int i = 0; i < Points; ++i) out.forces(i) = finite[i] ? raw(i) : Scalar(0);
+    if (failed == 0) {
+      held_time_ = Scalar(0);
+    } else if (failed == 1 && w_ok && Points > 1) {
+      const Scalar others = sum_raw - ((usable & bit(last_failed)) ? raw(last_failed) : Scalar(0));
+      Scalar v = weight_ - others;  // Reconstruction from the weight (eq. 19 solved for F_i)
+      if (v < Scalar(0)) v = Scalar(0);
+      if (config_.max_force < v) v = config_.max_force;
+      out.forces(last_failed) = v;
+      out.reconstructed = last_failed;
+      st |= Status::reconstructed;
+      held_time_ = Scalar(0);
+    } else {
+      held_time_ += t_step;
+      const bool hold = !(config_.hold_time < held_time_);
+      for (int i = 0; i < Points; ++i) {
+        if (!(out.failed_mask & bit(i))) continue;
+        if (hold && ever_accepted_[i]) {
+          out.forces(i) = accepted_(i);
+          out.held_mask |= bit(i);
+        } else {
+          out.forces(i) = Scalar(0);
+          out.valid_mask &= ~bit(i);
+        }
+      }
+      st |= hold ? Status::cop_held : Status::sensor_lost;
+      if (!hold) st |= Status::point_excluded;
+    }
+    out.held_time = held_time_;
+
+    // History: accepted values, weight estimate, previous raw readings.
+    for (int i = 0; i < Points; ++i) {
+      if (!(out.failed_mask & bit(i))) {
+        accepted_(i) = raw(i);
+        ever_accepted_[i] = true;
+      }
+      prev_raw_(i) = finite[i] ? raw(i) : Scalar(0);
+    }
+    have_prev_ = true;
+    // Learn only from consistent sums, so the ticks before a stuck verdict do not pull W
+    // toward the faulty sum; a departure with no verdict that lasts relearn_time is taken as
+    // a real change of the load (the robot's weight or the slope) and learned.
+    off_time_ = (failed == 0 && sum_off) ? off_time_ + t_step : Scalar(0);
+    const bool learn = !sum_off || config_.relearn_time < off_time_;
+    if (failed == 0 && learn && !(sum_raw < config_.min_weight) && dt_ok) {
+      if (weight_time_ <= Scalar(0)) {
+        weight_ = sum_raw;
+      } else {
+        const Scalar a = t_step / (config_.weight_time_constant + t_step);
+        weight_ += a * (sum_raw - weight_);
+      }
+      weight_time_ += t_step;
+      if (Scalar(1e6) < weight_time_) weight_time_ = Scalar(1e6);
+    }
+    out.weight = weight_;
+    out.weight_valid = weight_valid();
+    out.status = st;
+    return out;
+  }
+
+ private:
+  static constexpr std::uint32_t bit(int i) noexcept { return std::uint32_t{1} << i; }
+  static Scalar abs_of(const Scalar& v) noexcept { return v < Scalar(0) ? Scalar(-v) : v; }
+  static Scalar max_of(const Scalar& a, const Scalar& b) noexcept { return a < b ? b : a; }
+
+  Config config_;
+  Forces prev_raw_;
+  Forces accepted_;
+  int same_count_[Points];
+  int changing_count_[Points];
+  bool ever_accepted_[Points];
+  bool jump_[Points];
+  bool have_prev_ = false;
+  Scalar weight_ = Scalar(0);
+  Scalar weight_time_ = Scalar(0);
+  Scalar held_time_ = Scalar(0);
+  Scalar off_time_ = Scalar(0);
+};
+
+}  // namespace poise

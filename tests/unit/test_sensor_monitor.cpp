@@ -1,0 +1,295 @@
+// Per-sensor validation (SensorMonitor + CopEstimator): every fault kind on every geometry
+// policy. The reference is an analytic load distribution with a known CoP (independent of the
+// code): W = 50 N spread over the points with a linear law f_i = W / n + c (x_i - mean x)
+// chosen so that sum f_i x_i = W P(t), P(t) a slow sinusoid, plus seeded 0.05 N noise.
+#include <doctest/doctest.h>
+#include <poise/contact/double_support.hpp>
+#include <poise/contact/edge_pair.hpp>
+#include <poise/contact/load_cells.hpp>
+#include <poise/estimation/cop_estimator.hpp>
+#include <poise/estimation/sensor_monitor.hpp>
+
+#include <cmath>
+#include <limits>
+#include <random>
+#include <string>
+
+using poise::Status;
+
+namespace {
+
+/// Truth generator: forces with sum W and CoP P(k).
+template <typename G>
+struct Truth {
+  using S = typename G::Scalar;
+  static constexpr int n = G::points;
+  G g;
+  double weight = 50.0;
+  std::mt19937_64 rng{42};
+  std::normal_distribution<double> noise{0.0, 0.05};
+  double mean_x = 0.0, spread = 0.0, lo = 0.0, hi = 0.0;
+  explicit Truth(const G& geometry) : g(geometry) {
+    lo = hi = static_cast<double>(g.position(0));
+    for (int i = 0; i < n; ++i) {
+      const double x = static_cast<double>(g.position(i));
+      mean_x += x / n;
+      lo = std::min(lo, x);
+      hi = std::max(hi, x);
+    }
+    for (int i = 0; i < n; ++i) {
+      const double d = static_cast<double>(g.position(i)) - mean_x;
+      spread += d * d;
+    }
+  }
+  /// CoP at tick k: within the middle third of the support, so every force stays > 0.
+  double cop(int k) const { return mean_x + 0.25 * (hi - lo) / 2.0 * std::sin(0.002 * k); }
+  Eigen::Matrix<S, n, 1> forces(int k, Eigen::Matrix<double, n, 1>* exact = nullptr) {
+    const double p = cop(k);
+    const double c = weight * (p - mean_x) / spread;
+    Eigen::Matrix<S, n, 1> f;
+    for (int i = 0; i < n; ++i) {
+      const double fi = weight / n + c * (static_cast<double>(g.position(i)) - mean_x);
+      if (exact) (*exact)(i) = fi;
+      f(i) = static_cast<S>(fi + noise(rng));
+    }
+    return f;
+  }
+};
+
+/// Runs `ticks` ticks; `fault(k, f)` edits the readings. Returns the largest CoP error [m]
+/// over ticks >= `from` and collects status bits seen in that range.
+template <typename G, typename Fault>
+double run(const G& geometry, int ticks, int from, Fault fault, Status& seen,
+           std::uint32_t& failed_seen, typename poise::SensorMonitor<typename G::Scalar, G::points>::Check* last = nullptr,
+           const poise::SensorMonitorConfig<typename G::Scalar>& cfg = {}) {
+  using S = typename G::Scalar;
+  constexpr int n = G::points;
+  Truth<G> truth(geometry);
+  poise::SensorMonitor<S, n> monitor(cfg);
+  const G g = geometry;
+  double worst = 0.0;
+  seen = Status::ok;
+  failed_seen = 0;
+  for (int k = 0; k < ticks; ++k) {
+    Eigen::Matrix<S, n, 1> f = truth.forces(k);
+    std::uint32_t mask = 0xFFFFFFFFu;
+    fault(k, f, mask);
+    const auto chk = monitor.update(f, mask, S(0.001));
+    // Eq. (18) on the cleaned readings, written out here (independent of CopEstimator).
+    double sum = 0.0, moment = 0.0;
+    for (int i = 0; i < n; ++i) {
+      if (!((chk.valid_mask >> i) & 1u)) continue;
+      sum += static_cast<double>(chk.forces(i));
+      moment += static_cast<double>(chk.forces(i)) * static_cast<double>(g.position(i));
+    }
+    REQUIRE(std::isfinite(sum));
+    if (k >= from) {
+      seen |= chk.status;
+      failed_seen |= chk.failed_mask;
+      if (sum > 2.0) worst = std::max(worst, std::abs(moment / sum - truth.cop(k)));
+    }
+    if (last) *last = chk;
+  }
+  return worst;
+}
+
+template <typename S>
+poise::TwoFeet<S, poise::EdgePair> edges() {
+  return poise::TwoFeet<S, poise::EdgePair>(S(0.07), poise::EdgePair<S>(S(0.02)));
+}
+template <typename S>
+poise::TwoFeet<S, poise::LoadCells3> cells() {
+  return poise::TwoFeet<S, poise::LoadCells3>(S(0.07));
+}
+template <typename S>
+poise::EdgePair<S> one_sole() {
+  return poise::EdgePair<S>(S(0.02));
+}
+
+template <typename G>
+void all_fault_kinds(const G& g, const char* name) {
+  using S = typename G::Scalar;
+  constexpr int n = G::points;
+  const double tol = std::is_same<S, float>::value ? 1.5e-3 : 1e-3;  // [m]: noise-level CoP error
+  CAPTURE(std::string(name));
+  const int k_fault = 1000;  // the weight estimate is valid after 200 ticks
+  const int victim = n / 2;  // a loaded point (every point carries >= W / (2n) here)
+  Status seen;
+  std::uint32_t failed;
+
+  SUBCASE("clean readings: no verdict, exact CoP") {
+    const double e = run(g, 3000, 0, [](int, auto&, std::uint32_t&) {}, seen, failed);
+    CHECK(e < tol);
+    CHECK(failed == 0u);
+    CHECK_FALSE(has(seen, Status::sensor_fault));
+    CHECK_FALSE(has(seen, Status::reconstructed));
+  }
+  SUBCASE("dead cell (reads 0): rebuilt from the weight estimate") {
+    double before = 0.0;
+    {
+      // Without the monitor the CoP is off by f_victim (x_victim - P) / (W - f_victim).
+      Truth<G> t(g);
+      Eigen::Matrix<double, n, 1> exact;
+      t.forces(k_fault, &exact);
+      double sum = 0, mom = 0;
+      for (int i = 0; i < n; ++i)
+        if (i != victim) {
+          sum += exact(i);
+          mom += exact(i) * static_cast<double>(g.position(i));
+        }
+      before = std::abs(mom / sum - t.cop(k_fault));
+    }
+    REQUIRE(before > 3.0 * tol);  // the fault matters
+    const double e = run(g, 3000, k_fault + 101,
+                         [&](int k, auto& f, std::uint32_t&) { if (k >= k_fault) f(victim) = S(0); },
+                         seen, failed);
+    CHECK(e < tol);
+    CHECK(failed == (1u << victim));
+    CHECK(has(seen, Status::reconstructed));
+    CHECK(has(seen, Status::sensor_fault));
+    CHECK_FALSE(has(seen, Status::sensor_lost));
+  }
+  SUBCASE("stuck cell: detected after stuck_ticks, then rebuilt") {
+    S frozen = S(0);
+    typename poise::SensorMonitor<S, n>::Check last;
+    const double e = run(g, 3000, k_fault + 101,
+                         [&](int k, auto& f, std::uint32_t&) {
+                           if (k == k_fault) frozen = f(victim);
+                           if (k >= k_fault) f(victim) = frozen;
+                         },
+                         seen, failed, &last);
+    CHECK(e < tol);
+    CHECK(last.stuck_mask == (1u << victim));
+    CHECK(last.reconstructed == victim);
+    // Not before stuck_ticks: a run of 99 unchanged ticks is no verdict.
+    Status early;
+    std::uint32_t early_failed;
+    run(g, k_fault + 99, k_fault, [&](int k, auto& f, std::uint32_t&) {
+          if (k == k_fault) frozen = f(victim);
+          if (k >= k_fault) f(victim) = frozen;
+        }, early, early_failed);
+    CHECK(early_failed == 0u);
+  }
+  SUBCASE("spike: dropped on every spiking tick, accepted again after") {
+    typename poise::SensorMonitor<S, n>::Check last;
+    const double e = run(g, k_fault + 3, k_fault,
+                         [&](int k, auto& f, std::uint32_t&) { if (k >= k_fault) f(victim) += S(200); },
+                         seen, failed, &last);
+    CHECK(e < tol);
+    CHECK(last.jump_mask == (1u << victim));
+    CHECK(has(seen, Status::reconstructed));
+    const double after = run(g, 2000, k_fault + 3,
+                             [&](int k, auto& f, std::uint32_t&) {
+                               if (k >= k_fault && k < k_fault + 3) f(victim) += S(200);
+                             },
+                             seen, failed, &last);
+    CHECK(after < tol);
+    CHECK(last.failed_mask == 0u);
+  }
+  SUBCASE("large bias step (+20 N): rejected while it disagrees with the weight") {
+    const double e = run(g, 3000, k_fault,
+                         [&](int k, auto& f, std::uint32_t&) { if (k >= k_fault) f(victim) += S(20); },
+                         seen, failed);
+    CHECK(e < tol);
+    CHECK(failed == (1u << victim));
+  }
+  SUBCASE("small bias (+1 N): undetectable, CoP off by about b (x_i - P) / (W + b)") {
+    const double e = run(g, 3000, k_fault,
+                         [&](int k, auto& f, std::uint32_t&) { if (k >= k_fault) f(victim) += S(1); },
+                         seen, failed);
+    CHECK(failed == 0u);
+    Truth<G> t(g);
+    double bound = 0.0;
+    for (int i = 0; i < n; ++i)
+      bound = std::max(bound, 1.0 * std::abs(static_cast<double>(g.position(i)) - t.mean_x) / 51.0);
+    CHECK(e < bound * 1.3 + tol);  // the documented, bounded effect
+  }
+  SUBCASE("NaN and out-of-range readings: range verdict, rebuilt") {
+    const S bad[] = {std::numeric_limits<S>::quiet_NaN(), std::numeric_limits<S>::infinity(), S(-30), S(2e4)};
+    for (const S b : bad) {
+      const double e = run(g, 1500, k_fault,
+                           [&](int k, auto& f, std::uint32_t&) { if (k >= k_fault) f(victim) = b; },
+                           seen, failed);
+      CHECK(e < tol);
+      CHECK(failed == (1u << victim));
+      CHECK(has(seen, Status::sensor_fault));
+    }
+  }
+  SUBCASE("caller's mask: a declared-dead point is rebuilt too") {
+    const double e = run(g, 1500, k_fault,
+                         [&](int k, auto& f, std::uint32_t& mask) {
+                           if (k >= k_fault) {
+                             mask &= ~(1u << victim);
+                             f(victim) = S(123);  // garbage the caller told us to ignore
+                           }
+                         },
+                         seen, failed);
+    CHECK(e < tol);
+    CHECK(has(seen, Status::reconstructed));
+  }
+  if (n >= 2) {
+    SUBCASE("two dead cells: hold for hold_time, then sensor_lost and excluded") {
+      const int other = (victim + 1) % n;
+      typename poise::SensorMonitor<S, n>::Check last;
+      run(g, k_fault + 150, k_fault, [&](int k, auto& f, std::uint32_t&) {
+            if (k >= k_fault) f(victim) = f(other) = S(200);
+          }, seen, failed, &last);
+      // 150 ms after the fault: still holding (hold_time 0.2 s).
+      CHECK(has(last.status, Status::cop_held));
+      CHECK(last.held_mask != 0u);
+      CHECK_FALSE(has(seen, Status::sensor_lost));
+      run(g, k_fault + 260, k_fault, [&](int k, auto& f, std::uint32_t&) {
+            if (k >= k_fault) f(victim) = f(other) = S(200);
+          }, seen, failed, &last);
+      CHECK(has(last.status, Status::sensor_lost));
+      CHECK((last.valid_mask & (1u << victim)) == 0u);
+      CHECK(std::isfinite(static_cast<double>(last.forces.sum())));
+    }
+  }
+}
+
+}  // namespace
+
+TEST_CASE_TEMPLATE("sensor monitor: every fault kind on every geometry policy", T, float, double) {
+  all_fault_kinds(edges<T>(), "TwoFeet<EdgePair> (eq. 18 layout)");
+  all_fault_kinds(poise::make_double_support_edges(T(0.07), T(0.02)), "DoubleSupportEdges");
+  all_fault_kinds(cells<T>(), "TwoFeet<LoadCells3>");
+  all_fault_kinds(one_sole<T>(), "EdgePair (one sole)");
+}
+
+TEST_CASE("sensor monitor: an unloaded point may read a constant zero") {
+  // One foot in the air (its points read exactly 0 for seconds) while the other carries the
+  // weight: no stuck verdict, because the sum still matches the weight estimate.
+  using Mon = poise::SensorMonitor<double, 4>;
+  Mon m;
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> noise(0.0, 0.05);
+  for (int k = 0; k < 3000; ++k) {
+    Eigen::Vector4d f;
+    const double share = k < 500 ? 0.5 : 0.0;  // right foot lifts at tick 500
+    f << 25.0 * share * 2 * 0.5 + noise(rng), 25.0 * share * 2 * 0.5 + noise(rng),
+        (1 - share) * 25.0 + noise(rng), (1 - share) * 25.0 + noise(rng);
+    if (k >= 500) f(0) = f(1) = 0.0;
+    const auto c = m.update(f, 0xFu, 0.001);
+    REQUIRE(c.failed_mask == 0u);
+  }
+}
+
+TEST_CASE("sensor monitor: disabled passes through; validate names fields") {
+  poise::SensorMonitorConfig<double> c;
+  c.enabled = false;
+  poise::SensorMonitor<double, 4> m(c);
+  Eigen::Vector4d f(1, std::numeric_limits<double>::quiet_NaN(), 3, 4);
+  const auto chk = m.update(f, 0xBu, 0.001);
+  CHECK(chk.valid_mask == 0xBu);
+  CHECK(chk.status == Status::ok);
+  poise::SensorMonitorConfig<double> bad;
+  bad.stuck_ticks = 1;
+  bad.min_jump = -1;
+  bad.hold_time = std::numeric_limits<double>::quiet_NaN();
+  const auto r = bad.validate();
+  CHECK_FALSE(r.ok());
+  CHECK(r.mentions("sensors.stuck_ticks"));
+  CHECK(r.mentions("sensors.min_jump"));
+  CHECK(r.mentions("sensors.hold_time"));
+}
