@@ -25,7 +25,20 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
 endif()
 
 if(POISE_BUILD_TESTS)
-  # Smoke run: proves every benchmark and both extra modes run. No timing is asserted.
+  # Smoke runs: prove every benchmark and every mode runs. No timing is asserted anywhere.
   add_test(NAME bench_smoke COMMAND poise_bench --benchmark_min_time=0.001)
-  set_tests_properties(bench_smoke PROPERTIES LABELS benchmark)
+  add_test(NAME bench_worst_case_smoke COMMAND poise_bench --worst-case --ticks 20000)
+  add_test(NAME bench_sim_speed_smoke COMMAND poise_bench --sim-speed --seconds 5)
+  set_tests_properties(bench_smoke bench_worst_case_smoke bench_sim_speed_smoke PROPERTIES LABELS benchmark)
+  set_tests_properties(bench_worst_case_smoke PROPERTIES PASS_REGULAR_EXPRESSION "\"p999_ns\"")
+  set_tests_properties(bench_sim_speed_smoke PROPERTIES PASS_REGULAR_EXPRESSION "\"realtime_factor\"")
+  # The deterministic cost figure (instructions per tick under callgrind), when valgrind is
+  # installed (.ci/run installs it).
+  find_program(POISE_VALGRIND valgrind)
+  if(POISE_VALGRIND)
+    add_test(NAME bench_callgrind_instructions
+      COMMAND ${PROJECT_SOURCE_DIR}/scripts/callgrind_tick.sh $<TARGET_FILE:poise_bench> 2000)
+    set_tests_properties(bench_callgrind_instructions PROPERTIES LABELS benchmark
+      PASS_REGULAR_EXPRESSION "balance: [0-9]+ instructions in 2000 ticks")
+  endif()
 endif()
