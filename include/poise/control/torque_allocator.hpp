@@ -205,6 +205,10 @@ struct NullSpaceInput {
   Eigen::Matrix<Scalar, 2, 1> foot_load = Eigen::Matrix<Scalar, 2, 1>::Zero(); ///< V [N] right, left, >= 0
   Scalar half_foot_width = Scalar(0.02);                                       ///< l_f [m]
   SidewaysForceModel<Scalar> force_model{};                                    ///< H(tau) model
+  /// force_model.map(theta, foot_load), filled by TorqueAllocator (so a policy need not
+  /// recompute it); `force_map_valid == false` when the caller did not fill it.
+  SidewaysForceMap<Scalar> force_map{};
+  bool force_map_valid = false;
 };
 
 /// What a null-space policy returns.
@@ -234,7 +238,8 @@ struct ZeroNullSpace {
 /// with H affine in tau (SidewaysForceModel), i.e. each ankle's torque relative to what its
 /// foot can carry, the hip effort and each foot's friction use. The quadratic is solved in
 /// closed form by a fixed-size 5x5 KKT system [Q J; J^T 0] [tau; nu] = [-q; tau_phi]
-/// (PartialPivLU, allocation-free; rows and columns equilibrated). Then, when an ankle torque
+/// (Schur complement with a 4x4 LDL^T factorisation of Q, allocation-free; rows and
+/// columns equilibrated). Then, when an ankle torque
 /// exceeds ankle_limit_fraction * l_f * V of its foot, it is clamped to that limit and the
 /// system is re-solved with that ankle fixed, so the hips carry the rest and J^T tau =
 /// tau_phi stays exact (at most two passes; an ankle is not clamped when the remaining
@@ -274,8 +279,6 @@ struct LoadAwareSplit {
 
   NullSpaceResult<Scalar> null_space_vector(const NullSpaceInput<Scalar>& in) const noexcept {
     using std::abs;
-    using Mat5 = Eigen::Matrix<Scalar, 5, 5>;
-    using Vec5 = Eigen::Matrix<Scalar, 5, 1>;
     using Vec4 = Eigen::Matrix<Scalar, 4, 1>;
     NullSpaceResult<Scalar> out;
 
@@ -296,7 +299,7 @@ struct LoadAwareSplit {
     const Scalar tau_phi_n = in.tau_phi / j_scale;
 
     // Cost tau^T Q tau + 2 q^T tau.
-    const SidewaysForceMap<Scalar> h = in.force_model.map(in.theta, in.foot_load);
+    const SidewaysForceMap<Scalar> h = in.force_map_valid ? in.force_map : in.force_model.map(in.theta, in.foot_load);
     out.status |= h.status;
     Eigen::Matrix<Scalar, 4, 4> qm = Eigen::Matrix<Scalar, 4, 4>::Zero();
     Vec4 qv = Vec4::Zero();
@@ -321,13 +324,8 @@ struct LoadAwareSplit {
     qm /= q_scale;  // a positive factor: same minimiser
     qv /= q_scale;
 
-    Mat5 kkt = Mat5::Zero();
-    kkt.template topLeftCorner<4, 4>() = qm;
-    kkt.template topRightCorner<4, 1>() = jn;
-    kkt.template bottomLeftCorner<1, 4>() = jn.transpose();
-    Vec5 rhs;
-    rhs.template head<4>() = -qv;
-    rhs(4) = tau_phi_n;
+    // The KKT system [Q J; J^T 0] [tau; nu] = [-q; tau_phi] is passed as its blocks.
+    const Vec4 rhs_tau = -qv;
 
     Vec4 limit;
     limit.setZero();
@@ -339,7 +337,7 @@ struct LoadAwareSplit {
     bool fixed[4] = {false, false, false, false};
     Vec4 fixed_value = Vec4::Zero();
     Vec4 tau;
-    if (!solve(kkt, rhs, fixed, fixed_value, tau)) {
+    if (!solve(qm, rhs_tau, jn, tau_phi_n, fixed, fixed_value, tau)) {
       out.status |= Status::singular;
       return out;
     }
@@ -387,7 +385,7 @@ struct LoadAwareSplit {
         if (!(Scalar(1e-3) < free_j)) break;  // nothing feasible to clamp
       }
       Vec4 next;
-      if (!solve(kkt, rhs, want, want_value, next)) {
+      if (!solve(qm, rhs_tau, jn, tau_phi_n, want, want_value, next)) {
         out.ankle_limit_missed = true;
         break;
       }
@@ -402,25 +400,70 @@ struct LoadAwareSplit {
   }
 
  private:
-  /// Solve the KKT system with the marked joints fixed to the given values (their rows and
-  /// columns replaced by identity). False when the result is not finite.
-  static bool solve(const Eigen::Matrix<Scalar, 5, 5>& kkt, const Eigen::Matrix<Scalar, 5, 1>& rhs,
+  /// Solve the KKT system [Q J; J^T 0] [tau; nu] = [-q; tau_phi] with the marked joints fixed
+  /// to the given values. Q is symmetric positive definite (positive ankle and hip weights plus
+  /// the friction terms' rank-two part), so with the fixed rows and columns replaced by the
+  /// identity it stays so and the system is solved through its Schur complement:
+  ///   a = Q~^-1 b~,  c = Q~^-1 J~,  nu = (J~ . a - tau_phi~) / (J~ . c),  tau = a - nu c
+  /// with one 4x4 LDL^T factorisation (instead of a 5x5 LU with pivoting; same solution).
+  /// False when the free joints cannot produce tau_phi or the result is not finite.
+  static bool solve(const Eigen::Matrix<Scalar, 4, 4>& q_in, const Eigen::Matrix<Scalar, 4, 1>& b_in,
+                    const Eigen::Matrix<Scalar, 4, 1>& j_in, const Scalar& t_in,
                     const bool (&fixed)[4], const Eigen::Matrix<Scalar, 4, 1>& value,
                     Eigen::Matrix<Scalar, 4, 1>& tau) noexcept {
-    Eigen::Matrix<Scalar, 5, 5> k = kkt;
-    Eigen::Matrix<Scalar, 5, 1> b = rhs;
+    using std::abs;
+    Eigen::Matrix<Scalar, 4, 4> q = q_in;
+    Eigen::Matrix<Scalar, 4, 1> b = b_in;
+    Eigen::Matrix<Scalar, 4, 1> j = j_in;
+    Scalar t = t_in;
     for (int i = 0; i < 4; ++i) {
       if (!fixed[i]) continue;
-      b -= k.col(i) * value(i);
-      k.row(i).setZero();
-      k.col(i).setZero();
-      k(i, i) = Scalar(1);
-      b(i) = value(i);
+      b -= q.col(i) * value(i);
+      t -= j(i) * value(i);
+      q.row(i).setZero();
+      q.col(i).setZero();
+      q(i, i) = Scalar(1);
+      b(i) = Scalar(0);
+      j(i) = Scalar(0);
     }
-    const Eigen::PartialPivLU<Eigen::Matrix<Scalar, 5, 5>> lu(k);
-    const Eigen::Matrix<Scalar, 5, 1> x = lu.solve(b);
+    // LDL^T of the 4x4 SPD matrix, written out (two right-hand sides: b and J).
+    Scalar l[4][4] = {};
+    Scalar d[4];
+    for (int c0 = 0; c0 < 4; ++c0) {
+      Scalar dj = q(c0, c0);
+      for (int k = 0; k < c0; ++k) dj -= l[c0][k] * l[c0][k] * d[k];
+      if (!(Scalar(0) < dj)) return false;  // not positive definite (NaN included)
+      d[c0] = dj;
+      for (int r = c0 + 1; r < 4; ++r) {
+        Scalar v = q(r, c0);
+        for (int k = 0; k < c0; ++k) v -= l[r][k] * l[c0][k] * d[k];
+        l[r][c0] = v / dj;
+      }
+    }
+    Eigen::Matrix<Scalar, 4, 1> a = b;
+    Eigen::Matrix<Scalar, 4, 1> c = j;
+    for (int r = 1; r < 4; ++r)
+      for (int k = 0; k < r; ++k) {
+        a(r) -= l[r][k] * a(k);
+        c(r) -= l[r][k] * c(k);
+      }
+    for (int r = 0; r < 4; ++r) {
+      a(r) /= d[r];
+      c(r) /= d[r];
+    }
+    for (int r = 2; r >= 0; --r)
+      for (int k = r + 1; k < 4; ++k) {
+        a(r) -= l[k][r] * a(k);
+        c(r) -= l[k][r] * c(k);
+      }
+    const Scalar den = j.dot(c);  // J~^T Q~^-1 J~ > 0 unless no free joint moves phi
+    if (!(Scalar(1e-12) < abs(den))) return false;
+    const Scalar nu = (j.dot(a) - t) / den;
+    Eigen::Matrix<Scalar, 4, 1> x = a - nu * c;
+    for (int i = 0; i < 4; ++i)
+      if (fixed[i]) x(i) = value(i);
     if (!all_finite(x)) return false;
-    tau = x.template head<4>();
+    tau = x;
     return true;
   }
 };
@@ -581,6 +624,8 @@ class TorqueAllocator {
     ns.foot_load = load;
     ns.half_foot_width = config_.model.half_foot_width;
     ns.force_model = force_model_;
+    ns.force_map = force_model_.map(in.theta, load);
+    ns.force_map_valid = true;
     const NullSpaceResult<Scalar> nsr = null_space_.null_space_vector(ns);
     st |= nsr.status;
     const Joints& p = nsr.p;
@@ -613,7 +658,7 @@ class TorqueAllocator {
     if (loaded[0]) out.foot_cop_local(0) = -tau(right_ankle) / load(0);
     if (loaded[1]) out.foot_cop_local(1) = tau(left_ankle) / load(1);
     out.foot_cop_inward << out.foot_cop_local(0), -out.foot_cop_local(1);
-    const SidewaysForceMap<Scalar> hm = force_model_.map(in.theta, load);
+    const SidewaysForceMap<Scalar>& hm = ns.force_map;
     st |= hm.status;
     out.sideways_force = hm.gain * tau + hm.offset;
     if (!all_finite(out.sideways_force) || !all_finite(out.foot_cop_local)) {  // overflow guard

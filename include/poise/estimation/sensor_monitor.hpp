@@ -168,10 +168,13 @@ class SensorMonitor {
     const Scalar band = max_of(config_.min_band, Scalar(config_.band_fraction * weight_));
     Status st = Status::ok;
 
-    // Range, and the finite readings' changes.
+    // Pass 1: range, each reading's change since the previous tick, and the consistency
+    // checks' total over points in range that the caller lets us use.
     bool finite[Points];
     Scalar change[Points];
     int changed_points = 0;
+    std::uint32_t usable = 0;
+    Scalar sum_raw = Scalar(0);
     for (int i = 0; i < Points; ++i) {
       const Scalar r = raw(i);
       finite[i] = is_finite(r);
@@ -179,51 +182,47 @@ class SensorMonitor {
       if (!in_range) {
         out.range_mask |= bit(i);
         st |= Status::sensor_fault | (finite[i] ? Status::ok : Status::non_finite_input);
+      } else if ((caller_mask >> i) & 1u) {
+        usable |= bit(i);
+        sum_raw += r;
       }
-      change[i] = finite[i] && have_prev_ && is_finite(prev_raw_(i)) ? abs_of(Scalar(r - prev_raw_(i))) : Scalar(0);
+      change[i] = in_range && have_prev_ ? abs_of(Scalar(r - prev_raw_(i))) : Scalar(0);
       if (change[i] > config_.change_tolerance) ++changed_points;
     }
-    // The consistency checks' total: points in range that the caller lets us use.
-    const std::uint32_t usable = caller_mask & all_points & ~out.range_mask;
-    Scalar sum_raw = Scalar(0);
-    for (int i = 0; i < Points; ++i)
-      if (usable & bit(i)) sum_raw += raw(i);
     const bool sum_off = w_ok && abs_of(Scalar(sum_raw - weight_)) > band;
+    const bool sum_high = sum_raw > weight_;
 
-    // Stuck.
+    // Pass 2, per usable point: stuck; a flagged jump clears once the reading agrees with its
+    // reconstruction; a new jump is flagged while the sum is off in the jump's direction.
     for (int i = 0; i < Points; ++i) {
-      if (!(usable & bit(i)) || !have_prev_ || change[i] > config_.stuck_tolerance) {
+      if (!(usable & bit(i))) {  // a flagged jump stays flagged while unusable
         same_count_[i] = 0;
         changing_count_[i] = 0;
         continue;
       }
-      if (same_count_[i] < config_.stuck_ticks) ++same_count_[i];
-      const bool others_changed = changed_points > 0;
-      if (others_changed && changing_count_[i] < config_.stuck_ticks) ++changing_count_[i];
-      const bool long_enough = same_count_[i] >= config_.stuck_ticks &&
-                               2 * changing_count_[i] >= config_.stuck_ticks;
-      const bool zero = !(config_.zero_band < abs_of(raw(i)));
-      if (long_enough && (!zero || sum_off)) out.stuck_mask |= bit(i);
-    }
-
-    // Jumps: clear those that read right again, then look for one new jump.
-    for (int i = 0; i < Points; ++i) {
-      if (!jump_[i]) continue;
-      if (!(usable & bit(i))) continue;  // stays flagged while unusable
-      const Scalar recon = Scalar(weight_ - (sum_raw - raw(i)));
-      if (!w_ok || !(band < abs_of(Scalar(raw(i) - recon)))) jump_[i] = false;
-    }
-    if (sum_off) {
-      const Scalar off = sum_raw - weight_;
-      for (int i = 0; i < Points; ++i) {
-        if (jump_[i] || !(usable & bit(i)) || !ever_accepted_[i]) continue;
-        const Scalar d = raw(i) - accepted_(i);
-        const bool same_direction = (d > Scalar(0)) == (off > Scalar(0));
-        if (same_direction && abs_of(d) > jump_th) jump_[i] = true;
+      const Scalar r = raw(i);
+      if (!have_prev_ || change[i] > config_.stuck_tolerance) {
+        same_count_[i] = 0;
+        changing_count_[i] = 0;
+      } else {
+        if (same_count_[i] < config_.stuck_ticks) ++same_count_[i];
+        if (changed_points > 0 && changing_count_[i] < config_.stuck_ticks) ++changing_count_[i];
+        const bool long_enough = same_count_[i] >= config_.stuck_ticks &&
+                                 2 * changing_count_[i] >= config_.stuck_ticks;
+        const bool zero = !(config_.zero_band < abs_of(r));
+        if (long_enough && (!zero || sum_off)) out.stuck_mask |= bit(i);
       }
+      if (jump_[i]) {
+        const Scalar recon = Scalar(weight_ - (sum_raw - r));
+        if (!w_ok || !(band < abs_of(Scalar(r - recon)))) jump_[i] = false;
+      } else if (sum_off && ever_accepted_[i]) {
+        const Scalar d = r - accepted_(i);
+        if ((d > Scalar(0)) == sum_high && abs_of(d) > jump_th) jump_[i] = true;
+      }
+      if (jump_[i]) out.jump_mask |= bit(i);
     }
     for (int i = 0; i < Points; ++i)
-      if (jump_[i]) out.jump_mask |= bit(i);
+      if (jump_[i] && !(usable & bit(i))) out.jump_mask |= bit(i);
 
     // The verdict and the fallback ladder.
     const std::uint32_t user_failed = ~caller_mask & all_points;
