@@ -1,6 +1,7 @@
 // The full stepping controller does not allocate after construction: 10^5 ticks through every
 // phase switch and the bad-input branches (NaN, negative forces, dead sensors, invalid dt,
-// stale frames, an out-of-range posture, the safe state), for float and double, with
+// stale frames, an out-of-range posture, stuck / spiking / lost load cells, the safe state),
+// for float and double, with
 //  - Eigen's EIGEN_RUNTIME_NO_MALLOC check armed (Eigen asserts on any heap use), and
 //  - a global counter of operator new and malloc/calloc/realloc that must stay at zero.
 // This is its own executable (not linked with the other tests) so that every Eigen
@@ -100,6 +101,8 @@ void run(const char* name) {
   int switches = 0;
   bool saw[7] = {false, false, false, false, false, false, false};
   bool finite = true;
+  T stuck_value = T(0);
+  poise::Status sensor_bits = poise::Status::ok;
 
   // Self-test: the counter and Eigen's check are live in this binary.
   g_allocations = 0;
@@ -125,9 +128,16 @@ void run(const char* name) {
     if (k % 1021 == 0) m.stale = true;                   // a lost frame
     if (k % 1031 == 0) m.theta(1) = T(50);               // posture out of range
     if (k % 1033 == 0) m.theta_dot(3) = std::numeric_limits<T>::infinity();
+    // Sensor monitor branches: a stuck cell (stuck verdict, reconstruction), spikes (jump
+    // verdicts), then two dead cells (hold, then sensor_lost -> safe) just before the end.
+    if (k >= 50000 && k < 50400) m.forces(3) = stuck_value;
+    if (k == 50000) stuck_value = m.forces(3);
+    if (k % 1997 == 0) m.forces(0) += T(300);
+    if (k >= 98600) m.forces(0) = m.forces(3) = T(0);
     if (k >= 99000) m.theta(0) = nan;                    // persistent fault: safe state
     const poise::Phase before = cmd.phase;
     cmd = ctl.update(m);
+    sensor_bits |= cmd.sensor_status;
     // The generalized-coordinate mapper on its own (eqs. 20-36), also allocation-free.
     const auto post = chain.inverse(cmd.phi);
     mapper_sum += double(chain.cog(post.theta)(0) + chain.jacobian(post.theta).j(1) +
@@ -145,6 +155,10 @@ void run(const char* name) {
   for (int p = 0; p < 7; ++p) check(saw[p], "every phase was visited");
   check(cmd.phase == poise::Phase::safe, "a persistent fault latched the safe state");
   check(finite, "every torque finite");
+  check(has(sensor_bits, poise::Status::reconstructed), "a failed cell was rebuilt");
+  check(has(sensor_bits, poise::Status::cop_held), "two failed cells were held");
+  check(has(sensor_bits, poise::Status::sensor_lost), "the hold ran out (sensor_lost)");
+  check(ctl.internal_state_finite(), "internal state finite");
   check(std::isfinite(mapper_sum), "mapper outputs finite");
 }
 
