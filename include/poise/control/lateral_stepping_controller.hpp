@@ -303,6 +303,7 @@ class LateralSteppingController {
     since_touchdown_ = Scalar(1e9);
     ds_started_ = false;
     snapshot_valid_ = false;
+    entry_pending_ = false;
   }
 
   /// One control tick: noexcept, allocation-free, fixed-size.
@@ -352,7 +353,7 @@ class LateralSteppingController {
     GuardInput<Scalar> gi;
     gi.cop = est.cop;
     gi.cop_valid = cop_ok;
-    gi.swing_load = est.foot_force(foot_index(other(machine_.support())));
+    gi.swing_load = swing_load(est, foot_index(other(machine_.support())));
     gi.total_load = est.total_force;
     gi.input_valid = input_ok && dt_ok && sensors_ok;  // sensor_lost latches safe like bad input
     gi.phi = phi;
@@ -371,6 +372,12 @@ class LateralSteppingController {
 
     if (!(input_ok && dt_ok)) {
       // Hold the last valid torques (finite); the safety guard latches safe if it persists.
+      // A phase entered on a bad tick (start, hold elapsed, safe) runs its entry action on
+      // the next good one (the safe state captures its posture then).
+      if (tr != Transition::none && !entry_pending_) {
+        entry_pending_ = true;
+        pending_before_ = before;
+      }
       cmd.tau = last_tau_;
       cmd.status = st | (cmd.phase == Phase::safe ? Status::safe_state : Status::ok);
       cmd.time = time_;
@@ -379,7 +386,10 @@ class LateralSteppingController {
     last_phi_ = phi;
 
     // ---- entry actions -------------------------------------------------------------------
-    if (tr != Transition::none || !ds_started_) on_enter(before, m, est, phi);
+    const bool pending = entry_pending_ && tr == Transition::none;
+    if (tr != Transition::none || !ds_started_ || entry_pending_)
+      on_enter(pending ? pending_before_ : before, m, est, phi);
+    entry_pending_ = false;
 
     // ---- control of the current phase ----------------------------------------------------
     Vec4 tau = Vec4::Zero();
@@ -406,7 +416,7 @@ class LateralSteppingController {
     if (!is_double_support(ph)) cmd.tau_phi = jacobian_of(m.theta).dot(tau);
 
     // ---- bumpless blend and limits ------------------------------------------------------
-    if (tr != Transition::none && have_last_) {
+    if ((tr != Transition::none || pending) && have_last_) {
       blend_offset_ = last_tau_ - tau;  // this tick's torque equals the last one
       blend_left_ = config_.blend_time;
     }
@@ -493,6 +503,20 @@ class LateralSteppingController {
 
   Vec4 jacobian_of(const Vec4& theta) const noexcept { return chain_.jacobian(theta).j; }
 
+  /// The swing foot's load for the touchdown guard, from its points that passed the sensor
+  /// checks only: a rebuilt or held value (e.g. a biased cell stuck while the foot is in the
+  /// air) must not fake a contact. If every point of that foot failed, the foot's total.
+  Scalar swing_load(const CopEstimate<Scalar, points, 2>& est, int foot) const noexcept {
+    Scalar good = Scalar(0);
+    bool any = false;
+    for (int i = 0; i < points; ++i) {
+      if (Geometry::foot_of(i) != foot || ((check_.failed_mask >> i) & 1u)) continue;
+      good += est.accepted(i);
+      any = true;
+    }
+    return any ? good : est.foot_force(foot);
+  }
+
   /// phi_d and the feedforward torque for a CoP reference.
   void reference_terms(const Scalar& p_ref, Scalar& phi_d, Scalar& tau_ff) const noexcept {
     if (config_.feedforward && static_map_.valid()) {
@@ -515,7 +539,9 @@ class LateralSteppingController {
       Scalar phi_d, ff;
       reference_terms(ramp_.start, phi_d, ff);
       ds_law_.initialize_bumpless(Scalar(0) - ff, phi, Scalar(0), phi_d);
-      return;
+      // The machine may leave the balance on this very tick (start_time <= dt, or safe):
+      // then that phase's entry action follows.
+      if (ph == Phase::balance) return;
     }
     phase_t0_ = time_;
     if (ph == Phase::shift_to_left || ph == Phase::shift_to_right) {
@@ -766,6 +792,8 @@ class LateralSteppingController {
   Vec2 swing_start_ = Vec2::Zero();
   Scalar swing_integral_ = Scalar(0);
   Vec4 safe_posture_ = Vec4::Zero();
+  bool entry_pending_ = false;  ///< a phase entered on a bad tick: entry action not run yet
+  Phase pending_before_ = Phase::balance;  ///< the phase before that transition
 };
 
 }  // namespace poise
