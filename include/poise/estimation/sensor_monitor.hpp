@@ -6,8 +6,10 @@
 /// (eqs. 16, 18, 19 need every loaded point). Stateful, allocation-free, noexcept.
 ///
 /// Checks, per point i and per tick, on the raw reading r_i [N]:
-/// - range: r_i non-finite, below -negative_tolerance or above max_force (Status::sensor_fault,
+/// - range: r_i non-finite, below -negative_limit or above max_force (Status::sensor_fault,
 ///   plus non_finite_input for NaN/Inf). Cleared as soon as the reading is in range again.
+///   Readings in [-negative_limit, 0) (an unloaded cell's noise or offset) are passed on as 0
+///   with Status::negative_force.
 /// - stuck: |r_i - r_i(previous tick)| <= stuck_tolerance on stuck_ticks consecutive ticks
 ///   while some other point changed by more than change_tolerance on at least half of them.
 ///   A reading inside the zero band (|r_i| <= zero_band: an unloaded point legitimately reads
@@ -35,8 +37,9 @@
 /// The weight estimate W is a first-order low-pass (time constant weight_time_constant) of
 /// the sum of the readings on ticks with no failed point, a sum of at least min_weight and a
 /// sum within the consistency band of W (or outside it, with no verdict, for longer than
-/// relearn_time: a real change of load); it is valid after weight_warmup seconds of such
-/// ticks. It assumes the robot's mass does not
+/// relearn_time: a real change of load); it is valid after weight_warmup seconds of loaded
+/// ticks, during which it follows the sum with a time constant of weight_warmup / 5 (the robot
+/// settling on its feet) and no check uses it. It assumes the robot's mass does not
 /// change (picking up a payload: reset() the monitor). A small bias (below jump_threshold at
 /// its onset) is not detectable from the readings; its effect on the CoP is documented in
 /// docs/robustness.md.
@@ -55,7 +58,10 @@ namespace poise {
 template <typename Scalar>
 struct SensorMonitorConfig {
   bool enabled = true;                   ///< false: readings pass through untouched
-  Scalar negative_tolerance = Scalar(0.5);  ///< [N] readings below -tol are out of range
+  /// [N] readings below -negative_limit are out of range (a sensor fault); readings in
+  /// [-negative_limit, 0) are an unloaded cell's noise or offset and are passed on as 0
+  /// (Status::negative_force). Set it to a few times the cells' noise.
+  Scalar negative_limit = Scalar(5.0);
   Scalar max_force = Scalar(1.0e4);      ///< [N] readings above are out of range
   int stuck_ticks = 100;                 ///< consecutive unchanged ticks for a stuck verdict (>= 2)
   Scalar stuck_tolerance = Scalar(0);    ///< [N] a change this small counts as "unchanged"
@@ -67,7 +73,7 @@ struct SensorMonitorConfig {
   Scalar min_band = Scalar(1.0);         ///< [N]
   Scalar min_weight = Scalar(2.0);       ///< [N] the weight estimate learns only above this
   Scalar weight_time_constant = Scalar(2.0);  ///< [s] low-pass of the weight estimate
-  Scalar weight_warmup = Scalar(0.2);    ///< [s] of fault-free loaded ticks before W is used
+  Scalar weight_warmup = Scalar(0.5);    ///< [s] of loaded ticks (W tracking the sum) before W is used
   Scalar relearn_time = Scalar(1.0);     ///< [s] an unexplained departure of the sum this long is learned
   Scalar hold_time = Scalar(0.2);        ///< [s] longest hold of last good values
 
@@ -75,7 +81,7 @@ struct SensorMonitorConfig {
     ValidationReport r;
     auto pos = [](const Scalar& v) { return is_finite(v) && v > Scalar(0); };
     auto nonneg = [](const Scalar& v) { return is_finite(v) && !(v < Scalar(0)); };
-    r.require(nonneg(negative_tolerance), "sensors.negative_tolerance", "must be finite and >= 0");
+    r.require(nonneg(negative_limit), "sensors.negative_limit", "must be finite and >= 0");
     r.require(pos(max_force), "sensors.max_force", "must be finite and > 0");
     r.require(stuck_ticks >= 2, "sensors.stuck_ticks", "must be >= 2");
     r.require(nonneg(stuck_tolerance), "sensors.stuck_tolerance", "must be finite and >= 0");
@@ -178,7 +184,7 @@ class SensorMonitor {
     for (int i = 0; i < Points; ++i) {
       const Scalar r = raw(i);
       finite[i] = is_finite(r);
-      const bool in_range = finite[i] && !(r < Scalar(-config_.negative_tolerance)) && !(config_.max_force < r);
+      const bool in_range = finite[i] && !(r < Scalar(-config_.negative_limit)) && !(config_.max_force < r);
       if (!in_range) {
         out.range_mask |= bit(i);
         st |= Status::sensor_fault | (finite[i] ? Status::ok : Status::non_finite_input);
@@ -236,7 +242,13 @@ class SensorMonitor {
         last_failed = i;
       }
     out.valid_mask = all_points;
-    for (int i = 0; i < Points; ++i) out.forces(i) = finite[i] ? raw(i) : Scalar(0);
+    for (int i = 0; i < Points; ++i) {
+      out.forces(i) = finite[i] ? raw(i) : Scalar(0);
+      if (out.forces(i) < Scalar(0) && (usable & bit(i))) {  // an unloaded cell's noise: 0
+        out.forces(i) = Scalar(0);
+        st |= Status::negative_force;
+      }
+    }
     if (failed == 0) {
       held_time_ = Scalar(0);
     } else if (failed == 1 && w_ok && Points > 1) {
@@ -275,16 +287,21 @@ class SensorMonitor {
       prev_raw_(i) = finite[i] ? raw(i) : Scalar(0);
     }
     have_prev_ = true;
-    // Learn only from consistent sums, so the ticks before a stuck verdict do not pull W
-    // toward the faulty sum; a departure with no verdict that lasts relearn_time is taken as
-    // a real change of the load (the robot's weight or the slope) and learned.
+    // Warm-up (the first weight_warmup seconds of loaded ticks): W follows the sum with a
+    // short time constant (the robot settling on its feet) and no verdict uses it. Then W
+    // learns only from consistent sums, so the ticks before a stuck verdict do not pull it
+    // toward a faulty sum; a departure with no verdict at all that lasts relearn_time is taken
+    // as a real change of the load (the robot's weight or the slope) and learned.
+    const bool warming = !w_ok;
     off_time_ = (failed == 0 && sum_off) ? off_time_ + t_step : Scalar(0);
-    const bool learn = !sum_off || config_.relearn_time < off_time_;
-    if (failed == 0 && learn && !(sum_raw < config_.min_weight) && dt_ok) {
+    const bool learn = warming || !sum_off || config_.relearn_time < off_time_;
+    const bool clean = warming ? (out.range_mask | out.stuck_mask | user_failed) == 0u : failed == 0;
+    if (clean && learn && !(sum_raw < config_.min_weight) && dt_ok) {
       if (weight_time_ <= Scalar(0)) {
         weight_ = sum_raw;
       } else {
-        const Scalar a = t_step / (config_.weight_time_constant + t_step);
+        const Scalar tc = warming ? Scalar(config_.weight_warmup / Scalar(5)) : config_.weight_time_constant;
+        const Scalar a = t_step / (tc + t_step);
         weight_ += a * (sum_raw - weight_);
       }
       weight_time_ += t_step;
