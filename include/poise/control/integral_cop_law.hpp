@@ -104,6 +104,10 @@ class IntegralCopLaw {
   void set_config(const Config& config) noexcept {
     config_ = config;
     config_ok_ = config.validate().ok();
+    if (config_ok_) {  // the state stays within the new limits (also on a non-finite tick)
+      integral_ = clamp_abs(integral_, config_.integral_limit);
+      last_tau_ = clamp_abs(last_tau_, config_.tau_limit);
+    }
   }
   const Config& config() const noexcept { return config_; }
   ValidationReport validate() const noexcept { return config_.validate(); }
@@ -185,10 +189,11 @@ class IntegralCopLaw {
     }
     const Scalar raw = pd + integral_;
     Scalar tau = clamp_abs(raw, limit);
-    if (!(tau == raw)) st |= Status::torque_saturated;
-    if (!is_finite(tau)) {  // overflow of a huge-but-finite input
-      tau = last_tau_;
+    if (!is_finite(tau)) {  // overflow of a huge-but-finite input: hold, within this tick's limit
+      tau = clamp_abs(last_tau_, limit);
       st |= Status::non_finite_input;
+    } else if (!(tau == raw)) {
+      st |= Status::torque_saturated;
     }
     last_tau_ = tau;
     out.tau = tau;

@@ -21,6 +21,7 @@
 #include <poise/core/validation.hpp>
 
 #include <cstdint>
+#include <limits>
 
 namespace poise {
 
@@ -289,7 +290,12 @@ class PhaseMachine {
   /// are overwritten by the machine's own). Returns the transition taken (none if none).
   Transition update(GuardInput<Scalar> in, const Scalar& dt) noexcept {
     first_contact_ = false;
-    if (is_finite(dt) && dt > Scalar(0)) time_in_phase_ += dt;
+    if (is_finite(dt) && dt > Scalar(0)) {
+      time_in_phase_ += dt;
+      // A huge finite dt would overflow the phase time: it saturates instead (still "late").
+      if (!is_finite(time_in_phase_))
+        time_in_phase_ = Scalar(std::numeric_limits<typename ScalarTraits<Scalar>::Real>::max());
+    }
     in.time_in_phase = time_in_phase_;
     in.support = support_;
     if (phase_ == Phase::safe) return Transition::none;

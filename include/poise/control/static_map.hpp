@@ -28,7 +28,7 @@ class StaticMap {
 
   /// Tabulate for a chain and gravity g [m/s^2]. P covers the CoG positions reachable with
   /// |phi| <= phi_max [rad]. Returns false (and leaves the map empty) when the chain has no
-  /// posture at phi_max or the CoG is not monotonic in phi.
+  /// posture at phi_max, the CoG is not monotonic in phi or a table entry is not finite.
   bool build(const ClosedChain<Scalar>& chain, const Scalar& g, const Scalar& phi_max = Scalar(0.9)) noexcept {
     valid_ = false;
     const ClosedChainParams<Scalar>& p = chain.params();
@@ -56,6 +56,8 @@ class StaticMap {
     }
     for (int i = 1; i < Nodes; ++i)
       if (!(phi_[i - 1] < phi_[i])) return false;
+    for (int i = 0; i < Nodes; ++i)  // a huge g * mass overflows G: no table (eq. 39)
+      if (!is_finite(gravity_[i]) || !is_finite(phi_[i])) return false;
     valid_ = true;
     return true;
   }

@@ -59,8 +59,9 @@ struct CopEstimatorConfig {
               "must be finite and > 0");
     r.require(is_finite(negative_tolerance) && !(negative_tolerance < Scalar(0)),
               "cop.negative_tolerance", "must be finite and >= 0");
-    r.require(is_finite(max_force) && max_force > min_force, "cop.max_force",
-              "must be finite and > min_force");
+    // Bounded so that no sum of accepted readings can overflow, even in float.
+    r.require(is_finite(max_force) && max_force > min_force && !(Scalar(1e9) < max_force),
+              "cop.max_force", "must be finite, > min_force and <= 1e9");
     return r;
   }
 };
@@ -178,11 +179,16 @@ class CopEstimator {
       out.cop = geometry_.ankle.mean();
       st |= Status::unloaded;
     }
-    // Guard against a corrupt geometry (NaN positions: rejected by validate()).
-    if (!is_finite(out.cop) || !all_finite(out.foot_cop)) {
+    // Guard against a corrupt geometry (NaN positions) or an overflowing sum (max_force
+    // Inf or NaN), both rejected by validate().
+    if (!is_finite(out.cop) || !all_finite(out.foot_cop) || !is_finite(out.total_force)) {
       out.cop = Scalar(0);
+      out.total_force = Scalar(0);
+      out.foot_force.setZero();
       out.foot_cop.setZero();
       out.foot_cop_local.setZero();
+      out.accepted.setZero();
+      for (int k = 0; k < feet; ++k) out.foot_loaded[k] = false;
       out.loaded = false;
       st |= Status::invalid_config | Status::unloaded;
     }

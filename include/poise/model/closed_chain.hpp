@@ -33,21 +33,29 @@ struct ClosedChainParams {
   Scalar half_foot_width = Scalar(0.02); ///< l_f [m] ankle to either sole edge
   Scalar half_stance = Scalar(0.07);     ///< x_f [m] ankle midpoint to each ankle
 
+  /// Lengths must lie in [1e-6, 1e3] m and masses in [0, 1e6] kg: far beyond any robot, and
+  /// within them no product of the kinematics and statics overflows or underflows, even in
+  /// float (a denormal l_B makes the singular threshold 0, a huge L overflows L^2).
   ValidationReport validate() const noexcept {
     ValidationReport r;
+    auto length = [](const Scalar& v) {
+      return is_finite(v) && !(v < Scalar(1e-6)) && !(Scalar(1e3) < v);
+    };
+    auto mass = [](const Scalar& v) {
+      return is_finite(v) && !(v < Scalar(0)) && !(Scalar(1e6) < v);
+    };
     auto positive = [](const Scalar& v) { return is_finite(v) && v > Scalar(0); };
-    auto non_negative = [](const Scalar& v) { return is_finite(v) && !(v < Scalar(0)); };
-    r.require(non_negative(body_mass), "model.body_mass", "must be finite and >= 0");
-    r.require(non_negative(leg_mass), "model.leg_mass", "must be finite and >= 0");
-    r.require(non_negative(foot_mass), "model.foot_mass", "must be finite and >= 0");
+    r.require(mass(body_mass), "model.body_mass", "must be finite and in [0, 1e6] kg");
+    r.require(mass(leg_mass), "model.leg_mass", "must be finite and in [0, 1e6] kg");
+    r.require(mass(foot_mass), "model.foot_mass", "must be finite and in [0, 1e6] kg");
     r.require(positive(body_mass + Scalar(2) * leg_mass), "model.body_mass",
               "body plus legs must have a positive mass");
-    r.require(positive(leg_length), "model.leg_length", "must be finite and > 0");
-    r.require(non_negative(leg_com) && !(leg_length < leg_com), "model.leg_com",
-              "must be finite and in [0, leg_length]");
-    r.require(positive(half_hip_width), "model.half_hip_width", "must be finite and > 0");
-    r.require(positive(half_foot_width), "model.half_foot_width", "must be finite and > 0");
-    r.require(positive(half_stance), "model.half_stance", "must be finite and > 0");
+    r.require(length(leg_length), "model.leg_length", "must be finite and in [1e-6, 1e3] m");
+    r.require(is_finite(leg_com) && !(leg_com < Scalar(0)) && !(leg_length < leg_com),
+              "model.leg_com", "must be finite and in [0, leg_length]");
+    r.require(length(half_hip_width), "model.half_hip_width", "must be finite and in [1e-6, 1e3] m");
+    r.require(length(half_foot_width), "model.half_foot_width", "must be finite and in [1e-6, 1e3] m");
+    r.require(length(half_stance), "model.half_stance", "must be finite and in [1e-6, 1e3] m");
     return r;
   }
 };
@@ -86,17 +94,22 @@ class ClosedChain {
   using Joints = Eigen::Matrix<Scalar, 4, 1>;
   using Vec2 = Eigen::Matrix<Scalar, 2, 1>;
 
-  explicit ClosedChain(const Params& params = Params()) : params_(params) {}
+  explicit ClosedChain(const Params& params = Params())
+      : params_(params), params_ok_(params.validate().ok()) {}
   const Params& params() const noexcept { return params_; }
   ValidationReport validate() const noexcept { return params_.validate(); }
+  /// False when the parameters failed validate(): jacobian() and inverse() then return zero
+  /// with Status::invalid_config.
+  bool valid() const noexcept { return params_ok_; }
 
-  /// Eq. (25): phi = (theta_RA - theta_LA) / 2 [rad].
+  /// Eq. (25): phi = (theta_RA - theta_LA) / 2 [rad]. Halved first: finite for any finite
+  /// angles (the difference of two huge values would overflow).
   static Scalar phi(const Joints& theta) noexcept {
-    return (theta(right_ankle) - theta(left_ankle)) / Scalar(2);  // Eq. (25)
+    return theta(right_ankle) / Scalar(2) - theta(left_ankle) / Scalar(2);  // Eq. (25)
   }
-  /// Eq. (28): phidot = (thetadot_RA - thetadot_LA) / 2 [rad/s].
+  /// Eq. (28): phidot = (thetadot_RA - thetadot_LA) / 2 [rad/s] (halved first, as phi()).
   static Scalar phi_rate(const Joints& theta_dot) noexcept {
-    return (theta_dot(right_ankle) - theta_dot(left_ankle)) / Scalar(2);  // Eq. (28)
+    return theta_dot(right_ankle) / Scalar(2) - theta_dot(left_ankle) / Scalar(2);  // Eq. (28)
   }
   /// Eq. (29) residual: -theta_RA + theta_RH + theta_LH - theta_LA - pi [rad] (0 when closed).
   static Scalar closure_residual(const Joints& theta) noexcept {
@@ -167,17 +180,27 @@ class ClosedChain {
   /// Jacobian dtheta/dphi of eqs. (33)-(36). When |J_1 + J_3| < singular_threshold (default
   /// 1e-4 * 2 l_B, i.e. both hips within about 1e-4 rad of 0 or pi with opposite signs) the
   /// denominator is replaced by +-threshold and Status::singular is set: J stays bounded by
-  /// 2 (|J_1| + |J_2| + |J_3|) / threshold. Non-finite angles give J = 0 and non_finite_input.
+  /// 2 (|J_1| + |J_2| + |J_3|) / threshold. Non-finite angles give J = 0 and non_finite_input;
+  /// invalid parameters J = 0 and invalid_config.
   ChainJacobian<Scalar> jacobian(const Joints& theta) const noexcept {
+    using std::cos;
     using std::sin;
     ChainJacobian<Scalar> out;
+    if (!params_ok_) {
+      out.status = Status::invalid_config;
+      return out;
+    }
     if (!all_finite(theta)) {
       out.status = Status::non_finite_input;
       return out;
     }
     const Params& p = params_;
     out.j1 = Scalar(2) * p.half_hip_width * sin(theta(left_hip));                  // Eq. (34)
-    out.j2 = p.leg_length * sin(theta(left_hip) + theta(right_hip));               // Eq. (35)
+    // Eq. (35); two huge finite hip angles overflow their sum: then the angle-sum identity.
+    const Scalar hip_sum = theta(left_hip) + theta(right_hip);
+    out.j2 = p.leg_length * (is_finite(hip_sum) ? Scalar(sin(hip_sum))
+                                                : Scalar(sin(theta(left_hip)) * cos(theta(right_hip)) +
+                                                         cos(theta(left_hip)) * sin(theta(right_hip))));
     out.j3 = Scalar(2) * p.half_hip_width * sin(theta(right_hip));                 // Eq. (36)
     Scalar den = out.j1 + out.j3;
     const Scalar threshold = singular_threshold();
@@ -201,7 +224,8 @@ class ClosedChain {
   /// whose root continuous with the upright posture is
   ///   sin(sigma) = (x_f cos(phi) - sqrt(l_B^2 - x_f^2 sin^2(phi))) / L.
   /// Status::no_solution when no real root exists (|x_f sin(phi)| > l_B or |sin sigma| > 1),
-  /// Status::out_of_range when the posture leaves 0 < theta_RH, theta_LH < pi.
+  /// Status::out_of_range when the posture leaves 0 < theta_RH, theta_LH < pi;
+  /// invalid_config | no_solution for invalid parameters.
   ChainPosture<Scalar> inverse(const Scalar& phi_value) const noexcept {
     using std::asin;
     using std::atan2;
@@ -209,6 +233,10 @@ class ClosedChain {
     using std::sin;
     using std::sqrt;
     ChainPosture<Scalar> out;
+    if (!params_ok_) {
+      out.status = Status::invalid_config | Status::no_solution;
+      return out;
+    }
     if (!is_finite(phi_value)) {
       out.status = Status::non_finite_input | Status::no_solution;
       return out;
@@ -243,6 +271,7 @@ class ClosedChain {
 
  private:
   Params params_;
+  bool params_ok_ = false;
 };
 
 }  // namespace poise

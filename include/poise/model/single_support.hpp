@@ -156,7 +156,7 @@ class SingleSupportKinematics {
     Status st = Status::ok;
     const Scalar c_max = Scalar(0.999);
     if (c > c_max) { c = c_max; st = Status::no_solution; }
-    if (c < Scalar(-c_max)) { c = Scalar(-c_max); st = Status::no_solution; }
+    if (c < Scalar(-c_max) || !is_finite(c)) { c = Scalar(-c_max); st = Status::no_solution; }  // NaN: inf - inf for huge lengths
     const Scalar gamma = acos(c);
     // D = R(beta) v with v = (-L sin gamma, -b - L cos gamma) and R a rotation by beta.
     const Scalar vx = -L * sin(gamma), vy = -b - L * cos(gamma);
