@@ -28,7 +28,23 @@ for trace in balance stepping; do
   total="$(grep -E '^(summary|totals):' "${out}" | head -1 | awk '{print $2}')"
   per="$(awk -v t="${total}" -v n="${ticks}" 'BEGIN { printf "%.1f", t / n }')"
   echo "${trace}: ${total} instructions in ${ticks} ticks = ${per} per tick"
-  results+=("\"${trace}\": {\"instructions\": ${total}, \"ticks\": ${ticks}, \"per_tick\": ${per}}")
+  # Where the instructions go: the functions with the largest self cost (inlined code counts
+  # in the function it was inlined into).
+  top="$(callgrind_annotate --threshold=95 "${out}" 2>/dev/null | /usr/bin/env python3 -c '
+import json, re, sys
+n = int(sys.argv[1])
+rows = []
+for line in sys.stdin:
+    m = re.match(r"^\s*([0-9,]+) \(\s*[0-9.]+%\)\s+(\S.*?:.*?)(?: \[.*\])?$", line)
+    if not m or "PROGRAM TOTALS" in line:
+        continue
+    ir = int(m.group(1).replace(",", ""))
+    fn = m.group(2).split(":", 1)[1]
+    fn = re.sub(r"\(.*", "", fn) if not fn.startswith("(") else fn
+    rows.append({"function": fn.replace("poise::", "")[:110], "per_tick": round(ir / n, 1)})
+print(json.dumps(rows[:10]))
+' "${ticks}")"
+  results+=("\"${trace}\": {\"instructions\": ${total}, \"ticks\": ${ticks}, \"per_tick\": ${per}, \"top\": ${top:-[]}}")
 done
 if [ -n "${json}" ]; then
   vg="$(valgrind --version)"

@@ -138,14 +138,15 @@ void bm_mapper_jacobian(benchmark::State& state) {
 template <typename S, typename NullSpace>
 void bm_allocator(benchmark::State& state, const NullSpace& null_space) {
   const auto& trace = trace_of<S>();
-  poise::CopEstimator<S, poise::DoubleSupportEdges> estimator(
-      poise::make_double_support_edges(S(0.07), S(0.02)));
   using Alloc = poise::TorqueAllocator<S, poise::MinimumNormInverse, NullSpace>;
+  // tau_phi and the loads as the controller produced them on this trace.
   std::vector<typename Alloc::Input> in(trace.size());
+  poise::LateralSteppingController<S> controller;
   for (std::size_t k = 0; k < trace.size(); ++k) {
+    const auto cmd = controller.update(trace[k]);
     in[k].theta = trace[k].theta;
-    in[k].tau_phi = S(0.5) * poise::ClosedChain<S>::phi(trace[k].theta) * S(40) + S(0.2);
-    in[k].foot_load = estimator.update(trace[k].forces).foot_force;
+    in[k].tau_phi = cmd.tau_phi;
+    in[k].foot_load = cmd.foot_load;
   }
   typename Alloc::Config cfg;
   Alloc alloc(cfg, poise::MinimumNormInverse(), null_space);
