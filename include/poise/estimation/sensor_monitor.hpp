@@ -13,13 +13,15 @@
 /// - stuck: |r_i - r_i(previous tick)| <= stuck_tolerance on stuck_ticks consecutive ticks
 ///   while some other point changed by more than change_tolerance on at least half of them.
 ///   A reading inside the zero band (|r_i| <= zero_band: an unloaded point legitimately reads
-///   a constant zero) counts as stuck only while the sum of the readings disagrees with the
-///   weight estimate (a dead cell under a loaded foot). Cleared by the next change.
+///   a constant zero) counts as stuck only while the sum of the readings lies below the
+///   weight estimate (a dead cell under a loaded foot) and no other point has failed. A
+///   verdict holds until the reading changes.
 /// - jump (spike, dead or biased cell from one tick to the next): the point's change since its
 ///   last accepted value exceeds jump_threshold, the sum of the readings leaves the weight
 ///   estimate by more than consistency_band in the same direction (a redistribution of load
 ///   between points keeps the sum and is never flagged; several points jumping together are
-///   all flagged). Cleared once the reading agrees with its reconstruction
+///   all flagged). While another point has failed, the sum is explained by the missing load:
+///   no weight-based verdict (jump, zero-band stuck) is given to the other points then. Cleared once the reading agrees with its reconstruction
 ///   (below) within consistency_band: a spike is dropped, a dead or biased cell stays out
 ///   until it reads right again.
 /// - points whose bit in the caller's valid_mask is clear count as failed too.
@@ -152,6 +154,7 @@ class SensorMonitor {
     weight_time_ = Scalar(0);
     held_time_ = Scalar(0);
     off_time_ = Scalar(0);
+    stuck_prev_ = 0;
   }
 
   Scalar weight() const noexcept { return weight_; }
@@ -200,7 +203,13 @@ class SensorMonitor {
 
     // Pass 2, per usable point: stuck; a flagged jump clears once the reading agrees with its
     // reconstruction; a new jump is flagged while the sum is off in the jump's direction.
+    // While another point has failed, the sum says nothing about this one (the missing load
+    // explains the departure): no weight-based verdict then, only the plain stuck check.
+    std::uint32_t carried = (~caller_mask & all_points) | out.range_mask | stuck_prev_;
+    for (int i = 0; i < Points; ++i)
+      if (jump_[i]) carried |= bit(i);
     for (int i = 0; i < Points; ++i) {
+      const bool others_failed = (carried & ~bit(i)) != 0u;
       if (!(usable & bit(i))) {  // a flagged jump stays flagged while unusable
         same_count_[i] = 0;
         changing_count_[i] = 0;
@@ -216,12 +225,16 @@ class SensorMonitor {
         const bool long_enough = same_count_[i] >= config_.stuck_ticks &&
                                  2 * changing_count_[i] >= config_.stuck_ticks;
         const bool zero = !(config_.zero_band < abs_of(r));
-        if (long_enough && (!zero || sum_off)) out.stuck_mask |= bit(i);
+        // A verdict holds until the reading changes (stuck_prev_), whatever the sum does.
+        const bool was_stuck = (stuck_prev_ & bit(i)) != 0u;
+        // A zero reading can only explain a sum below the weight (a dead cell's missing load).
+        const bool sum_low = sum_off && !sum_high;
+        if (long_enough && (was_stuck || !zero || (sum_low && !others_failed))) out.stuck_mask |= bit(i);
       }
       if (jump_[i]) {
         const Scalar recon = Scalar(weight_ - (sum_raw - r));
         if (!w_ok || !(band < abs_of(Scalar(r - recon)))) jump_[i] = false;
-      } else if (sum_off && ever_accepted_[i]) {
+      } else if (sum_off && !others_failed && ever_accepted_[i]) {
         const Scalar d = r - accepted_(i);
         if ((d > Scalar(0)) == sum_high && abs_of(d) > jump_th) jump_[i] = true;
       }
@@ -229,6 +242,7 @@ class SensorMonitor {
     }
     for (int i = 0; i < Points; ++i)
       if (jump_[i] && !(usable & bit(i))) out.jump_mask |= bit(i);
+    stuck_prev_ = out.stuck_mask;
 
     // The verdict and the fallback ladder.
     const std::uint32_t user_failed = ~caller_mask & all_points;
@@ -330,6 +344,7 @@ class SensorMonitor {
   Scalar weight_time_ = Scalar(0);
   Scalar held_time_ = Scalar(0);
   Scalar off_time_ = Scalar(0);
+  std::uint32_t stuck_prev_ = 0;
 };
 
 }  // namespace poise
