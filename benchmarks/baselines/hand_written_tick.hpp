@@ -295,6 +295,7 @@ class HandWrittenMonitor {
     weight_time_ = 0.0;
     held_time_ = 0.0;
     off_time_ = 0.0;
+    stuck_prev_ = 0u;
   }
 
   /// Cleans the raw readings into `forces` (finite) and `mask` (bit i: point i usable).
@@ -337,7 +338,12 @@ class HandWrittenMonitor {
     // flagged jump clears once the reading agrees with its reconstruction; a new jump is
     // flagged while the sum is off in its direction.
     unsigned failed_mask = ~usable & 0xFu;  // range failures
+    unsigned carried = failed_mask | stuck_prev_;  // failed before this point's verdicts
+    for (int i = 0; i < 4; ++i)
+      if (jump_[i]) carried |= 1u << i;
+    unsigned stuck_now = 0u;
     for (int i = 0; i < 4; ++i) {
+      const bool others_failed = (carried & ~(1u << i)) != 0u;
       if (!(usable & (1u << i))) {  // a flagged jump stays flagged while unusable
         same_count_[i] = 0;
         changing_count_[i] = 0;
@@ -352,16 +358,20 @@ class HandWrittenMonitor {
         if (changed_points > 0 && changing_count_[i] < p.stuck_ticks) ++changing_count_[i];
         const bool long_enough = same_count_[i] >= p.stuck_ticks && 2 * changing_count_[i] >= p.stuck_ticks;
         const bool zero = !(p.zero_band < std::fabs(r));
-        if (long_enough && (!zero || sum_off)) failed_mask |= 1u << i;
+        const bool was_stuck = (stuck_prev_ & (1u << i)) != 0u;
+        const bool sum_low = sum_off && !sum_high;
+        if (long_enough && (was_stuck || !zero || (sum_low && !others_failed))) stuck_now |= 1u << i;
       }
       if (jump_[i]) {
         const double recon = weight_ - (sum_raw - r);
         if (!w_ok || !(band < std::fabs(r - recon))) jump_[i] = false;
-      } else if (sum_off && ever_accepted_[i]) {
+      } else if (sum_off && !others_failed && ever_accepted_[i]) {
         const double d = r - accepted_[i];
         if ((d > 0.0) == sum_high && std::fabs(d) > jump_th) jump_[i] = true;
       }
     }
+    stuck_prev_ = stuck_now;
+    failed_mask |= stuck_now;
     int failed = 0;
     int last_failed = -1;
     for (int i = 0; i < 4; ++i) {
@@ -411,13 +421,16 @@ class HandWrittenMonitor {
       prev_raw_[i] = finite[i] ? raw[i] : 0.0;
     }
     have_prev_ = true;
+    const bool warming = !w_ok;
     off_time_ = (failed == 0 && sum_off) ? off_time_ + t_step : 0.0;
-    const bool learn = !sum_off || p.relearn_time < off_time_;
-    if (failed == 0 && learn && !(sum_raw < p.min_weight) && dt_ok) {
+    const bool learn = warming || !sum_off || p.relearn_time < off_time_;
+    const bool clean = warming ? ((~usable & 0xFu) | stuck_now) == 0u : failed == 0;
+    if (clean && learn && !(sum_raw < p.min_weight) && dt_ok) {
       if (weight_time_ <= 0.0) {
         weight_ = sum_raw;
       } else {
-        const double a = t_step / (p.weight_time_constant + t_step);
+        const double tc = warming ? p.weight_warmup / 5.0 : p.weight_time_constant;
+        const double a = t_step / (tc + t_step);
         weight_ += a * (sum_raw - weight_);
       }
       weight_time_ += t_step;
@@ -436,6 +449,7 @@ class HandWrittenMonitor {
   bool ever_accepted_[4] = {false, false, false, false};
   bool jump_[4] = {false, false, false, false};
   bool have_prev_ = false;
+  unsigned stuck_prev_ = 0u;  ///< last tick's stuck verdicts (they hold until a change)
   double weight_ = 0.0;       ///< [N] weight estimate W
   double weight_time_ = 0.0;  ///< [s] of learning
   double held_time_ = 0.0;    ///< [s] of holding
