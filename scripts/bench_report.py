@@ -75,7 +75,7 @@ def main():
              f"{'on' if ctx.get('cpu_scaling_enabled') else 'off'})")
     L.append(f"- Kernel: {machine.get('kernel', '?')}; compiler: {machine.get('compiler', '?')}; "
              f"Eigen {machine.get('eigen', '?')}; Google Benchmark {machine.get('benchmark', '?')}")
-    L.append(f"- Build: `{machine.get('build', '?')}`; run on {machine.get('date', '?')}; load average "
+    L.append(f"- Build: `{machine.get('build', '?')}` of commit `{machine.get('commit', '?')}`; run on {machine.get('date', '?')}; load average "
              f"at the start {', '.join(f'{x:.2f}' for x in ctx.get('load_avg', []))}")
     L.append(f"- Google Benchmark: {machine.get('bench_args', '?')}; figures are medians of the repetitions")
     L.append("")

@@ -32,9 +32,10 @@ compiler_version="$("${compiler:-c++}" --version | head -1)"
 eigen="$(dpkg-query -W -f='${Version}' libeigen3-dev 2>/dev/null || echo '?')"
 gbench="$(dpkg-query -W -f='${Version}' libbenchmark-dev 2>/dev/null || echo '?')"
 build_type="$(grep -m1 '^CMAKE_BUILD_TYPE:' "${build}/CMakeCache.txt" | cut -d= -f2-)"
+commit="$(git -C "${root}" describe --always --dirty 2>/dev/null || echo unknown)"
 cat >"${out}/machine.json" <<JSON
 {"cpu": "${cpu}", "kernel": "$(uname -sr)", "compiler": "${compiler_version}", "eigen": "${eigen}",
- "benchmark": "${gbench}", "build": "CMAKE_BUILD_TYPE=${build_type}", "date": "$(date -u +%Y-%m-%d)",
+ "benchmark": "${gbench}", "build": "CMAKE_BUILD_TYPE=${build_type}", "date": "$(date -u +%Y-%m-%d)", "commit": "${commit}",
  "bench_args": "${args}"}
 JSON
 /usr/bin/env python3 "${root}/scripts/bench_report.py" "${out}" "${root}/docs/benchmarks.md"
