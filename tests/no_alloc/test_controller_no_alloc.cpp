@@ -129,11 +129,11 @@ void run(const char* name) {
     if (k % 1031 == 0) m.theta(1) = T(50);               // posture out of range
     if (k % 1033 == 0) m.theta_dot(3) = std::numeric_limits<T>::infinity();
     // Sensor monitor branches: a stuck cell (stuck verdict, reconstruction), spikes (jump
-    // verdicts), then two dead cells (hold, then sensor_lost -> safe) just before the end.
+    // verdicts), then two failed cells (hold, then sensor_lost -> safe) just before the end.
     if (k >= 50000 && k < 50400) m.forces(3) = stuck_value;
     if (k == 50000) stuck_value = m.forces(3);
     if (k % 1997 == 0) m.forces(0) += T(300);
-    if (k >= 98600) m.forces(0) = m.forces(3) = T(0);
+    if (k >= 98600) m.forces(0) = m.forces(3) = T(-50);  // two cells out of range
     if (k >= 99000) m.theta(0) = nan;                    // persistent fault: safe state
     const poise::Phase before = cmd.phase;
     cmd = ctl.update(m);
