@@ -296,6 +296,7 @@ class HandWrittenMonitor {
     held_time_ = 0.0;
     off_time_ = 0.0;
     stuck_prev_ = 0u;
+    low_ticks_ = 0;
   }
 
   /// Cleans the raw readings into `forces` (finite) and `mask` (bit i: point i usable).
@@ -338,13 +339,29 @@ class HandWrittenMonitor {
     // flagged jump clears once the reading agrees with its reconstruction; a new jump is
     // flagged while the sum is off in its direction.
     unsigned failed_mask = ~usable & 0xFu;  // range failures
-    unsigned carried = failed_mask | stuck_prev_;  // failed before this point's verdicts
+    unsigned carried = failed_mask | stuck_prev_;  // failed before this tick's verdicts
     for (int i = 0; i < 4; ++i)
       if (jump_[i]) carried |= 1u << i;
+    // Jumps first.
+    for (int i = 0; i < 4; ++i) {
+      if (!(usable & (1u << i))) continue;  // a flagged jump stays flagged while unusable
+      const double r = raw[i];
+      if (jump_[i]) {
+        const double recon = weight_ - (sum_raw - r);
+        if (!w_ok || !(band < std::fabs(r - recon))) jump_[i] = false;
+      } else if (sum_off && (carried & ~(1u << i)) == 0u && ever_accepted_[i]) {
+        const double d = r - accepted_[i];
+        if ((d > 0.0) == sum_high && std::fabs(d) > jump_th) jump_[i] = true;
+      }
+    }
+    for (int i = 0; i < 4; ++i)
+      if (jump_[i]) carried |= 1u << i;
+    // Then stuck (zero readings: low sum for stuck_ticks / 5 ticks, one at a time, latched).
+    const int low_needed = p.stuck_ticks / 5 > 1 ? p.stuck_ticks / 5 : 1;
+    low_ticks_ = (w_ok && sum_raw < weight_ - band) ? (low_ticks_ < low_needed ? low_ticks_ + 1 : low_ticks_) : 0;
     unsigned stuck_now = 0u;
     for (int i = 0; i < 4; ++i) {
-      const bool others_failed = (carried & ~(1u << i)) != 0u;
-      if (!(usable & (1u << i))) {  // a flagged jump stays flagged while unusable
+      if (!(usable & (1u << i))) {
         same_count_[i] = 0;
         changing_count_[i] = 0;
         continue;
@@ -353,21 +370,18 @@ class HandWrittenMonitor {
       if (!have_prev_ || change[i] > p.stuck_tolerance) {
         same_count_[i] = 0;
         changing_count_[i] = 0;
-      } else {
-        if (same_count_[i] < p.stuck_ticks) ++same_count_[i];
-        if (changed_points > 0 && changing_count_[i] < p.stuck_ticks) ++changing_count_[i];
-        const bool long_enough = same_count_[i] >= p.stuck_ticks && 2 * changing_count_[i] >= p.stuck_ticks;
-        const bool zero = !(p.zero_band < std::fabs(r));
-        const bool was_stuck = (stuck_prev_ & (1u << i)) != 0u;
-        const bool sum_low = sum_off && !sum_high;
-        if (long_enough && (was_stuck || !zero || (sum_low && !others_failed))) stuck_now |= 1u << i;
+        continue;
       }
-      if (jump_[i]) {
-        const double recon = weight_ - (sum_raw - r);
-        if (!w_ok || !(band < std::fabs(r - recon))) jump_[i] = false;
-      } else if (sum_off && !others_failed && ever_accepted_[i]) {
-        const double d = r - accepted_[i];
-        if ((d > 0.0) == sum_high && std::fabs(d) > jump_th) jump_[i] = true;
+      if (same_count_[i] < p.stuck_ticks) ++same_count_[i];
+      if (changed_points > 0 && changing_count_[i] < p.stuck_ticks) ++changing_count_[i];
+      const bool long_enough = same_count_[i] >= p.stuck_ticks && 2 * changing_count_[i] >= p.stuck_ticks;
+      if (!long_enough) continue;
+      const bool zero = !(p.zero_band < std::fabs(r));
+      const bool was_stuck = (stuck_prev_ & (1u << i)) != 0u;
+      const bool sum_low = was_stuck || low_ticks_ >= low_needed;
+      if (!zero || (sum_low && (carried & ~(1u << i)) == 0u)) {
+        stuck_now |= 1u << i;
+        if (zero) carried |= 1u << i;
       }
     }
     stuck_prev_ = stuck_now;
@@ -450,6 +464,7 @@ class HandWrittenMonitor {
   bool jump_[4] = {false, false, false, false};
   bool have_prev_ = false;
   unsigned stuck_prev_ = 0u;  ///< last tick's stuck verdicts (they hold until a change)
+  int low_ticks_ = 0;         ///< consecutive ticks with the sum below W - band
   double weight_ = 0.0;       ///< [N] weight estimate W
   double weight_time_ = 0.0;  ///< [s] of learning
   double held_time_ = 0.0;    ///< [s] of holding

@@ -43,11 +43,14 @@ add_library(poise_box2d_sim STATIC
   src/robot_model.cpp
   src/box2d_robot.cpp
   src/scenario.cpp
+  src/disturbances.cpp
   src/stepping_runner.cpp
-  src/stepping_cli.cpp)
+  src/stepping_cli.cpp
+  src/stability_map.cpp)
 add_library(poise::box2d_sim ALIAS poise_box2d_sim)
+find_package(Threads REQUIRED)
 target_include_directories(poise_box2d_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(poise_box2d_sim PUBLIC poise::poise ${POISE_BOX2D_LINK})
+target_link_libraries(poise_box2d_sim PUBLIC poise::poise ${POISE_BOX2D_LINK} Threads::Threads)
 target_compile_features(poise_box2d_sim PUBLIC cxx_std_17)
 set_target_properties(poise_box2d_sim PROPERTIES
   CXX_STANDARD 17
@@ -89,4 +92,23 @@ foreach(config IN LISTS CMAKE_CONFIGURATION_TYPES)
 endforeach()
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(poise_lateral_stepping PRIVATE -Wall -Wextra -Wpedantic)
+endif()
+
+# The Monte Carlo stability map (src/stability_map_main.cpp; library code in
+# src/stability_map.cpp): scripts/update_stability_map.sh runs it and draws the figure.
+add_executable(poise_stability_map src/stability_map_main.cpp)
+target_link_libraries(poise_stability_map PRIVATE poise::box2d_sim)
+set_target_properties(poise_stability_map PROPERTIES
+  OUTPUT_NAME poise-stability-map
+  CXX_STANDARD 17
+  CXX_STANDARD_REQUIRED ON
+  CXX_EXTENSIONS OFF
+  RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/examples)
+foreach(config IN LISTS CMAKE_CONFIGURATION_TYPES)
+  string(TOUPPER ${config} config_upper)
+  set_target_properties(poise_stability_map PROPERTIES
+    RUNTIME_OUTPUT_DIRECTORY_${config_upper} ${CMAKE_BINARY_DIR}/examples)
+endforeach()
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(poise_stability_map PRIVATE -Wall -Wextra -Wpedantic)
 endif()

@@ -34,7 +34,8 @@ set_tests_properties(box2d_plant PROPERTIES LABELS box2d TIMEOUT 300)
 add_executable(poise_box2d_stepping_tests
   main.cpp
   test_stepping.cpp
-  test_stepping_cli.cpp)
+  test_stepping_cli.cpp
+  test_faults.cpp)
 target_link_libraries(poise_box2d_stepping_tests PRIVATE poise::box2d_sim doctest::doctest)
 set_target_properties(poise_box2d_stepping_tests PROPERTIES
   CXX_STANDARD 17
@@ -43,10 +44,15 @@ set_target_properties(poise_box2d_stepping_tests PROPERTIES
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(poise_box2d_stepping_tests PRIVATE -Wall -Wextra -Wpedantic -Werror $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 endif()
-foreach(suite stepping_slopes stepping_robustness stepping_runner)
+foreach(suite stepping_slopes stepping_robustness stepping_runner fault_injection faults_flat
+              faults_slope disturbances)
   add_test(NAME box2d_${suite} COMMAND poise_box2d_stepping_tests --test-suite=${suite})
   set_tests_properties(box2d_${suite} PROPERTIES LABELS box2d TIMEOUT 300)
 endforeach()
+# Fault scenarios that still fall (doctest may_fail: reported, not failing; see
+# test_faults.cpp). `ctest -L known_failure -V` shows their outcome rows.
+add_test(NAME box2d_faults_known_falls COMMAND poise_box2d_stepping_tests --test-suite=faults_known_falls)
+set_tests_properties(box2d_faults_known_falls PROPERTIES LABELS "box2d;known_failure" TIMEOUT 300)
 
 if(TARGET poise_lateral_stepping)
   foreach(mode help bad summary plot_missing)
@@ -56,4 +62,13 @@ if(TARGET poise_lateral_stepping)
                      -P ${CMAKE_CURRENT_SOURCE_DIR}/test_stepping_cli.cmake)
     set_tests_properties(box2d_stepping_cli_${mode} PROPERTIES LABELS "box2d;example" TIMEOUT 120)
   endforeach()
+endif()
+
+# Smoke run of the Monte Carlo program (a few 2 s episodes, quick sweeps, 1 vs 2 threads).
+if(TARGET poise_stability_map)
+  add_test(NAME box2d_stability_map_smoke
+           COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:poise_stability_map>
+                   -DWORK=${CMAKE_CURRENT_BINARY_DIR}/stability_map_smoke
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/test_stability_map_smoke.cmake)
+  set_tests_properties(box2d_stability_map_smoke PROPERTIES LABELS "box2d;example" TIMEOUT 120)
 endif()

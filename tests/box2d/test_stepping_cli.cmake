@@ -25,7 +25,8 @@ endmacro()
 if(MODE STREQUAL "help")
   run(0 --help)
   foreach(flag --slope --slope-schedule --duration --controller --mass-scale --body-mass
-               --leg-mass --foot-half-width --stance --seed --csv --csv-every --summary --plot)
+               --leg-mass --foot-half-width --stance --seed --csv --csv-every --summary --plot
+               --noise --force-noise --fault --latency --dropout --push --torque-limit)
     string(FIND "${OUT}" "${flag}" at)
     if(at LESS 0)
       message(FATAL_ERROR "--help does not mention ${flag}")
@@ -50,7 +51,14 @@ elseif(MODE STREQUAL "bad")
     "--csv-every|0"
     "--seed|x"
     "--stance|0.3"
-    "--stance")
+    "--stance"
+    "--noise|1"
+    "--dropout|0.2"
+    "--fault|dead:XX@1"
+    "--fault|melt:RO@1"
+    "--push|1"
+    "--latency|x"
+    "--torque-limit|0")
   foreach(case IN LISTS cases)
     string(REPLACE "|" ";" args "${case}")
     run(2 ${args})
@@ -107,6 +115,28 @@ elseif(MODE STREQUAL "summary")
   string(JSON slope GET "${OUT}" slope)
   if(NOT slope_type STREQUAL "STRING" OR NOT slope STREQUAL "0:0,1:0.1")
     message(FATAL_ERROR "schedule summary on stdout: slope ${slope_type} '${slope}'\n${OUT}")
+  endif()
+
+  # Faults, pushes and the rest are recorded in the summary.
+  run(0 --duration 2 --seed 2 --noise 0.3 --fault dead:RO@1 --fault "spike=+150:LI@1.5"
+        --push "0.2@1.2" --latency 1 --dropout 0.05 --torque-limit 9)
+  foreach(key reached_safe_state safe_state_time_s first_fault_time_s steps_before_first_fault
+              steps_after_first_fault faults pushes latency_ticks dropout dropped_frames torque_limit_nm
+              outcome status_seen)
+    string(JSON type ERROR_VARIABLE jerr TYPE "${OUT}" ${key})
+    if(jerr)
+      message(FATAL_ERROR "summary JSON lacks \"${key}\": ${jerr}\n${OUT}")
+    endif()
+  endforeach()
+  string(JSON nf LENGTH "${OUT}" faults)
+  string(JSON np LENGTH "${OUT}" pushes)
+  string(JSON spec GET "${OUT}" faults 1 spec)
+  string(JSON lat GET "${OUT}" latency_ticks)
+  string(JSON first GET "${OUT}" first_fault_time_s)
+  string(JSON safe TYPE "${OUT}" reached_safe_state)
+  if(NOT nf EQUAL 2 OR NOT np EQUAL 1 OR NOT spec STREQUAL "spike=+150:LI@1.5:0.005" OR NOT lat EQUAL 1
+     OR NOT first EQUAL 1 OR NOT safe STREQUAL "BOOLEAN")
+    message(FATAL_ERROR "fault summary: ${nf} faults, ${np} pushes, spec '${spec}', latency ${lat}, first ${first}, safe ${safe}\n${OUT}")
   endif()
 
 elseif(MODE STREQUAL "plot_missing")

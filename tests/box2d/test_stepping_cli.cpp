@@ -58,6 +58,33 @@ TEST_SUITE("stepping_runner") {
     REQUIRE(o.scenario.experiment_ankle);
     CHECK((*o.scenario.experiment_ankle)[3] == 0.6);
 
+    p = parse({"--seed", "3", "--noise", "0.8", "--fault", "dead:RO@4.5", "--fault=bias=-2:LI@2:3",
+               "--fault", "spike:LO@9", "--latency", "4", "--dropout", "0.1", "--push", "0.8@7.1",
+               "--push=-1.2@9.4", "--torque-limit", "6"});
+    REQUIRE_MESSAGE(p.options, p.error);
+    {
+      const auto& sc = p.options->scenario;
+      CHECK(sc.force_noise == 0.8);
+      REQUIRE(sc.faults.size() == 3);
+      CHECK(sc.faults[0].kind == poise_sim::FaultKind::dead);
+      CHECK(sc.faults[0].corner == 0);
+      CHECK(sc.faults[0].start == 4.5);
+      CHECK_FALSE(sc.faults[0].duration);
+      CHECK(sc.faults[1].kind == poise_sim::FaultKind::bias);
+      CHECK(sc.faults[1].magnitude == -2.0);
+      CHECK(*sc.faults[1].duration == 3.0);
+      CHECK(sc.faults[2].magnitude == poise_sim::SensorFault::default_spike);
+      CHECK(*sc.faults[2].duration == poise_sim::SensorFault::default_spike_duration);
+      CHECK(sc.latency_ticks == 4);
+      CHECK(sc.dropout == 0.1);
+      REQUIRE(sc.pushes.size() == 2);
+      CHECK(sc.pushes[0].impulse == 0.8);
+      CHECK(sc.pushes[0].time == 7.1);
+      CHECK(sc.pushes[1].impulse == -1.2);
+      REQUIRE(sc.torque_limit);
+      CHECK(*sc.torque_limit == 6.0);
+    }
+
     p = parse({"--slope-schedule", "0:0,30:0.2,60:-0.2,120:0"});
     REQUIRE(p.options);
     CHECK(p.options->scenario.slope.at(30.0) == doctest::Approx(0.2));
@@ -97,6 +124,29 @@ TEST_SUITE("stepping_runner") {
         {"--csv-every", "0"},
         {"--csv"},
         {"--force-noise", "1"},  // needs --seed
+        {"--noise", "1"},        // needs --seed
+        {"--seed", "1", "--noise", "101"},
+        {"--dropout", "0.1"},    // needs --seed
+        {"--seed", "1", "--dropout", "1"},
+        {"--seed", "1", "--dropout", "-0.1"},
+        {"--fault"},
+        {"--fault", "dead"},
+        {"--fault", "dead:XX@1"},
+        {"--fault", "dead=2:RO@1"},
+        {"--fault", "bias=x:RO@1"},
+        {"--fault", "melt:RO@1"},
+        {"--fault", "dead:RO@-1"},
+        {"--fault", "dead:RO@1:0"},
+        {"--push", "1"},
+        {"--push", "x@1"},
+        {"--push", "1@-2"},
+        {"--push", "500@1"},
+        {"--latency", "-1"},
+        {"--latency", "2.5"},
+        {"--latency", "20000"},
+        {"--torque-limit", "0"},
+        {"--torque-limit", "-1"},
+        {"--torque-limit", "2000"},
         {"--experiment-ankle", "0.1:1"},
         {"--name", "a/b"},
         {"--help=yes"},

@@ -181,6 +181,15 @@ int run(int argc, char** argv) {
                             : "no fall",
                summary.steps_completed, summary.cop_tracking_rms_mm, summary.mean_phi_rad,
                summary.realtime_factor, summary.controller_update_ns_median);
+  if (summary.reached_safe_state) {
+    std::fprintf(stderr, "%s: the controller reached its safe state at %.3f s (%s)\n",
+                 program.c_str(), *summary.safe_state_time_s, summary.safe_state_transition.c_str());
+  }
+  if (summary.first_fault_time_s && summary.steps_before_first_fault) {
+    std::fprintf(stderr, "%s: first fault/push at %.3f s: %d steps before, %d after\n",
+                 program.c_str(), *summary.first_fault_time_s, *summary.steps_before_first_fault,
+                 summary.steps_after_first_fault.value_or(0));
+  }
 
   if (!opt.plot_dir.empty()) return make_figures(opt.scenario.csv_path, opt.plot_dir, name, summary);
   return kExitOk;

@@ -53,8 +53,29 @@ std::string stepping_cli_usage(const std::string& program) {
          "                          (default the controller's -0.2:3:2:3)\n"
          "  --replay-feedforward    replay: add the recorded torques to the PD\n"
          "  --seed N                0: deterministic (default); else random initial sway\n"
-         "                          (+-5 mrad) and --force-noise\n"
-         "  --force-noise N         force-sensor noise std [N], 0..100 (needs --seed; default 0)\n"
+         "                          (+-5 mrad), and the seed of --noise and --dropout\n"
+         "Disturbances (on the measurement given to the controller, see STEPPING.md):\n"
+         "  --noise N               load-cell noise std [N], 0..100, Gaussian on each corner\n"
+         "                          every tick (needs --seed N > 0; default 0). Alias:\n"
+         "  --force-noise N         the same\n"
+         "  --fault KIND[=MAG]:TARGET@T[:DURATION]\n"
+         "                          load-cell fault, repeatable; applied after the noise.\n"
+         "                          KIND: dead (reads 0), stuck (keeps its value at T),\n"
+         "                          bias (adds MAG, default +5 N), spike (adds MAG, default\n"
+         "                          +200 N, for DURATION default 0.005 s), nan (reads NaN).\n"
+         "                          TARGET: RO, RI, LI, LO. T, DURATION [s]; no DURATION:\n"
+         "                          until the end (spike: 0.005 s). E.g. dead:RO@4.5,\n"
+         "                          bias=-3:LI@2:10, spike=+300:RO@9.4:0.002\n"
+         "  --latency TICKS         measurements reach the controller TICKS control periods\n"
+         "                          (1 ms) late, 0..10000 (default 0)\n"
+         "  --dropout P             each frame is lost with probability P, 0 <= P < 1: the\n"
+         "                          controller gets the previous frame again, stale (needs\n"
+         "                          --seed N > 0; default 0)\n"
+         "  --push N_S@T            lateral impulse [N s] on the body link at time T [s],\n"
+         "                          + toward the left foot (+x), |N_S| <= 100; repeatable\n"
+         "  --torque-limit NM       caps every joint's torque limit, the controller's\n"
+         "                          (default 2/8/8/2 N m for RA/RH/LH/LA) and the plant's\n"
+         "                          actuators (default 10 N m), at NM, 0 < NM <= 1000\n"
          "Robot (plant; the controller keeps the nominal mass_scale and stance):\n"
          "  --mass-scale K          multiplies all masses, 0 < K <= 10 (default 1)\n"
          "  --body-mass KG          body link mass, 0 < KG <= 100 (default 2.5)\n"
@@ -197,8 +218,51 @@ SteppingCliParse parse_stepping_cli(int argc, const char* const* argv) {
         } else {
           o.scenario.seed = seed;
         }
-      } else if (arg == "--force-noise") {
+      } else if (arg == "--force-noise" || arg == "--noise") {
         err = number({0.0, 100.0, false, "newtons, 0..100"}, o.scenario.force_noise);
+      } else if (arg == "--fault") {
+        std::string v;
+        if (!take(v)) {
+          err = "--fault: missing value (expected KIND[=MAG]:TARGET@T[:DURATION])";
+        } else {
+          std::string perr;
+          const auto f = parse_fault(v, &perr);
+          if (!f) {
+            err = "--fault: " + perr;
+          } else {
+            o.scenario.faults.push_back(*f);
+          }
+        }
+      } else if (arg == "--push") {
+        std::string v;
+        if (!take(v)) {
+          err = "--push: missing value (expected N_S@T)";
+        } else {
+          std::string perr;
+          const auto p = parse_push(v, &perr);
+          if (!p) {
+            err = "--push: " + perr;
+          } else {
+            o.scenario.pushes.push_back(*p);
+          }
+        }
+      } else if (arg == "--latency") {
+        std::string v;
+        unsigned long long n = 0;
+        if (!take(v)) {
+          err = "--latency: missing value (expected an integer number of ticks, 0..10000)";
+        } else if (!parse_unsigned(v, n) || n > 10000ULL) {
+          err = "--latency: \"" + v + "\" is not an integer in 0..10000";
+        } else {
+          o.scenario.latency_ticks = static_cast<int>(n);
+        }
+      } else if (arg == "--dropout") {
+        err = number({0.0, 1.0, false, "a probability, 0 <= P < 1"}, o.scenario.dropout);
+        if (err.empty() && !(o.scenario.dropout < 1.0)) err = "--dropout: P must be < 1";
+      } else if (arg == "--torque-limit") {
+        double v = 0.0;
+        err = number({0.0, 1000.0, true, "N m, 0 < NM <= 1000"}, v);
+        if (err.empty()) o.scenario.torque_limit = v;
       } else if (arg == "--mass-scale") {
         err = number({0.0, 10.0, true, "0 < K <= 10"}, o.scenario.robot.mass_scale);
       } else if (arg == "--body-mass") {
@@ -247,7 +311,11 @@ SteppingCliParse parse_stepping_cli(int argc, const char* const* argv) {
       return result;
     }
     if (o.scenario.force_noise > 0.0 && o.scenario.seed == 0) {
-      result.error = "--force-noise needs --seed N with N > 0";
+      result.error = "--noise / --force-noise needs --seed N with N > 0";
+      return result;
+    }
+    if (o.scenario.dropout > 0.0 && o.scenario.seed == 0) {
+      result.error = "--dropout needs --seed N with N > 0";
       return result;
     }
     const std::string invalid = o.scenario.validate();

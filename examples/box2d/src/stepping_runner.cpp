@@ -74,7 +74,8 @@ std::string recording_key(const SteppingScenario& sc) {
                 "%.17g %.17g",
                 r.body_mass, r.leg_mass, r.foot_mass, r.mass_scale, r.leg_length, r.leg_com,
                 r.half_hip_width, r.body_height, r.half_foot_width, r.foot_height, r.half_stance,
-                r.armature, r.friction, r.torque_limit, 0.0, s.scale, s.dt,
+                r.armature, r.friction, r.torque_limit, sc.torque_limit ? *sc.torque_limit : 0.0,
+                s.scale, s.dt,
                 s.velocity_iterations, s.position_iterations, s.gravity, s.initial_lift,
                 s.ground_half_length, s.fall_tilt_limit, s.fall_com_height, 0.0, sc.duration,
                 static_cast<unsigned long long>(sc.seed), sc.initial_phi_spread,
@@ -98,7 +99,33 @@ poise::LateralSteppingConfig<double> controller_config(const SteppingScenario& s
   cfg.single_support_mode = kind == SteppingController::experiment
                                 ? poise::SingleSupportMode::experiment
                                 : poise::SingleSupportMode::cop;
+  if (sc.torque_limit) {
+    for (int i = 0; i < 4; ++i) {
+      cfg.torque_limit(i) = std::min(cfg.torque_limit(i), *sc.torque_limit);
+    }
+  }
   return cfg;
+}
+
+/// The plant's parameters: the scenario's robot with the torque cap applied.
+RobotParams plant_params(const SteppingScenario& sc) {
+  RobotParams r = sc.robot;
+  if (sc.torque_limit) r.torque_limit = std::min(r.torque_limit, *sc.torque_limit);
+  return r;
+}
+
+const char* transition_name(poise::Transition t) noexcept {
+  switch (t) {
+    case poise::Transition::none: return "none";
+    case poise::Transition::start_stepping: return "start_stepping";
+    case poise::Transition::cop_threshold: return "cop_threshold";
+    case poise::Transition::touchdown: return "touchdown";
+    case poise::Transition::hold_elapsed: return "hold_elapsed";
+    case poise::Transition::safety: return "safety";
+    case poise::Transition::timeout: return "timeout";
+    case poise::Transition::steps_done: return "steps_done";
+  }
+  return "unknown";
 }
 
 /// CSV output with a large buffer; rows every `every` ticks.
@@ -120,22 +147,25 @@ class CsvWriter {
     return true;
   }
   bool is_open() const noexcept { return file_ != nullptr; }
-  void row(const SteppingTick& t, const RobotParams& rp) {
+  void row(const SteppingTick& t, const RobotParams& rp, bool stale, std::uint32_t status) {
     const Sensors& s = *t.sensors;
+    const SteppingInput& m = *t.measurement;
     const GroundTruth& g = s.truth;
     const double lb = rp.half_hip_width;
     const double c = std::cos(g.body_tilt);
     const double sn = std::sin(g.body_tilt);
     std::fprintf(file_,
                  "%.4f,%s,%.6g,%.6g,%.6g,%.6g,%.6g,%.5g,%.5g,%.5g,%.5g,%.5g,%.5g,%.5g,%.5g,%.6g,"
-                 "%d,%d,%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d,%d,%.6g,%.6g\n",
+                 "%d,%d,%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d,%d,%.6g,%.6g,"
+                 "%.5g,%.5g,%.5g,%.5g,%d,%u\n",
                  t.time, poise::phase_name(t.phase), t.cop_ref, t.cop, t.phi, g.com_x, g.com_y,
                  t.tau[0], t.tau[1], t.tau[2], t.tau[3], s.force[0], s.force[1], s.force[2],
                  s.force[3], t.slope, static_cast<int>(t.phase), t.steps_completed,
                  t.fallen ? 1 : 0, g.ankle_x[0], g.ankle_y[0], g.ankle_x[1], g.ankle_y[1],
                  g.foot_angle[0], g.foot_angle[1], g.hip_mid_x - lb * c, g.hip_mid_y - lb * sn,
                  g.hip_mid_x + lb * c, g.hip_mid_y + lb * sn, g.body_tilt, g.contact_points[0],
-                 g.contact_points[1], rp.half_foot_width, rp.foot_height);
+                 g.contact_points[1], rp.half_foot_width, rp.foot_height, m.forces(0), m.forces(1),
+                 m.forces(2), m.forces(3), stale ? 1 : 0, status);
   }
   bool close() {
     if (file_ == nullptr) return true;
@@ -204,10 +234,31 @@ SteppingSummary run_loop(const SteppingScenario& sc, SteppingController kind,
   }
   out.initial_phi = sim.phi0;
   out.force_noise = sc.seed != 0 ? sc.force_noise : 0.0;
-  std::normal_distribution<double> noise(0.0, sc.force_noise > 0.0 ? sc.force_noise : 1.0);
-  const bool noisy = sc.seed != 0 && sc.force_noise > 0.0;
+  out.faults = sc.faults;
+  out.pushes = sc.pushes;
+  out.latency_ticks = sc.latency_ticks;
+  out.dropout = sc.dropout;
+  out.torque_limit = sc.torque_limit;
+  // The measurement path: noise from the main stream (after the initial sway angle, as
+  // before faults existed), then faults, latency, dropout.
+  MeasurementChannelConfig channel_config;
+  channel_config.force_noise = out.force_noise;
+  channel_config.faults = sc.faults;
+  channel_config.latency_ticks = sc.latency_ticks;
+  channel_config.dropout = sc.seed != 0 ? sc.dropout : 0.0;
+  channel_config.dt = sim.dt;
+  MeasurementChannel channel(channel_config, rng, sc.seed);
+  // Pushes in time order (stable for equal times).
+  std::vector<LateralPush> pushes = sc.pushes;
+  std::stable_sort(pushes.begin(), pushes.end(),
+                   [](const LateralPush& a, const LateralPush& b) { return a.time < b.time; });
+  std::size_t next_push = 0;
+  std::optional<double> first_fault;
+  for (const SensorFault& f : sc.faults) first_fault = std::min(first_fault.value_or(f.start), f.start);
+  for (const LateralPush& p : sc.pushes) first_fault = std::min(first_fault.value_or(p.time), p.time);
+  out.first_fault_time_s = first_fault;
 
-  std::unique_ptr<Box2DRobot> robot = Box2DRobot::create(sc.robot, sim, &out.error);
+  std::unique_ptr<Box2DRobot> robot = Box2DRobot::create(plant_params(sc), sim, &out.error);
   if (!robot) {
     if (out.error.empty()) out.error = "the robot could not be built";
     return out;
@@ -264,25 +315,32 @@ SteppingSummary run_loop(const SteppingScenario& sc, SteppingController kind,
   std::array<double, 4> tau{};
   bool fell = false;
   long long end = ticks;
-  Controller::Measurement m;
-  m.dt = dt;
   SteppingTick tick;
   poise::SteppingCommand<double> cmd;
+  bool fault_seen = false;
+  int steps_at_fault = 0;
 
   const auto start = Clock::now();
   long long k = 0;
   for (; k < end; ++k) {
     const double alpha = sc.slope.at(robot->time());
     robot->set_slope(alpha);
+    // Pushes whose time falls in this step's interval [t, t + dt).
+    const double t_now = static_cast<double>(k) * dt;
+    while (next_push < pushes.size() && pushes[next_push].time < t_now + dt - 1e-12) {
+      robot->apply_impulse(pushes[next_push].impulse);
+      ++next_push;
+    }
     const Sensors& s = robot->step(tau);
-    for (int i = 0; i < 4; ++i) {
-      m.theta(i) = s.theta[static_cast<std::size_t>(i)];
-      m.theta_dot(i) = s.theta_dot[static_cast<std::size_t>(i)];
-      m.forces(i) = s.force[static_cast<std::size_t>(i)] + (noisy ? noise(rng) : 0.0);
+    const SteppingInput& m = channel.process(s);
+    if (first_fault && !fault_seen && s.time >= *first_fault - 1e-9) {
+      fault_seen = true;
+      steps_at_fault = steps;
     }
     double cop = 0.0;
     double cop_ref = 0.0;
     poise::Phase phase = poise::Phase::balance;
+    std::uint32_t status_bits = 0;
     if (ctl) {
       if (sc.on_measurement) sc.on_measurement(m);
       const auto t0 = Clock::now();
@@ -294,6 +352,15 @@ SteppingSummary run_loop(const SteppingScenario& sc, SteppingController kind,
       cop = cmd.cop;
       cop_ref = cmd.cop_ref;
       phase = cmd.phase;
+      status_bits = static_cast<std::uint32_t>(cmd.status) | static_cast<std::uint32_t>(cmd.cop_status) |
+                    static_cast<std::uint32_t>(cmd.sensor_status);
+      if (!fell) out.status_seen |= status_bits;
+      if (phase == poise::Phase::safe && !out.reached_safe_state) {
+        out.reached_safe_state = true;
+        out.safe_state_time_s = s.time;
+        out.safe_state_transition = transition_name(cmd.transition);
+        out.safe_state_status = status_bits;
+      }
       if (!fell && cmd.steps_completed > steps) {
         if (prev_phase == poise::Phase::single_right) ++out.steps_right_support;
         if (prev_phase == poise::Phase::single_left) ++out.steps_left_support;
@@ -305,8 +372,9 @@ SteppingSummary run_loop(const SteppingScenario& sc, SteppingController kind,
       const std::size_t jr = std::min(static_cast<std::size_t>(k), last);
       const auto t0 = Clock::now();
       for (std::size_t i = 0; i < 4; ++i) {
-        tau[i] = g.kp[i] * (replay->theta[j][i] - s.theta[i]) +
-                 g.kd[i] * (replay->theta_dot[j][i] - s.theta_dot[i]);
+        const int mi = static_cast<int>(i);
+        tau[i] = g.kp[i] * (replay->theta[j][i] - m.theta(mi)) +
+                 g.kd[i] * (replay->theta_dot[j][i] - m.theta_dot(mi));
         if (sc.replay_feedforward) tau[i] += replay->tau[jr][i];
       }
       const auto t1 = Clock::now();
@@ -333,7 +401,9 @@ SteppingSummary run_loop(const SteppingScenario& sc, SteppingController kind,
         replay_swing_lifted = false;
       }
     }
-    const double phi = poise::ClosedChain<double>::phi(m.theta);
+    // The true sway angle (the measurement may be late or stale).
+    const Eigen::Vector4d theta_true(s.theta[0], s.theta[1], s.theta[2], s.theta[3]);
+    const double phi = poise::ClosedChain<double>::phi(theta_true);
 
     const bool fallen_now = robot->fallen();
     if (!fell && !fallen_now) {
@@ -381,7 +451,8 @@ SteppingSummary run_loop(const SteppingScenario& sc, SteppingController kind,
       tick.phi = phi;
       tick.steps_completed = steps;
       tick.fallen = fallen_now;
-      if (csv.is_open() && k % sc.csv_every == 0) csv.row(tick, sc.robot);
+      tick.measurement = &m;
+      if (csv.is_open() && k % sc.csv_every == 0) csv.row(tick, sc.robot, m.stale, status_bits);
       if (sc.on_tick) sc.on_tick(*robot, tick);
     }
 
@@ -395,6 +466,11 @@ SteppingSummary run_loop(const SteppingScenario& sc, SteppingController kind,
   if (!csv.close()) out.error = "writing the CSV file \"" + sc.csv_path + "\" failed";
 
   out.ticks = k;
+  out.dropped_frames = channel.dropped_frames();
+  if (fault_seen) {
+    out.steps_before_first_fault = steps_at_fault;
+    out.steps_after_first_fault = steps - steps_at_fault;
+  }
   out.fell = robot->fallen();
   if (out.fell) out.fall_time_s = robot->fall_time();
   out.fall_reason = robot->fall_reason();
@@ -548,7 +624,26 @@ std::string SteppingScenario::validate() const {
   require(r, csv_every >= 1, "csv_every", "must be >= 1");
   require(r, finite_non_negative(initial_phi_spread) && initial_phi_spread < 0.2,
           "initial_phi_spread", "must be finite and in [0, 0.2) rad");
-  require(r, finite_non_negative(force_noise), "force_noise", "must be finite and >= 0");
+  require(r, finite_non_negative(force_noise) && force_noise <= 100.0, "force_noise",
+          "must be finite and in [0, 100] N");
+  require(r, !(force_noise > 0.0) || seed != 0, "force_noise",
+          "needs seed != 0 (seed 0 is the deterministic nominal run)");
+  require(r, std::isfinite(dropout) && dropout >= 0.0 && dropout < 1.0, "dropout", "must be in [0, 1)");
+  require(r, !(dropout > 0.0) || seed != 0, "dropout",
+          "needs seed != 0 (seed 0 is the deterministic nominal run)");
+  require(r, latency_ticks >= 0 && latency_ticks <= 10000, "latency_ticks", "must be in 0..10000");
+  if (torque_limit) {
+    require(r, finite_positive(*torque_limit) && *torque_limit <= 1000.0, "torque_limit",
+            "must be finite and in (0, 1000] N m");
+  }
+  for (std::size_t i = 0; i < faults.size(); ++i) {
+    const std::string e = faults[i].validate();
+    require(r, e.empty(), "faults", "fault " + std::to_string(i) + ": " + e);
+  }
+  for (std::size_t i = 0; i < pushes.size(); ++i) {
+    const std::string e = pushes[i].validate();
+    require(r, e.empty(), "pushes", "push " + std::to_string(i) + ": " + e);
+  }
   require(r, finite_non_negative(post_fall_time), "post_fall_time", "must be finite and >= 0");
   require(r, slope.max_abs() < 1.5707963267948966, "slope", "|alpha| must be below pi/2 rad");
   bool gains_ok = true;
@@ -603,7 +698,7 @@ SteppingSummary run_stepping(const SteppingScenario& scenario) {
     // Replay: the flat cop recording first (cached per process).
     std::shared_ptr<const Recording> rec;
     bool from_cache = false;
-    const bool cacheable = !scenario.configure;
+    const bool cacheable = !scenario.configure && scenario.replay_cache;
     const std::string key = recording_key(scenario);
     if (cacheable) {
       std::lock_guard<std::mutex> lock(cache_mutex());
@@ -620,6 +715,11 @@ SteppingSummary run_stepping(const SteppingScenario& scenario) {
       flat.slope_label.clear();
       flat.csv_path.clear();
       flat.on_tick = nullptr;
+      flat.on_measurement = nullptr;
+      flat.faults.clear();
+      flat.pushes.clear();
+      flat.latency_ticks = 0;
+      flat.dropout = 0.0;
       auto fresh = std::make_shared<Recording>();
       const SteppingSummary flat_summary = run_loop(flat, SteppingController::cop, fresh.get(), nullptr);
       if (!flat_summary.error.empty()) {
@@ -653,6 +753,12 @@ SteppingSummary run_stepping(const SteppingScenario& scenario) {
     out.error = "internal error";
   }
   return out;
+}
+
+const char* outcome_name(const SteppingSummary& summary) noexcept {
+  if (summary.fell) return "fell";
+  if (summary.reached_safe_state) return "safe";
+  return "stepping";
 }
 
 void clear_replay_cache() {
@@ -709,6 +815,79 @@ std::string to_json(const SteppingSummary& s) {
   o.array4("max_abs_tau_nm", s.max_abs_tau_nm);
   o.num("saturated_fraction", s.saturated_fraction);
   o.integer("ticks", s.ticks);
+  o.str("outcome", outcome_name(s));
+  o.boolean("reached_safe_state", s.reached_safe_state);
+  o.key("safe_state_time_s");
+  if (s.safe_state_time_s) {
+    json_number(out, *s.safe_state_time_s);
+  } else {
+    out += "null";
+  }
+  o.key("safe_state_transition");
+  if (s.reached_safe_state) {
+    json_string(out, s.safe_state_transition);
+  } else {
+    out += "null";
+  }
+  o.integer("safe_state_status", s.safe_state_status);
+  o.integer("status_seen", s.status_seen);
+  o.key("first_fault_time_s");
+  if (s.first_fault_time_s) {
+    json_number(out, *s.first_fault_time_s);
+  } else {
+    out += "null";
+  }
+  o.key("steps_before_first_fault");
+  if (s.steps_before_first_fault) {
+    out += std::to_string(*s.steps_before_first_fault);
+  } else {
+    out += "null";
+  }
+  o.key("steps_after_first_fault");
+  if (s.steps_after_first_fault) {
+    out += std::to_string(*s.steps_after_first_fault);
+  } else {
+    out += "null";
+  }
+  o.key("faults");
+  out += '[';
+  for (std::size_t i = 0; i < s.faults.size(); ++i) {
+    const SensorFault& f = s.faults[i];
+    out += i > 0 ? ",\n    " : "\n    ";
+    JsonObject r(out, 4);
+    r.str("spec", f.to_string());
+    r.str("kind", fault_kind_name(f.kind));
+    r.str("target", corner_name(f.corner));
+    r.num("time_s", f.start);
+    r.key("duration_s");
+    if (f.duration) {
+      json_number(out, *f.duration);
+    } else {
+      out += "null";
+    }
+    r.num("magnitude_n", f.magnitude);
+    r.close();
+  }
+  out += s.faults.empty() ? "]" : "\n  ]";
+  o.key("pushes");
+  out += '[';
+  for (std::size_t i = 0; i < s.pushes.size(); ++i) {
+    out += i > 0 ? ",\n    " : "\n    ";
+    JsonObject r(out, 4);
+    r.num("impulse_ns", s.pushes[i].impulse);
+    r.num("time_s", s.pushes[i].time);
+    r.close();
+  }
+  out += s.pushes.empty() ? "]" : "\n  ]";
+  o.integer("latency_ticks", s.latency_ticks);
+  o.num("dropout", s.dropout);
+  o.integer("dropped_frames", s.dropped_frames);
+  o.key("torque_limit_nm");
+  if (s.torque_limit) {
+    json_number(out, *s.torque_limit);
+  } else {
+    out += "null";
+  }
   o.key("robot");
   {
     JsonObject r(out, 2);
@@ -760,7 +939,7 @@ const char* csv_header() noexcept {
   return "t,phase,cop_ref,cop,phi,com_x,com_y,tau_RA,tau_RH,tau_LH,tau_LA,F_RO,F_RI,F_LI,F_LO,"
          "slope,phase_id,steps,fallen,ankle_R_x,ankle_R_y,ankle_L_x,ankle_L_y,foot_R_angle,"
          "foot_L_angle,hip_R_x,hip_R_y,hip_L_x,hip_L_y,body_tilt,contact_R,contact_L,"
-         "half_foot_width,foot_height";
+         "half_foot_width,foot_height,meas_RO,meas_RI,meas_LI,meas_LO,stale,status";
 }
 
 }  // namespace poise_sim

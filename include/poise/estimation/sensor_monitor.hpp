@@ -14,7 +14,8 @@
 ///   while some other point changed by more than change_tolerance on at least half of them.
 ///   A reading inside the zero band (|r_i| <= zero_band: an unloaded point legitimately reads
 ///   a constant zero) counts as stuck only while the sum of the readings lies below the
-///   weight estimate (a dead cell under a loaded foot) and no other point has failed. A
+///   weight estimate for stuck_ticks / 5 ticks in a row (a dead cell under a loaded foot, not a
+///   one-tick contact artefact) and no other point has failed, one point at a time. Every
 ///   verdict holds until the reading changes.
 /// - jump (spike, dead or biased cell from one tick to the next): the point's change since its
 ///   last accepted value exceeds jump_threshold, the sum of the readings leaves the weight
@@ -155,6 +156,7 @@ class SensorMonitor {
     held_time_ = Scalar(0);
     off_time_ = Scalar(0);
     stuck_prev_ = 0;
+    low_ticks_ = 0;
   }
 
   Scalar weight() const noexcept { return weight_; }
@@ -201,16 +203,36 @@ class SensorMonitor {
     const bool sum_off = w_ok && abs_of(Scalar(sum_raw - weight_)) > band;
     const bool sum_high = sum_raw > weight_;
 
-    // Pass 2, per usable point: stuck; a flagged jump clears once the reading agrees with its
-    // reconstruction; a new jump is flagged while the sum is off in the jump's direction.
-    // While another point has failed, the sum says nothing about this one (the missing load
-    // explains the departure): no weight-based verdict then, only the plain stuck check.
+    // Pass 2, jumps: a flagged jump clears once the reading agrees with its reconstruction; a
+    // new jump is flagged while the sum is off in the jump's direction. While another point
+    // has failed, the sum says nothing about this one (the missing load explains the
+    // departure): no weight-based verdict then.
     std::uint32_t carried = (~caller_mask & all_points) | out.range_mask | stuck_prev_;
     for (int i = 0; i < Points; ++i)
       if (jump_[i]) carried |= bit(i);
     for (int i = 0; i < Points; ++i) {
-      const bool others_failed = (carried & ~bit(i)) != 0u;
-      if (!(usable & bit(i))) {  // a flagged jump stays flagged while unusable
+      if (!(usable & bit(i))) continue;  // a flagged jump stays flagged while unusable
+      const Scalar r = raw(i);
+      if (jump_[i]) {
+        const Scalar recon = Scalar(weight_ - (sum_raw - r));
+        if (!w_ok || !(band < abs_of(Scalar(r - recon)))) jump_[i] = false;
+      } else if (sum_off && (carried & ~bit(i)) == 0u && ever_accepted_[i]) {
+        const Scalar d = r - accepted_(i);
+        if ((d > Scalar(0)) == sum_high && abs_of(d) > jump_th) jump_[i] = true;
+      }
+    }
+    for (int i = 0; i < Points; ++i)
+      if (jump_[i]) {
+        out.jump_mask |= bit(i);
+        carried |= bit(i);
+      }
+    const int low_ticks_needed = config_.stuck_ticks / 5 > 1 ? config_.stuck_ticks / 5 : 1;
+    low_ticks_ = (w_ok && sum_raw < weight_ - band) ? (low_ticks_ < low_ticks_needed ? low_ticks_ + 1 : low_ticks_) : 0;
+    // Pass 3, stuck. A reading inside the zero band can only explain a sum below the weight
+    // (a dead cell's missing load), and only while no other point has failed (this tick's
+    // jumps included); a verdict on it holds while the sum stays below W - band / 2.
+    for (int i = 0; i < Points; ++i) {
+      if (!(usable & bit(i))) {
         same_count_[i] = 0;
         changing_count_[i] = 0;
         continue;
@@ -219,29 +241,23 @@ class SensorMonitor {
       if (!have_prev_ || change[i] > config_.stuck_tolerance) {
         same_count_[i] = 0;
         changing_count_[i] = 0;
-      } else {
-        if (same_count_[i] < config_.stuck_ticks) ++same_count_[i];
-        if (changed_points > 0 && changing_count_[i] < config_.stuck_ticks) ++changing_count_[i];
-        const bool long_enough = same_count_[i] >= config_.stuck_ticks &&
-                                 2 * changing_count_[i] >= config_.stuck_ticks;
-        const bool zero = !(config_.zero_band < abs_of(r));
-        // A verdict holds until the reading changes (stuck_prev_), whatever the sum does.
-        const bool was_stuck = (stuck_prev_ & bit(i)) != 0u;
-        // A zero reading can only explain a sum below the weight (a dead cell's missing load).
-        const bool sum_low = sum_off && !sum_high;
-        if (long_enough && (was_stuck || !zero || (sum_low && !others_failed))) out.stuck_mask |= bit(i);
+        continue;
       }
-      if (jump_[i]) {
-        const Scalar recon = Scalar(weight_ - (sum_raw - r));
-        if (!w_ok || !(band < abs_of(Scalar(r - recon)))) jump_[i] = false;
-      } else if (sum_off && !others_failed && ever_accepted_[i]) {
-        const Scalar d = r - accepted_(i);
-        if ((d > Scalar(0)) == sum_high && abs_of(d) > jump_th) jump_[i] = true;
+      if (same_count_[i] < config_.stuck_ticks) ++same_count_[i];
+      if (changed_points > 0 && changing_count_[i] < config_.stuck_ticks) ++changing_count_[i];
+      const bool long_enough = same_count_[i] >= config_.stuck_ticks &&
+                               2 * changing_count_[i] >= config_.stuck_ticks;
+      if (!long_enough) continue;
+      const bool zero = !(config_.zero_band < abs_of(r));
+      const bool was_stuck = (stuck_prev_ & bit(i)) != 0u;
+      // New zero verdicts need the sum low for low_ticks in a row (a one-tick contact
+      // artefact is not a dead cell), and at most one point gets one.
+      const bool sum_low = was_stuck || low_ticks_ >= low_ticks_needed;
+      if (!zero || (sum_low && (carried & ~bit(i)) == 0u)) {
+        out.stuck_mask |= bit(i);
+        if (zero) carried |= bit(i);
       }
-      if (jump_[i]) out.jump_mask |= bit(i);
     }
-    for (int i = 0; i < Points; ++i)
-      if (jump_[i] && !(usable & bit(i))) out.jump_mask |= bit(i);
     stuck_prev_ = out.stuck_mask;
 
     // The verdict and the fallback ladder.
@@ -345,6 +361,7 @@ class SensorMonitor {
   Scalar held_time_ = Scalar(0);
   Scalar off_time_ = Scalar(0);
   std::uint32_t stuck_prev_ = 0;
+  int low_ticks_ = 0;
 };
 
 }  // namespace poise

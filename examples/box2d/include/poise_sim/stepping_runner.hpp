@@ -25,8 +25,15 @@
 /// mismatches the controller does not know; `body_mass`, `leg_mass` and `half_foot_width`
 /// define another robot whose values the controller does get (the sole width is the force
 /// sensors' geometry). The slope is never given to any controller.
+///
+/// Disturbances (disturbances.hpp): load-cell noise and faults, latency and dropout act on
+/// the measurement given to the controller (replay: latency and dropout on its joint
+/// readings; the load cells are only logged); pushes act on the plant; `torque_limit` caps
+/// the controller's per-joint limits and the plant's actuator limit. The replay's flat
+/// recording is made without faults, pushes, latency or dropout (same noise and seed).
 
 #include <poise_sim/box2d_robot.hpp>
+#include <poise_sim/disturbances.hpp>
 #include <poise_sim/robot_model.hpp>
 #include <poise_sim/scenario.hpp>
 
@@ -39,6 +46,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace poise_sim {
 
@@ -65,6 +73,9 @@ struct SteppingTick {
   double phi = 0.0;           ///< [rad] eq. (25) from the joint angles
   int steps_completed = 0;    ///< as in SteppingSummary::steps_completed, so far
   bool fallen = false;        ///< Box2DRobot::fallen() after this step
+  /// The measurement given to the controller this tick (after noise, faults, latency and
+  /// dropout; replay: the one its joint PD used).
+  const SteppingInput* measurement = nullptr;
 };
 
 /// One closed-loop run.
@@ -79,12 +90,31 @@ struct SteppingScenario {
   std::string slope_label;
   double duration = 120.0;    ///< [s] simulated time (> 0)
   SteppingController controller = SteppingController::cop;
-  /// 0: deterministic nominal run. Otherwise the seed of a std::mt19937_64 that draws the
-  /// initial sway angle uniformly in +-initial_phi_spread and, if force_noise > 0, Gaussian
-  /// noise on the four measured forces.
+  /// 0: deterministic nominal run (force_noise and dropout must then be 0). Otherwise the
+  /// seed of a std::mt19937_64 that draws the initial sway angle uniformly in
+  /// +-initial_phi_spread and then, if force_noise > 0, Gaussian noise on the four measured
+  /// forces (four draws per tick); the dropout draws come from a second stream derived from
+  /// the seed (MeasurementChannel).
   std::uint64_t seed = 0;
   double initial_phi_spread = 0.005;  ///< [rad] used only with seed != 0
-  double force_noise = 0.0;           ///< [N] standard deviation, used only with seed != 0
+  double force_noise = 0.0;           ///< [N] load-cell noise std (needs seed != 0), <= 100
+  /// Load-cell faults on the controller's measurement, after the noise, in this order.
+  std::vector<SensorFault> faults;
+  /// Measurements reach the controller this many control periods late (ring buffer; the
+  /// first frame is repeated until enough have been taken), 0..10000.
+  int latency_ticks = 0;
+  /// Probability in [0, 1) that a measurement frame is lost: the controller then gets the
+  /// previously delivered frame again with `stale = true` (needs seed != 0).
+  double dropout = 0.0;
+  /// Lateral impulses on the body link (+x toward the left foot).
+  std::vector<LateralPush> pushes;
+  /// [N m] caps LateralSteppingConfig::torque_limit (each joint: min(limit, cap), applied
+  /// after `configure`) and the plant's RobotParams::torque_limit (min) alike; the
+  /// generalized limits of the balance laws are unchanged. nullopt: no cap. In (0, 1000].
+  std::optional<double> torque_limit;
+  /// Replay: keep the flat recording in the process-wide cache (the Monte Carlo turns it
+  /// off: every episode has its own robot).
+  bool replay_cache = true;
   /// Write one CSV row every `csv_every` ticks to this file (empty: no CSV). Columns:
   /// csv_header().
   std::string csv_path;
@@ -135,6 +165,27 @@ struct SteppingSummary {
   std::uint64_t seed = 0;
   double force_noise = 0.0;   ///< [N] force noise std used (0 unless seed != 0)
   double initial_phi = 0.0;   ///< [rad] sway angle of the build pose (0 unless seed != 0)
+  std::vector<SensorFault> faults;    ///< as given
+  std::vector<LateralPush> pushes;    ///< as given
+  int latency_ticks = 0;
+  double dropout = 0.0;
+  long long dropped_frames = 0;       ///< frames lost to dropout (whole run)
+  std::optional<double> torque_limit; ///< [N m] the cap, if any
+  /// The controller entered its safe state (Phase::safe) at some point of the run (also
+  /// after a fall: compare the times). Never for replay.
+  bool reached_safe_state = false;
+  std::optional<double> safe_state_time_s;  ///< [s] first tick in the safe phase
+  std::string safe_state_transition;  ///< "safety" or "timeout" (empty if never)
+  std::uint32_t safe_state_status = 0;  ///< Command::status | cop_status | sensor_status on that tick
+  /// OR of Command::status, cop_status and sensor_status over every tick before any fall
+  /// (e.g. the sensor monitor's sensor_fault / reconstructed / cop_held / sensor_lost bits).
+  std::uint32_t status_seen = 0;
+  /// Earliest start of a fault or push [s]; nullopt without any.
+  std::optional<double> first_fault_time_s;
+  /// steps_completed when the first fault / push began, and the steps completed after it
+  /// (before any fall); nullopt without faults or pushes, or when the run ended before it.
+  std::optional<int> steps_before_first_fault;
+  std::optional<int> steps_after_first_fault;
   RobotParams robot{};
   /// Experiment controller: the support-ankle profile used (amplitude, up, hold, down).
   std::optional<std::array<double, 4>> experiment_ankle;
@@ -187,6 +238,10 @@ struct SteppingSummary {
   } replay;
 };
 
+/// "fell" (the robot fell), "safe" (no fall, the controller reached its safe state) or
+/// "stepping" (neither).
+const char* outcome_name(const SteppingSummary& summary) noexcept;
+
 /// Run one scenario. Never throws; on invalid input or an internal error the summary's
 /// `error` is set.
 SteppingSummary run_stepping(const SteppingScenario& scenario);
@@ -202,8 +257,11 @@ std::string to_json(const SteppingSummary& summary);
 /// com_x, com_y, tau_RA, tau_RH, tau_LH, tau_LA, F_RO, F_RI, F_LI, F_LO, slope; then
 /// phase_id, steps, fallen, and the truth needed to draw the robot: ankle_R_x, ankle_R_y,
 /// ankle_L_x, ankle_L_y, foot_R_angle, foot_L_angle, hip_R_x, hip_R_y, hip_L_x, hip_L_y,
-/// body_tilt, contact_R, contact_L, plus half_foot_width, foot_height (constant columns).
-/// `phase` is the name (poise::phase_name), `phase_id` its number.
+/// body_tilt, contact_R, contact_L, plus half_foot_width, foot_height (constant columns);
+/// then what the controller was given: meas_RO, meas_RI, meas_LI, meas_LO [N] (after noise,
+/// faults, latency, dropout; nan for a nan fault), stale (0/1), status (Command::status |
+/// cop_status | sensor_status bits; replay 0). `phase` is the name (poise::phase_name),
+/// `phase_id` its number.
 const char* csv_header() noexcept;
 
 }  // namespace poise_sim

@@ -1,0 +1,513 @@
+// SPDX-License-Identifier: MIT
+// Fault injection in the closed loop (poise_sim::SteppingScenario::faults, pushes, latency,
+// dropout, noise): first the injection machinery itself (suite fault_injection: what the
+// controller is given), then the controller's contract under each fault (suites
+// faults_flat, faults_slope, disturbances): the robot must not fall, and either it keeps
+// stepping (at least kStepsAfter steps completed after the fault) or its controller reached
+// the safe state. Each scenario prints one row of the outcome table:
+//   | scenario | outcome | steps before / after the fault | safe state at | fall at | status bits seen |
+// Fault times are taken from a clean run of the same ground: the middle of the first
+// double-support shift toward (or single support on) the faulted corner's foot.
+
+#include <poise_sim/disturbances.hpp>
+#include <poise_sim/stepping_runner.hpp>
+
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <functional>
+#include <map>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+using poise_sim::FaultKind;
+using poise_sim::LateralPush;
+using poise_sim::run_stepping;
+using poise_sim::SensorFault;
+using poise_sim::SlopeSchedule;
+using poise_sim::SteppingController;
+using poise_sim::SteppingInput;
+using poise_sim::SteppingScenario;
+using poise_sim::SteppingSummary;
+
+namespace {
+
+constexpr int kStepsAfter = 2;        // "keeps stepping": steps completed after the fault
+constexpr double kAfterFault = 15.0;  // [s] simulated after the fault (about 3 step cycles)
+constexpr double kSlope = 0.1;        // [rad] the sloped ground of the fault scenarios
+
+/// Phase intervals of a clean run: first occurrence of each phase [start, end).
+struct PhaseTimes {
+  std::map<poise::Phase, std::pair<double, double>> first;
+  double mid(poise::Phase p) const {
+    const auto it = first.find(p);
+    REQUIRE_MESSAGE(it != first.end(), "the clean run never entered " << poise::phase_name(p));
+    // Rounded to the millisecond so that the scenario names stay short.
+    return std::round(500.0 * (it->second.first + it->second.second)) / 1000.0;
+  }
+};
+
+const PhaseTimes& clean_phases(double alpha) {
+  static std::map<double, PhaseTimes> cache;
+  const auto it = cache.find(alpha);
+  if (it != cache.end()) return it->second;
+  PhaseTimes pt;
+  SteppingScenario sc;
+  sc.slope = SlopeSchedule::constant(alpha);
+  sc.duration = 12.0;  // both shifts and both single supports
+  poise::Phase current = poise::Phase::balance;
+  double since = 0.0;
+  sc.on_tick = [&](poise_sim::Box2DRobot&, const poise_sim::SteppingTick& t) {
+    if (t.phase != current) {
+      if (pt.first.find(current) == pt.first.end()) pt.first[current] = {since, t.time};
+      current = t.phase;
+      since = t.time;
+    }
+  };
+  const SteppingSummary s = run_stepping(sc);
+  REQUIRE_MESSAGE(s.error.empty(), s.error);
+  REQUIRE_FALSE(s.fell);
+  return cache.emplace(alpha, pt).first->second;
+}
+
+bool right_corner(int corner) { return corner <= 1; }
+
+/// Fault time for `corner`: the middle of the first shift toward its foot (double) or of the
+/// first single support on its foot (single).
+double fault_time(double alpha, int corner, bool single) {
+  const PhaseTimes& pt = clean_phases(alpha);
+  if (right_corner(corner)) return pt.mid(single ? poise::Phase::single_right : poise::Phase::shift_to_right);
+  return pt.mid(single ? poise::Phase::single_left : poise::Phase::shift_to_left);
+}
+
+std::string fmt(double v, int digits = 3) {
+  std::ostringstream o;
+  o.setf(std::ios::fixed);
+  o.precision(digits);
+  o << v;
+  return o.str();
+}
+
+/// Prints the outcome row and checks the contract.
+void check_contract(const std::string& name, const SteppingSummary& s) {
+  REQUIRE_MESSAGE(s.error.empty(), s.error);
+  const bool keeps_stepping = !s.fell && s.steps_after_first_fault.value_or(s.steps_completed) >= kStepsAfter;
+  const std::string outcome = s.fell                 ? "falls"
+                              : s.reached_safe_state ? "safe"
+                              : keeps_stepping       ? "keeps stepping"
+                                                     : "stops";
+  char bits[32];
+  std::snprintf(bits, sizeof bits, "0x%x", static_cast<unsigned>(s.status_seen));
+  MESSAGE(
+      "| " << name << " | " << outcome << " | "
+           << (s.steps_before_first_fault ? std::to_string(*s.steps_before_first_fault) : "-") << " / "
+           << (s.steps_after_first_fault ? std::to_string(*s.steps_after_first_fault)
+                                         : std::to_string(s.steps_completed))
+           << " | "
+           << (s.safe_state_time_s ? fmt(*s.safe_state_time_s) + " s (" + s.safe_state_transition + ")" : "-")
+           << " | " << (s.fall_time_s ? fmt(*s.fall_time_s) + " s (" + s.fall_phase + ")" : "-") << " | "
+           << bits << " |");
+  CHECK_FALSE(s.fell);
+  CHECK_MESSAGE((keeps_stepping || s.reached_safe_state),
+                name << ": neither " << kStepsAfter << " steps after the fault nor the safe state");
+}
+
+SteppingScenario base(double alpha, double fault_t) {
+  SteppingScenario sc;
+  sc.slope = SlopeSchedule::constant(alpha);
+  sc.duration = fault_t + kAfterFault;
+  return sc;
+}
+
+/// One load-cell fault on `corner` in double (single = false) or single support.
+void fault_scenario(FaultKind kind, int corner, bool single, double alpha) {
+  const double t = fault_time(alpha, corner, single);
+  SteppingScenario sc = base(alpha, t);
+  SensorFault f;
+  f.kind = kind;
+  f.corner = corner;
+  f.start = t;
+  if (kind == FaultKind::bias) f.magnitude = SensorFault::default_bias;
+  if (kind == FaultKind::spike) {
+    f.magnitude = SensorFault::default_spike;
+    f.duration = SensorFault::default_spike_duration;
+  }
+  sc.faults.push_back(f);
+  const std::string name =
+      f.to_string() + (single ? " (single support" : " (double support") + ", slope " + fmt(alpha, 1) + ")";
+  check_contract(name, run_stepping(sc));
+}
+
+SteppingSummary run_with(const std::vector<SensorFault>& faults, double duration, std::uint64_t seed = 0,
+                         const std::function<void(SteppingScenario&)>& more = nullptr,
+                         std::vector<SteppingInput>* trace = nullptr,
+                         std::vector<std::array<double, 4>>* truth = nullptr) {
+  SteppingScenario sc;
+  sc.duration = duration;
+  sc.seed = seed;
+  sc.faults = faults;
+  if (more) more(sc);
+  if (trace != nullptr) sc.on_measurement = [trace](const SteppingInput& m) { trace->push_back(m); };
+  if (truth != nullptr) {
+    sc.on_tick = [truth](poise_sim::Box2DRobot&, const poise_sim::SteppingTick& t) {
+      truth->push_back(t.sensors->force);
+    };
+  }
+  return run_stepping(sc);
+}
+
+}  // namespace
+
+TEST_SUITE("fault_injection") {
+  TEST_CASE("fault and push text forms: parse, defaults, round trip, errors") {
+    std::string err;
+    auto f = poise_sim::parse_fault("dead:RO@4.5", &err);
+    REQUIRE_MESSAGE(f, err);
+    CHECK(f->kind == FaultKind::dead);
+    CHECK(f->corner == 0);
+    CHECK(f->start == 4.5);
+    CHECK_FALSE(f->duration);
+    f = poise_sim::parse_fault("bias:LI@2:3");
+    REQUIRE(f);
+    CHECK(f->magnitude == SensorFault::default_bias);
+    CHECK(*f->duration == 3.0);
+    f = poise_sim::parse_fault("bias=-2.5:LO@1");
+    REQUIRE(f);
+    CHECK(f->magnitude == -2.5);
+    CHECK(f->corner == 3);
+    f = poise_sim::parse_fault("spike:RI@9");
+    REQUIRE(f);
+    CHECK(f->magnitude == SensorFault::default_spike);
+    REQUIRE(f->duration);
+    CHECK(*f->duration == SensorFault::default_spike_duration);
+    f = poise_sim::parse_fault("spike=+300:RI@9:0.01");
+    REQUIRE(f);
+    CHECK(f->magnitude == 300.0);
+    CHECK(*f->duration == 0.01);
+    for (const char* text :
+         {"dead:RO@4.5", "stuck:LI@2:3", "bias=+5:RI@7", "spike=-300:LO@9.2:0.01", "nan:RO@3"}) {
+      CAPTURE(text);
+      const auto g = poise_sim::parse_fault(text);
+      REQUIRE(g);
+      const auto h = poise_sim::parse_fault(g->to_string());
+      REQUIRE(h);
+      CHECK(h->to_string() == g->to_string());
+    }
+    for (const char* bad : {"", "dead", "dead:RO", "dead:XX@1", "dead:ro@1", "dead=1:RO@1", "stuck=2:RO@1",
+                            "bias=x:RO@1", "foo:RO@1", "dead:RO@-1", "dead:RO@1:0", "dead:RO@1:-2",
+                            "dead:RO@nan", "dead:RO@1:x", "dead:RO@1:2:3"}) {
+      CAPTURE(bad);
+      std::string e;
+      CHECK_FALSE(poise_sim::parse_fault(bad, &e));
+      CHECK_FALSE(e.empty());
+    }
+    const auto p = poise_sim::parse_push("-1.25@7.5", &err);
+    REQUIRE_MESSAGE(p, err);
+    CHECK(p->impulse == -1.25);
+    CHECK(p->time == 7.5);
+    CHECK(poise_sim::parse_push(p->to_string())->impulse == -1.25);
+    for (const char* bad : {"", "1", "@1", "1@", "x@1", "1@x", "1@-1", "101@1"}) {
+      CAPTURE(bad);
+      CHECK_FALSE(poise_sim::parse_push(bad));
+    }
+  }
+
+  TEST_CASE("dead, stuck, bias, spike and nan act on the measurement, from T for DURATION") {
+    // Each fault on its own corner; the hook sees exactly what the controller is given.
+    std::vector<SensorFault> faults;
+    faults.push_back(*poise_sim::parse_fault("dead:RO@0.5:0.3"));
+    faults.push_back(*poise_sim::parse_fault("stuck:RI@0.5:0.3"));
+    faults.push_back(*poise_sim::parse_fault("bias=+5:LI@0.5:0.3"));
+    faults.push_back(*poise_sim::parse_fault("spike:LO@0.5"));
+    std::vector<SteppingInput> trace;
+    std::vector<std::array<double, 4>> truth;
+    const SteppingSummary s = run_with(faults, 1.0, 0, nullptr, &trace, &truth);
+    REQUIRE_MESSAGE(s.error.empty(), s.error);
+    REQUIRE(trace.size() == 1000);
+    REQUIRE(truth.size() == 1000);
+    // Tick k has sensor time (k + 1) ms: the faults cover ticks 499..798 (spike 499..503).
+    const double stuck_value = truth[499][1];
+    std::array<int, 4> wrong{};
+    int stale = 0;
+    for (std::size_t k = 0; k < trace.size(); ++k) {
+      const bool on = k >= 499 && k < 799;
+      const bool spike = k >= 499 && k < 504;
+      if (trace[k].forces(0) != (on ? 0.0 : truth[k][0])) ++wrong[0];
+      if (trace[k].forces(1) != (on ? stuck_value : truth[k][1])) ++wrong[1];
+      if (std::fabs(trace[k].forces(2) - (truth[k][2] + (on ? 5.0 : 0.0))) > 1e-12) ++wrong[2];
+      if (std::fabs(trace[k].forces(3) - (truth[k][3] + (spike ? 200.0 : 0.0))) > 1e-12) ++wrong[3];
+      if (trace[k].stale) ++stale;
+    }
+    CHECK(wrong == std::array<int, 4>{0, 0, 0, 0});
+    CHECK(stale == 0);
+    CHECK(stuck_value > 1.0);  // a real reading was frozen
+    REQUIRE(s.first_fault_time_s);
+    CHECK(*s.first_fault_time_s == 0.5);
+    REQUIRE(s.steps_before_first_fault);
+    CHECK(*s.steps_before_first_fault == 0);
+    CHECK(s.faults.size() == 4);
+    const std::string json = poise_sim::to_json(s);
+    for (const char* key :
+         {"\"spec\": \"dead:RO@0.5:0.3\"", "\"spec\": \"spike=+200:LO@0.5:0.005\"", "\"reached_safe_state\"",
+          "\"steps_after_first_fault\"", "\"latency_ticks\": 0"}) {
+      CAPTURE(key);
+      CHECK(json.find(key) != std::string::npos);
+    }
+
+    trace.clear();
+    truth.clear();
+    run_with({*poise_sim::parse_fault("nan:LO@0.2:0.01")}, 0.3, 0, nullptr, &trace, &truth);
+    REQUIRE(trace.size() == 300);
+    CHECK(std::isnan(trace[199].forces(3)));
+    CHECK(std::isnan(trace[208].forces(3)));
+    CHECK(trace[209].forces(3) == truth[209][3]);
+    CHECK(trace[198].forces(3) == truth[198][3]);
+  }
+
+  TEST_CASE("noise is seeded: same seed same readings, faults apply after the noise") {
+    std::vector<SteppingInput> a, b, c;
+    std::vector<std::array<double, 4>> truth;
+    const auto noisy = [](SteppingScenario& sc) { sc.force_noise = 1.0; };
+    run_with({}, 0.5, 7, noisy, &a, &truth);
+    run_with({}, 0.5, 7, noisy, &b);
+    run_with({*poise_sim::parse_fault("dead:RI@0.1")}, 0.5, 7, noisy, &c);
+    REQUIRE(a.size() == 500);
+    REQUIRE(b.size() == 500);
+    REQUIRE(c.size() == 500);
+    double sq = 0.0;
+    bool same = true;
+    for (std::size_t k = 0; k < a.size(); ++k) {
+      same = same && a[k].forces == b[k].forces;
+      const double e = a[k].forces(0) - truth[k][0];
+      sq += e * e;
+    }
+    CHECK(same);
+    CHECK(std::sqrt(sq / 500.0) == doctest::Approx(1.0).epsilon(0.15));
+    // The dead cell reads exactly 0 (no noise added afterwards), the other corners keep the
+    // same noise sequence (four draws per tick whatever the faults) until the fault changes
+    // the robot's motion.
+    CHECK(c[99].forces(1) == 0.0);
+    CHECK(c[499].forces(1) == 0.0);
+    CHECK(c[98].forces == a[98].forces);
+    // Seed 0 with noise or dropout is rejected, not silently ignored.
+    SteppingScenario sc;
+    sc.force_noise = 1.0;
+    CHECK(run_stepping(sc).error.find("force_noise") != std::string::npos);
+    sc = SteppingScenario();
+    sc.dropout = 0.1;
+    CHECK(run_stepping(sc).error.find("dropout") != std::string::npos);
+  }
+
+  TEST_CASE("latency delays the whole frame by exactly TICKS control periods") {
+    std::vector<SteppingInput> now, late;
+    std::vector<std::array<double, 4>> truth;
+    run_with({}, 0.5, 0, nullptr, &now, &truth);
+    run_with(
+        {}, 0.5, 0, [](SteppingScenario& sc) { sc.latency_ticks = 3; }, &late);
+    REQUIRE(now.size() == 500);
+    REQUIRE(late.size() == 500);
+    // Before the first controller output the plant's motion is the same, so the frame the
+    // late controller gets at tick k is the on-time frame of tick k - 3.
+    CHECK(late[0].forces == now[0].forces);
+    CHECK(late[2].forces == now[0].forces);
+    CHECK(late[3].forces == now[0].forces);
+    CHECK(late[4].theta == now[1].theta);
+    // In general the delivered frame is the faulted sensor frame of 3 ticks earlier: check
+    // against this run's own truth.
+    std::vector<std::array<double, 4>> own;
+    std::vector<SteppingInput> own_trace;
+    run_with(
+        {}, 0.5, 0, [](SteppingScenario& sc) { sc.latency_ticks = 3; }, &own_trace, &own);
+    bool delayed = true;
+    for (std::size_t k = 3; k < own.size(); ++k) {
+      for (int i = 0; i < 4; ++i)
+        delayed = delayed && own_trace[k].forces(i) == own[k - 3][static_cast<std::size_t>(i)];
+    }
+    CHECK(delayed);
+  }
+
+  TEST_CASE("dropout repeats the previous frame, flagged stale, at the requested rate") {
+    std::vector<SteppingInput> trace;
+    const SteppingSummary s = run_with(
+        {}, 5.0, 11, [](SteppingScenario& sc) { sc.dropout = 0.3; }, &trace);
+    REQUIRE_MESSAGE(s.error.empty(), s.error);
+    REQUIRE(trace.size() == 5000);
+    long long stale = 0;
+    bool repeats = true;
+    for (std::size_t k = 1; k < trace.size(); ++k) {
+      if (trace[k].stale) {
+        ++stale;
+        repeats = repeats && trace[k].forces == trace[k - 1].forces && trace[k].theta == trace[k - 1].theta;
+      }
+    }
+    CHECK_FALSE(trace[0].stale);
+    CHECK(repeats);
+    CHECK(stale == s.dropped_frames);
+    CHECK(static_cast<double>(stale) / 5000.0 == doctest::Approx(0.3).epsilon(0.1));
+    // Deterministic for the seed.
+    std::vector<SteppingInput> again;
+    const SteppingSummary s2 = run_with(
+        {}, 5.0, 11, [](SteppingScenario& sc) { sc.dropout = 0.3; }, &again);
+    CHECK(s2.dropped_frames == s.dropped_frames);
+    CHECK(s2.steps_completed == s.steps_completed);
+  }
+
+  TEST_CASE("a push moves the body toward its sign; the torque cap reaches both limits") {
+    for (const double j : {0.3, -0.3}) {
+      CAPTURE(j);
+      double vx = 0.0;
+      SteppingScenario sc;
+      sc.duration = 0.6;
+      sc.pushes.push_back(LateralPush{j, 0.5});
+      sc.on_tick = [&](poise_sim::Box2DRobot&, const poise_sim::SteppingTick& t) {
+        if (t.index == 500) vx = t.sensors->truth.com_vx;  // right after the push
+      };
+      const SteppingSummary s = run_stepping(sc);
+      REQUIRE_MESSAGE(s.error.empty(), s.error);
+      CHECK(vx * j > 0.0);
+      CHECK(std::fabs(vx) > 0.5 * std::fabs(j) / s.robot.total_mass());
+      REQUIRE(s.first_fault_time_s);
+      CHECK(*s.first_fault_time_s == 0.5);
+    }
+    SteppingScenario sc;
+    sc.duration = 3.0;
+    sc.torque_limit = 0.5;
+    double max_tau = 0.0;
+    sc.on_tick = [&](poise_sim::Box2DRobot&, const poise_sim::SteppingTick& t) {
+      for (const double v : t.sensors->tau) max_tau = std::max(max_tau, std::fabs(v));
+    };
+    const SteppingSummary s = run_stepping(sc);
+    REQUIRE_MESSAGE(s.error.empty(), s.error);
+    CHECK(max_tau <= 0.5 + 1e-12);
+    REQUIRE(s.torque_limit);
+    CHECK(*s.torque_limit == 0.5);
+    sc = SteppingScenario();
+    sc.torque_limit = 0.0;
+    CHECK(run_stepping(sc).error.find("torque_limit") != std::string::npos);
+    sc = SteppingScenario();
+    sc.latency_ticks = -1;
+    CHECK(run_stepping(sc).error.find("latency_ticks") != std::string::npos);
+    sc = SteppingScenario();
+    sc.faults.push_back(SensorFault{});
+    sc.faults.back().corner = 4;
+    CHECK(run_stepping(sc).error.find("faults") != std::string::npos);
+    sc = SteppingScenario();
+    sc.pushes.push_back(LateralPush{1e3, 1.0});
+    CHECK(run_stepping(sc).error.find("pushes") != std::string::npos);
+  }
+
+  TEST_CASE("replay: load-cell faults do not reach its joint PD, latency does") {
+    const auto replay = [](SteppingScenario& sc) {
+      sc.controller = SteppingController::replay;
+      sc.replay_cache = false;
+    };
+    const SteppingSummary clean = run_with({}, 8.0, 0, replay);
+    const SteppingSummary dead = run_with({*poise_sim::parse_fault("dead:RO@1")}, 8.0, 0, replay);
+    REQUIRE_MESSAGE(clean.error.empty(), clean.error);
+    REQUIRE_MESSAGE(dead.error.empty(), dead.error);
+    CHECK(dead.steps_completed == clean.steps_completed);
+    CHECK(dead.mean_phi_rad == clean.mean_phi_rad);
+    CHECK_FALSE(dead.replay.from_cache);
+    CHECK_FALSE(dead.reached_safe_state);
+    const SteppingSummary late = run_with({}, 8.0, 0, [&](SteppingScenario& sc) {
+      replay(sc);
+      sc.latency_ticks = 20;
+    });
+    REQUIRE_MESSAGE(late.error.empty(), late.error);
+    CHECK(late.mean_phi_rad != clean.mean_phi_rad);
+  }
+}
+
+// The controller under faults: the robot must not fall, and it keeps stepping or reaches its
+// safe state. Corners rotate over the kinds so that every corner is faulted; each fault sits
+// on the foot that is loaded (or being loaded) at that moment. dead, stuck and bias last
+// until the end; a spike is +200 N for 5 ms.
+TEST_SUITE("faults_flat") {
+  TEST_CASE("dead RO, double support, flat") { fault_scenario(FaultKind::dead, 0, false, 0.0); }
+  TEST_CASE("dead RO, single support, flat") { fault_scenario(FaultKind::dead, 0, true, 0.0); }
+  TEST_CASE("stuck LI, double support, flat") { fault_scenario(FaultKind::stuck, 2, false, 0.0); }
+  TEST_CASE("stuck LI, single support, flat") { fault_scenario(FaultKind::stuck, 2, true, 0.0); }
+  TEST_CASE("spike +200 N LO, double support, flat") { fault_scenario(FaultKind::spike, 3, false, 0.0); }
+  TEST_CASE("spike +200 N LO, single support, flat") { fault_scenario(FaultKind::spike, 3, true, 0.0); }
+}
+
+TEST_SUITE("faults_slope") {
+  TEST_CASE("dead LO, double support, slope 0.1") { fault_scenario(FaultKind::dead, 3, false, kSlope); }
+  TEST_CASE("dead LO, single support, slope 0.1") { fault_scenario(FaultKind::dead, 3, true, kSlope); }
+  TEST_CASE("stuck RO, double support, slope 0.1") { fault_scenario(FaultKind::stuck, 0, false, kSlope); }
+  TEST_CASE("stuck RO, single support, slope 0.1") { fault_scenario(FaultKind::stuck, 0, true, kSlope); }
+  TEST_CASE("spike +200 N RI, double support, slope 0.1") {
+    fault_scenario(FaultKind::spike, 1, false, kSlope);
+  }
+  TEST_CASE("spike +200 N RI, single support, slope 0.1") {
+    fault_scenario(FaultKind::spike, 1, true, kSlope);
+  }
+}
+
+// KNOWN FALLS. The same contract, but these scenarios still fall with the controller as of
+// commit 9946a0f (the sensor monitor's rules of 1f92139): they are marked may_fail (doctest
+// reports them, the CTest entry box2d_faults_known_falls, labels box2d and known_failure,
+// does not fail) until the controller handles them. Remove the decorator when one passes.
+// - The +5 N bias (four scenarios) is below the monitor's jump threshold max(2 N, 0.2 W) =
+//   10 N at its onset and so not detectable by design (docs/robustness.md, "small bias"):
+//   the integral law regulates the biased CoP and the robot falls a few steps later (flat:
+//   at 13.7 s with the fault in either phase; 0.1 rad: at 8.8 s in either phase).
+// - A -0.5 N s push in right single support on 0.1 rad: the monitor flags the load change
+//   of the push as sensor faults, reports sensor_lost, the controller latches its safe state
+//   at 9.69 s and the safe joint hold falls at 10.6 s. With the monitor of 4d62279 the same
+//   push was survived (3 steps after it), as are pushes of up to 0.5 N s in every phase and
+//   direction on 0, 0.1 and 0.2 rad without the monitor's escalation (docs/stability.md).
+TEST_SUITE("faults_known_falls") {
+  TEST_CASE("KNOWN FALL: bias +5 N RI, double support, flat" * doctest::may_fail()) {
+    fault_scenario(FaultKind::bias, 1, false, 0.0);
+  }
+  TEST_CASE("KNOWN FALL: bias +5 N RI, single support, flat" * doctest::may_fail()) {
+    fault_scenario(FaultKind::bias, 1, true, 0.0);
+  }
+  TEST_CASE("KNOWN FALL: bias +5 N LI, double support, slope 0.1" * doctest::may_fail()) {
+    fault_scenario(FaultKind::bias, 2, false, kSlope);
+  }
+  TEST_CASE("KNOWN FALL: bias +5 N LI, single support, slope 0.1" * doctest::may_fail()) {
+    fault_scenario(FaultKind::bias, 2, true, kSlope);
+  }
+  TEST_CASE("KNOWN FALL: push -0.5 N s in single support, slope 0.1" * doctest::may_fail()) {
+    const double t = fault_time(kSlope, 0, true);
+    SteppingScenario sc = base(kSlope, t);
+    sc.pushes.push_back(LateralPush{-0.5, t});
+    check_contract("push -0.5 N s @" + fmt(t) + " (single support, slope 0.1)", run_stepping(sc));
+  }
+}
+
+TEST_SUITE("disturbances") {
+  TEST_CASE("push +0.5 N s in double support, flat") {
+    const double t = fault_time(0.0, 0, false);
+    SteppingScenario sc = base(0.0, t);
+    sc.pushes.push_back(LateralPush{0.5, t});
+    check_contract("push +0.5 N s @" + fmt(t) + " (double support, slope 0.0)", run_stepping(sc));
+  }
+  TEST_CASE("latency 2 ticks, slope 0.1") {
+    SteppingScenario sc = base(kSlope, 5.0);
+    sc.latency_ticks = 2;
+    check_contract("latency 2 ticks (slope 0.1)", run_stepping(sc));
+  }
+  TEST_CASE("dropout 20 %, slope 0.1") {
+    SteppingScenario sc = base(kSlope, 5.0);
+    sc.seed = 5;
+    sc.dropout = 0.2;
+    const SteppingSummary s = run_stepping(sc);
+    CHECK(s.dropped_frames > 0);
+    check_contract("dropout 0.2, seed 5 (slope 0.1)", s);
+  }
+  TEST_CASE("load-cell noise 1 N, slope 0.1") {
+    SteppingScenario sc = base(kSlope, 5.0);
+    sc.seed = 5;
+    sc.force_noise = 1.0;
+    check_contract("noise 1 N, seed 5 (slope 0.1)", run_stepping(sc));
+  }
+}
