@@ -451,18 +451,13 @@ TEST_SUITE("faults_slope") {
 }
 
 // KNOWN FALLS. The same contract, but these scenarios still fall with the controller as of
-// commit 9946a0f (the sensor monitor's rules of 1f92139): they are marked may_fail (doctest
+// commit 1fbe485 (the sensor monitor's final rules): they are marked may_fail (doctest
 // reports them, the CTest entry box2d_faults_known_falls, labels box2d and known_failure,
 // does not fail) until the controller handles them. Remove the decorator when one passes.
-// - The +5 N bias (four scenarios) is below the monitor's jump threshold max(2 N, 0.2 W) =
-//   10 N at its onset and so not detectable by design (docs/robustness.md, "small bias"):
-//   the integral law regulates the biased CoP and the robot falls a few steps later (flat:
-//   at 13.7 s with the fault in either phase; 0.1 rad: at 8.8 s in either phase).
-// - A -0.5 N s push in right single support on 0.1 rad: the monitor flags the load change
-//   of the push as sensor faults, reports sensor_lost, the controller latches its safe state
-//   at 9.69 s and the safe joint hold falls at 10.6 s. With the monitor of 4d62279 the same
-//   push was survived (3 steps after it), as are pushes of up to 0.5 N s in every phase and
-//   direction on 0, 0.1 and 0.2 rad without the monitor's escalation (docs/stability.md).
+// All four are the +5 N bias: below the monitor's jump threshold max(2 N, 0.2 W) = 10 N at
+// its onset, so not detectable by design (docs/robustness.md, "small bias"); the integral
+// law regulates the biased CoP and the robot falls a few steps later (flat: at 13.7 s with
+// the fault in either phase; 0.1 rad: at 8.8 s in either phase).
 TEST_SUITE("faults_known_falls") {
   TEST_CASE("KNOWN FALL: bias +5 N RI, double support, flat" * doctest::may_fail()) {
     fault_scenario(FaultKind::bias, 1, false, 0.0);
@@ -476,12 +471,6 @@ TEST_SUITE("faults_known_falls") {
   TEST_CASE("KNOWN FALL: bias +5 N LI, single support, slope 0.1" * doctest::may_fail()) {
     fault_scenario(FaultKind::bias, 2, true, kSlope);
   }
-  TEST_CASE("KNOWN FALL: push -0.5 N s in single support, slope 0.1" * doctest::may_fail()) {
-    const double t = fault_time(kSlope, 0, true);
-    SteppingScenario sc = base(kSlope, t);
-    sc.pushes.push_back(LateralPush{-0.5, t});
-    check_contract("push -0.5 N s @" + fmt(t) + " (single support, slope 0.1)", run_stepping(sc));
-  }
 }
 
 TEST_SUITE("disturbances") {
@@ -490,6 +479,19 @@ TEST_SUITE("disturbances") {
     SteppingScenario sc = base(0.0, t);
     sc.pushes.push_back(LateralPush{0.5, t});
     check_contract("push +0.5 N s @" + fmt(t) + " (double support, slope 0.0)", run_stepping(sc));
+  }
+  TEST_CASE("push -0.5 N s in single support, slope 0.1") {
+    const double t = fault_time(kSlope, 0, true);
+    SteppingScenario sc = base(kSlope, t);
+    sc.pushes.push_back(LateralPush{-0.5, t});
+    check_contract("push -0.5 N s @" + fmt(t) + " (single support, slope 0.1)", run_stepping(sc));
+  }
+  TEST_CASE("push -0.4 N s in single support, slope 0.1") {
+    // With a margin below this phase's and direction's limit (docs/stability.md, push sweep).
+    const double t = fault_time(kSlope, 0, true);
+    SteppingScenario sc = base(kSlope, t);
+    sc.pushes.push_back(LateralPush{-0.4, t});
+    check_contract("push -0.4 N s @" + fmt(t) + " (single support, slope 0.1)", run_stepping(sc));
   }
   TEST_CASE("latency 2 ticks, slope 0.1") {
     SteppingScenario sc = base(kSlope, 5.0);
