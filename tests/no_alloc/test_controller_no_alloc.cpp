@@ -33,7 +33,8 @@
 namespace {
 std::atomic<long> g_allocations{0};
 std::atomic<bool> g_counting{false};
-void note_allocation() noexcept {
+// Unused under ASan, where the counting allocation functions below are compiled out.
+[[maybe_unused]] void note_allocation() noexcept {
   if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
 }
 }  // namespace
