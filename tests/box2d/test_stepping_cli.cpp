@@ -162,4 +162,35 @@ TEST_SUITE("stepping_runner") {
       CHECK_FALSE(p.error.empty());
     }
   }
+
+  TEST_CASE("CLI: one argument split as --flag=VALUE or --flag VALUE") {
+    using poise_sim::CliArgument;
+    const CliArgument a = CliArgument::split("--seed=7=8");
+    CHECK(a.flag == "--seed");
+    CHECK(a.value == "7=8");  // only the first '=' splits
+    CHECK(a.has_inline);
+    const CliArgument b = CliArgument::split("-h=x");  // single dash: never split
+    CHECK(b.flag == "-h=x");
+    CHECK_FALSE(b.has_inline);
+    const CliArgument c = CliArgument::split(nullptr);
+    CHECK(c.flag.empty());
+    CHECK_FALSE(c.has_inline);
+    const CliArgument e = CliArgument::split("--name=");
+    CHECK(e.has_inline);
+    CHECK(e.value.empty());
+
+    const char* argv[] = {"prog", "--seed", "12", "--quiet"};
+    int i = 1;
+    std::string v;
+    CHECK(CliArgument::split(argv[1]).take_value(4, argv, i, v));
+    CHECK(v == "12");
+    CHECK(i == 2);  // consumed the next argument
+    i = 3;
+    CHECK_FALSE(CliArgument::split(argv[3]).take_value(4, argv, i, v));  // nothing follows
+    CHECK(i == 3);
+    i = 1;
+    CHECK(a.take_value(4, argv, i, v));  // inline value: argv untouched
+    CHECK(v == "7=8");
+    CHECK(i == 1);
+  }
 }

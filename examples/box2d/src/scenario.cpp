@@ -41,6 +41,15 @@ bool parse_number(std::string_view s, double& out) {
   return true;
 }
 
+bool parse_unsigned(std::string_view s, unsigned long long& out) {
+  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
+  if (s.empty()) return false;
+  unsigned long long v = 0;
+  const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (ec != std::errc() || ptr != s.data() + s.size()) return false;
+  out = v;
+  return true;
+}
 
 SlopeSchedule SlopeSchedule::constant(double alpha) {
   SlopeSchedule s;

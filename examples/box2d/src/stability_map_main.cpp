@@ -7,6 +7,7 @@
 
 #include <poise_sim/stability_map.hpp>
 #include <poise_sim/scenario.hpp>
+#include <poise_sim/stepping_cli.hpp>
 
 #include <charconv>
 #include <cstdio>
@@ -53,16 +54,6 @@ std::string usage(const std::string& program) {
          "Exit codes: 0 done, 2 invalid arguments, 1 internal or I/O error.\n";
 }
 
-bool parse_count(std::string_view s, unsigned long long& out) {
-  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
-  if (s.empty()) return false;
-  unsigned long long v = 0;
-  const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (ec != std::errc() || ptr != s.data() + s.size()) return false;
-  out = v;
-  return true;
-}
-
 int run(int argc, char** argv) {
   const std::string program = argc > 0 && argv[0] != nullptr
                                   ? std::filesystem::path(argv[0]).filename().string()
@@ -75,26 +66,10 @@ int run(int argc, char** argv) {
     return kExitUsage;
   };
   for (int i = 1; i < argc; ++i) {
-    std::string arg = argv[i] != nullptr ? argv[i] : "";
-    std::string value;
-    bool has_inline = false;
-    if (arg.rfind("--", 0) == 0) {
-      const std::size_t eq = arg.find('=');
-      if (eq != std::string::npos) {
-        value = arg.substr(eq + 1);
-        arg = arg.substr(0, eq);
-        has_inline = true;
-      }
-    }
-    const auto take = [&](std::string& v) {
-      if (has_inline) {
-        v = value;
-        return true;
-      }
-      if (i + 1 >= argc || argv[i + 1] == nullptr) return false;
-      v = argv[++i];
-      return true;
-    };
+    const poise_sim::CliArgument parsed = poise_sim::CliArgument::split(argv[i]);
+    const std::string& arg = parsed.flag;
+    const bool has_inline = parsed.has_inline;
+    const auto take = [&](std::string& v) { return parsed.take_value(argc, argv, i, v); };
     std::string v;
     if (arg == "-h" || arg == "--help") {
       if (has_inline) return bad(arg + ": takes no value");
@@ -106,7 +81,7 @@ int run(int argc, char** argv) {
     } else if (arg == "--episodes" || arg == "--seed" || arg == "--threads") {
       unsigned long long n = 0;
       if (!take(v)) return bad(arg + ": missing value");
-      if (!parse_count(v, n)) return bad(arg + ": \"" + v + "\" is not a non-negative integer");
+      if (!poise_sim::parse_unsigned(v, n)) return bad(arg + ": \"" + v + "\" is not a non-negative integer");
       if (arg == "--episodes") {
         if (n > 10000000ULL) return bad("--episodes: at most 1e7");
         config.episodes = static_cast<long long>(n);

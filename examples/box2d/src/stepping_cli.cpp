@@ -13,16 +13,6 @@ namespace poise_sim {
 
 namespace {
 
-bool parse_unsigned(std::string_view s, unsigned long long& out) {
-  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
-  if (s.empty()) return false;
-  unsigned long long v = 0;
-  const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (ec != std::errc() || ptr != s.data() + s.size()) return false;
-  out = v;
-  return true;
-}
-
 struct Range {
   double lo;
   double hi;
@@ -31,6 +21,30 @@ struct Range {
 };
 
 }  // namespace
+
+CliArgument CliArgument::split(const char* arg) {
+  CliArgument a;
+  a.flag = arg != nullptr ? arg : "";
+  if (a.flag.rfind("--", 0) == 0) {
+    const std::size_t eq = a.flag.find('=');
+    if (eq != std::string::npos) {
+      a.value = a.flag.substr(eq + 1);
+      a.flag.resize(eq);
+      a.has_inline = true;
+    }
+  }
+  return a;
+}
+
+bool CliArgument::take_value(int argc, const char* const* argv, int& i, std::string& out) const {
+  if (has_inline) {
+    out = value;
+    return true;
+  }
+  if (i + 1 >= argc || argv[i + 1] == nullptr) return false;
+  out = argv[++i];
+  return true;
+}
 
 std::string stepping_cli_usage(const std::string& program) {
   return "Usage: " + program + " [options]\n"
@@ -105,31 +119,15 @@ SteppingCliParse parse_stepping_cli(int argc, const char* const* argv) {
     double slope_value = 0.0;
     std::string schedule_text;
     for (int i = 1; i < argc; ++i) {
-      std::string arg = argv[i] != nullptr ? argv[i] : "";
-      std::string value;
-      bool has_inline = false;
-      if (arg.rfind("--", 0) == 0) {
-        const std::size_t eq = arg.find('=');
-        if (eq != std::string::npos) {
-          value = arg.substr(eq + 1);
-          arg = arg.substr(0, eq);
-          has_inline = true;
-        }
-      }
+      const CliArgument parsed = CliArgument::split(argv[i]);
+      const std::string& arg = parsed.flag;
+      const bool has_inline = parsed.has_inline;
       const auto fail = [&](const std::string& message) {
         result.options.reset();
         result.error = message;
         return result;
       };
-      const auto take = [&](std::string& v) -> bool {
-        if (has_inline) {
-          v = value;
-          return true;
-        }
-        if (i + 1 >= argc || argv[i + 1] == nullptr) return false;
-        v = argv[++i];
-        return true;
-      };
+      const auto take = [&](std::string& v) { return parsed.take_value(argc, argv, i, v); };
       const auto number = [&](const Range& r, double& out) -> std::string {
         std::string v;
         if (!take(v)) return arg + ": missing value (expected " + r.text + ")";

@@ -21,6 +21,10 @@ namespace poise_sim {
 /// as a finite double; false when it is not one.
 bool parse_number(std::string_view s, double& out);
 
+/// Parse of a whole token (a leading '+' allowed, no blanks) as a non-negative integer;
+/// false when it is not one or does not fit.
+bool parse_unsigned(std::string_view s, unsigned long long& out);
+
 /// Slope alpha(t) [rad], piecewise linear through (time, slope) points, constant before the
 /// first and after the last point. Text form: "T:RAD,T:RAD,..." with T [s] non-decreasing
 /// (two equal times make a step change), e.g. "0:0,5:0.2,20:0.2,25:-0.1". Spaces around

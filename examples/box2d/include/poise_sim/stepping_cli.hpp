@@ -12,6 +12,20 @@
 
 namespace poise_sim {
 
+/// One command-line argument, split as "--flag=VALUE" (inline value) or "--flag" (the value,
+/// if the flag takes one, is the next argument). Shared by the example programs' parsers.
+struct CliArgument {
+  std::string flag;         ///< the argument without its "=VALUE" part
+  std::string value;        ///< the inline value (meaningful when has_inline)
+  bool has_inline = false;  ///< the argument was "--flag=VALUE"
+
+  /// Split argv[i] (nullptr reads as "").
+  static CliArgument split(const char* arg);
+
+  /// The flag's value: the inline one, else argv[i + 1] (then ++i). False when missing.
+  bool take_value(int argc, const char* const* argv, int& i, std::string& out) const;
+};
+
 struct SteppingCliOptions {
   SteppingScenario scenario;
   std::string summary_path;  ///< --summary FILE (empty: the JSON goes to stdout)
