@@ -53,6 +53,7 @@ if(POISE_INSTALL)
     DESTINATION ${POISE_CMAKE_DIR})
 endif()
 
+include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/PoiseProgram.cmake)
 if(POISE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -4,21 +4,7 @@
 function(poise_add_example target output_name source)
   add_executable(${target} ${source})
   target_link_libraries(${target} PRIVATE poise::poise)
-  set_target_properties(${target} PROPERTIES
-    OUTPUT_NAME ${output_name}
-    CXX_STANDARD 17
-    CXX_STANDARD_REQUIRED ON
-    CXX_EXTENSIONS OFF
-    RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/examples)
-  # Multi-config generators: keep the binary in the same place for every configuration.
-  foreach(config IN LISTS CMAKE_CONFIGURATION_TYPES)
-    string(TOUPPER ${config} config_upper)
-    set_target_properties(${target} PROPERTIES
-      RUNTIME_OUTPUT_DIRECTORY_${config_upper} ${CMAKE_BINARY_DIR}/examples)
-  endforeach()
-  if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-    target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic)
-  endif()
+  poise_program_properties(${target} ${output_name})
 endfunction()
 
 add_subdirectory(box2d)

@@ -79,28 +79,10 @@ target_link_libraries(poise_lateral_stepping PRIVATE poise::box2d_sim)
 get_filename_component(POISE_BOX2D_SOURCE_ROOT "${CMAKE_CURRENT_SOURCE_DIR}/../.." ABSOLUTE)
 target_compile_definitions(poise_lateral_stepping PRIVATE
   "POISE_SOURCE_DIR=\"${POISE_BOX2D_SOURCE_ROOT}\"")
-# The demo programs: C++17, warnings on, binary in ${CMAKE_BINARY_DIR}/examples for every
-# configuration (next to the other example programs).
-function(poise_box2d_program target output_name)
-  set_target_properties(${target} PROPERTIES
-    OUTPUT_NAME ${output_name}
-    CXX_STANDARD 17
-    CXX_STANDARD_REQUIRED ON
-    CXX_EXTENSIONS OFF
-    RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/examples)
-  foreach(config IN LISTS CMAKE_CONFIGURATION_TYPES)
-    string(TOUPPER ${config} config_upper)
-    set_target_properties(${target} PROPERTIES
-      RUNTIME_OUTPUT_DIRECTORY_${config_upper} ${CMAKE_BINARY_DIR}/examples)
-  endforeach()
-  if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-    target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic)
-  endif()
-endfunction()
-poise_box2d_program(poise_lateral_stepping poise-lateral-stepping)
+poise_program_properties(poise_lateral_stepping poise-lateral-stepping)
 
 # The Monte Carlo stability map (src/stability_map_main.cpp; library code in
 # src/stability_map.cpp): scripts/update_stability_map.sh runs it and draws the figure.
 add_executable(poise_stability_map src/stability_map_main.cpp)
 target_link_libraries(poise_stability_map PRIVATE poise::box2d_sim)
-poise_box2d_program(poise_stability_map poise-stability-map)
+poise_program_properties(poise_stability_map poise-stability-map)

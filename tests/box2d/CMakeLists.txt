@@ -49,8 +49,9 @@ foreach(suite stepping_slopes stepping_robustness stepping_runner fault_injectio
   add_test(NAME box2d_${suite} COMMAND poise_box2d_stepping_tests --test-suite=${suite})
   set_tests_properties(box2d_${suite} PROPERTIES LABELS box2d TIMEOUT 300)
 endforeach()
-# Fault scenarios that still fall (doctest may_fail: reported, not failing; see
-# test_faults.cpp). `ctest -L known_failure -V` shows their outcome rows.
+# Fault scenarios that still fall (doctest should_fail: this entry passes while they fall and
+# fails once one of them stands; see test_faults.cpp). `ctest -L known_failure -V` shows
+# their outcome rows.
 add_test(NAME box2d_faults_known_falls COMMAND poise_box2d_stepping_tests --test-suite=faults_known_falls)
 set_tests_properties(box2d_faults_known_falls PROPERTIES LABELS "box2d;known_failure" TIMEOUT 300)
 

@@ -57,20 +57,13 @@ const PhaseTimes& clean_phases(double alpha) {
   static std::map<double, PhaseTimes> cache;
   const auto it = cache.find(alpha);
   if (it != cache.end()) return it->second;
-  PhaseTimes pt;
   SteppingScenario sc;
   sc.slope = SlopeSchedule::constant(alpha);
   sc.duration = 12.0;  // both shifts and both single supports
-  poise::Phase current = poise::Phase::balance;
-  double since = 0.0;
-  sc.on_tick = [&](poise_sim::Box2DRobot&, const poise_sim::SteppingTick& t) {
-    if (t.phase != current) {
-      if (pt.first.find(current) == pt.first.end()) pt.first[current] = {since, t.time};
-      current = t.phase;
-      since = t.time;
-    }
-  };
-  const SteppingSummary s = run_stepping(sc);
+  const poise_sim::PhaseIntervals run = poise_sim::first_phase_intervals(sc);
+  PhaseTimes pt;
+  pt.first = run.first;
+  const SteppingSummary& s = run.summary;
   REQUIRE_MESSAGE(s.error.empty(), s.error);
   REQUIRE_FALSE(s.fell);
   return cache.emplace(alpha, pt).first->second;
@@ -129,15 +122,7 @@ SteppingScenario base(double alpha, double fault_t) {
 void fault_scenario(FaultKind kind, int corner, bool single, double alpha) {
   const double t = fault_time(alpha, corner, single);
   SteppingScenario sc = base(alpha, t);
-  SensorFault f;
-  f.kind = kind;
-  f.corner = corner;
-  f.start = t;
-  if (kind == FaultKind::bias) f.magnitude = SensorFault::default_bias;
-  if (kind == FaultKind::spike) {
-    f.magnitude = SensorFault::default_spike;
-    f.duration = SensorFault::default_spike_duration;
-  }
+  const SensorFault f = SensorFault::with_defaults(kind, corner, t);
   sc.faults.push_back(f);
   const std::string name =
       f.to_string() + (single ? " (single support" : " (double support") + ", slope " + fmt(alpha, 1) + ")";
@@ -197,6 +182,7 @@ TEST_SUITE("fault_injection") {
       REQUIRE(g);
       const auto h = poise_sim::parse_fault(g->to_string());
       REQUIRE(h);
+      CHECK(g->to_string() == std::string(text));  // the texts above are canonical
       CHECK(h->to_string() == g->to_string());
     }
     for (const char* bad : {"", "dead", "dead:RO", "dead:XX@1", "dead:ro@1", "dead=1:RO@1", "stuck=2:RO@1",
@@ -450,25 +436,24 @@ TEST_SUITE("faults_slope") {
   }
 }
 
-// KNOWN FALLS. The same contract, but these scenarios still fall with the controller as of
-// commit 1fbe485 (the sensor monitor's final rules): they are marked may_fail (doctest
-// reports them, the CTest entry box2d_faults_known_falls, labels box2d and known_failure,
-// does not fail) until the controller handles them. Remove the decorator when one passes.
+// KNOWN FALLS. The same contract, but these scenarios still fall with the controller: they
+// are marked should_fail, so the CTest entry box2d_faults_known_falls (labels box2d and
+// known_failure) passes while every one of them falls and FAILS as soon as one passes (then
+// move that scenario to the suites above).
 // All four are the +5 N bias: below the monitor's jump threshold max(2 N, 0.2 W) = 10 N at
-// its onset, so not detectable by design (docs/robustness.md, "small bias"); the integral
-// law regulates the biased CoP and the robot falls a few steps later (flat: at 13.7 s with
-// the fault in either phase; 0.1 rad: at 8.8 s in either phase).
+// its onset, so not detectable by design (docs/robustness.md, "a persistent 5 N bias"); the
+// integral law regulates the biased CoP and the robot falls a few steps later.
 TEST_SUITE("faults_known_falls") {
-  TEST_CASE("KNOWN FALL: bias +5 N RI, double support, flat" * doctest::may_fail()) {
+  TEST_CASE("KNOWN FALL: bias +5 N RI, double support, flat" * doctest::should_fail()) {
     fault_scenario(FaultKind::bias, 1, false, 0.0);
   }
-  TEST_CASE("KNOWN FALL: bias +5 N RI, single support, flat" * doctest::may_fail()) {
+  TEST_CASE("KNOWN FALL: bias +5 N RI, single support, flat" * doctest::should_fail()) {
     fault_scenario(FaultKind::bias, 1, true, 0.0);
   }
-  TEST_CASE("KNOWN FALL: bias +5 N LI, double support, slope 0.1" * doctest::may_fail()) {
+  TEST_CASE("KNOWN FALL: bias +5 N LI, double support, slope 0.1" * doctest::should_fail()) {
     fault_scenario(FaultKind::bias, 2, false, kSlope);
   }
-  TEST_CASE("KNOWN FALL: bias +5 N LI, single support, slope 0.1" * doctest::may_fail()) {
+  TEST_CASE("KNOWN FALL: bias +5 N LI, single support, slope 0.1" * doctest::should_fail()) {
     fault_scenario(FaultKind::bias, 2, true, kSlope);
   }
 }

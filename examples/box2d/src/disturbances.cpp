@@ -17,12 +17,6 @@ bool fail(std::string* error, const std::string& message) {
   return false;
 }
 
-std::string format_number(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.10g", v);
-  return buf;
-}
-
 std::string signed_number(double v) { return (v >= 0.0 ? "+" : "") + format_number(v); }
 
 }  // namespace
@@ -243,13 +237,13 @@ const SteppingInput& MeasurementChannel::process(const Sensors& s) {
   SteppingInput frame;
   frame.dt = config_.dt;
   const bool noisy = config_.force_noise > 0.0;
+  std::array<double, 4> sensed{};
   for (std::size_t i = 0; i < 4; ++i) {
     const int k = static_cast<int>(i);
     frame.theta(k) = s.theta[i];
     frame.theta_dot(k) = s.theta_dot[i];
-    sensed_[i] = s.force[i] + (noisy ? noise_(noise_rng_) : 0.0);
+    sensed[i] = s.force[i] + (noisy ? noise_(noise_rng_) : 0.0);
   }
-  active_ = 0;
   for (std::size_t j = 0; j < config_.faults.size(); ++j) {
     const SensorFault& f = config_.faults[j];
     const double eps = 1e-9;
@@ -258,26 +252,25 @@ const SteppingInput& MeasurementChannel::process(const Sensors& s) {
     const auto c = static_cast<std::size_t>(f.corner);
     if (!started_[j]) {
       started_[j] = true;
-      stuck_value_[j] = sensed_[c];
+      stuck_value_[j] = sensed[c];
     }
-    active_ |= 1u << c;
     switch (f.kind) {
       case FaultKind::dead:
-        sensed_[c] = 0.0;
+        sensed[c] = 0.0;
         break;
       case FaultKind::stuck:
-        sensed_[c] = stuck_value_[j];
+        sensed[c] = stuck_value_[j];
         break;
       case FaultKind::bias:
       case FaultKind::spike:
-        sensed_[c] += f.magnitude;
+        sensed[c] += f.magnitude;
         break;
       case FaultKind::nan:
-        sensed_[c] = std::numeric_limits<double>::quiet_NaN();
+        sensed[c] = std::numeric_limits<double>::quiet_NaN();
         break;
     }
   }
-  for (std::size_t i = 0; i < 4; ++i) frame.forces(static_cast<int>(i)) = sensed_[i];
+  for (std::size_t i = 0; i < 4; ++i) frame.forces(static_cast<int>(i)) = sensed[i];
 
   // 2. Latency: the frame of latency_ticks ticks ago (the first frame until there is one).
   ring_[head_] = frame;
@@ -285,18 +278,17 @@ const SteppingInput& MeasurementChannel::process(const Sensors& s) {
   ++frames_;
   const std::size_t n = ring_.size();
   // Oldest frame in the buffer once it is full is at head_; before that, frame 0.
-  const SteppingInput& delayed = frames_ >= static_cast<long long>(n) ? ring_[head_ % n] : ring_[0];
+  const SteppingInput& delayed = frames_ >= static_cast<long long>(n) ? ring_[head_] : ring_[0];
 
   // 3. Dropout: a lost frame repeats the last delivered one, flagged stale. The first frame
   // is always delivered (there is nothing to repeat).
   const bool lost = config_.dropout > 0.0 && unit_(dropout_rng_) < config_.dropout;
-  if (lost && have_out_) {
+  if (lost && frames_ > 1) {
     ++dropped_;
     out_.stale = true;
   } else {
     out_ = delayed;
     out_.stale = false;
-    have_out_ = true;
   }
   return out_;
 }

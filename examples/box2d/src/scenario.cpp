@@ -51,6 +51,12 @@ bool parse_unsigned(std::string_view s, unsigned long long& out) {
   return true;
 }
 
+std::string format_number(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+
 SlopeSchedule SlopeSchedule::constant(double alpha) {
   SlopeSchedule s;
   s.points_.push_back(Point{0.0, alpha});

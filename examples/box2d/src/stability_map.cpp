@@ -15,12 +15,6 @@
 #include <thread>
 #include <utility>
 
-#if defined(__has_include)
-#if __has_include(<poise/estimation/sensor_monitor.hpp>)
-#define POISE_SIM_HAVE_SENSOR_MONITOR 1
-#endif
-#endif
-
 namespace poise_sim {
 
 namespace {
@@ -120,12 +114,6 @@ std::string fmt(double v, int digits) {
   return buf;
 }
 
-std::string fmt_g(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.10g", v);
-  return buf;
-}
-
 std::string percent(long long k, long long n) {
   if (n <= 0) return "—";
   return fmt(100.0 * static_cast<double>(k) / static_cast<double>(n), 1) + " %";
@@ -151,17 +139,7 @@ std::pair<double, double> push_times(double slope) {
   SteppingScenario sc;
   sc.slope = SlopeSchedule::constant(slope);
   sc.duration = 12.0;
-  std::map<poise::Phase, std::pair<double, double>> first;
-  poise::Phase current = poise::Phase::balance;
-  double since = 0.0;
-  sc.on_tick = [&](Box2DRobot&, const SteppingTick& t) {
-    if (t.phase != current) {
-      if (first.find(current) == first.end()) first[current] = {since, t.time};
-      current = t.phase;
-      since = t.time;
-    }
-  };
-  run_stepping(sc);
+  const std::map<poise::Phase, std::pair<double, double>> first = first_phase_intervals(sc).first;
   const auto mid = [&](poise::Phase p, double fallback) {
     const auto it = first.find(p);
     if (it == first.end()) return fallback;
@@ -184,8 +162,6 @@ struct Tally {
     }
   }
 };
-
-const char* ctl_name(SteppingController c) { return controller_name(c); }
 
 }  // namespace
 
@@ -212,8 +188,8 @@ std::string StabilityMapConfig::validate() const {
     require(std::isfinite(v) && v >= 0.0 && v <= 100.0, "noise_levels", "each in [0, 100] N");
   require(!fault_classes.empty(), "fault_classes", "must not be empty");
   for (const std::string& c : fault_classes) {
-    require(c == "none" || c == "dead" || c == "stuck" || c == "bias" || c == "spike" || c == "nan",
-            "fault_classes", "each none, dead, stuck, bias, spike or nan");
+    require(c == "none" || parse_fault_kind(c).has_value(), "fault_classes",
+            "each none, dead, stuck, bias, spike or nan");
   }
   require(std::isfinite(fault_window_start) && std::isfinite(fault_window_end) && fault_window_start >= 0.0 &&
               fault_window_start <= fault_window_end,
@@ -249,15 +225,8 @@ EpisodeSpec sample_episode(const StabilityMapConfig& c, long long index) {
   const double push_sign = unit(rng) < 0.5 ? -1.0 : 1.0;
   const double push_time = std::round(1000.0 * uniform(c.fault_window_start, c.fault_window_end)) / 1000.0;
   if (e.fault_class != "none") {
-    SensorFault f;
-    f.kind = *parse_fault_kind(e.fault_class);
-    f.corner = corner;
-    f.start = fault_time;
-    if (f.kind == FaultKind::bias) f.magnitude = bias_sign * SensorFault::default_bias;
-    if (f.kind == FaultKind::spike) {
-      f.magnitude = SensorFault::default_spike;
-      f.duration = SensorFault::default_spike_duration;
-    }
+    SensorFault f = SensorFault::with_defaults(*parse_fault_kind(e.fault_class), corner, fault_time);
+    if (f.kind == FaultKind::bias) f.magnitude *= bias_sign;  // +-default_bias
     e.fault = f;
   }
   if (pushed) e.push = LateralPush{push_sign * push_mag, push_time};
@@ -370,16 +339,26 @@ StabilityMapResult run_stability_map(const StabilityMapConfig& config) {
     simulated += s.sim_time_s;
     ++runs;
   };
+  // The sweeps' scenario: nominal robot, constant slope, no extra time after a fall.
+  const auto nominal = [](SteppingController controller, double slope, double duration) {
+    SteppingScenario sc;
+    sc.controller = controller;
+    sc.slope = SlopeSchedule::constant(slope);
+    sc.duration = duration;
+    sc.post_fall_time = 0.0;
+    return sc;
+  };
+  const auto run_into = [&account](RunOutcome& run, const SteppingScenario& sc) {
+    const SteppingSummary s = run_stepping(sc);
+    account(s);
+    run = to_outcome(s);
+  };
   std::vector<std::function<void()>> jobs;
   // Longest jobs first: the bisections, then the grids, then the episodes.
   for (PushBisection& b : out.push_sweep) {
-    jobs.emplace_back([&b, &grid, &account]() {
+    jobs.emplace_back([&b, &grid, &account, &nominal]() {
       const auto survives = [&](double magnitude, bool& ok) {
-        SteppingScenario sc;
-        sc.controller = b.controller;
-        sc.slope = SlopeSchedule::constant(b.slope);
-        sc.duration = b.time + grid.push_after;
-        sc.post_fall_time = 0.0;
+        SteppingScenario sc = nominal(b.controller, b.slope, b.time + grid.push_after);
         if (magnitude > 0.0) sc.pushes.push_back(LateralPush{b.sign * magnitude, b.time});
         const SteppingSummary s = run_stepping(sc);
         account(s);
@@ -421,51 +400,27 @@ StabilityMapResult run_stability_map(const StabilityMapConfig& config) {
     });
   }
   for (SlopePoint& p : out.slope_sweep) {
-    jobs.emplace_back([&p, &grid, &account]() {
-      SteppingScenario sc;
-      sc.controller = p.controller;
-      sc.slope = SlopeSchedule::constant(p.slope);
-      sc.duration = grid.slope_duration;
-      sc.post_fall_time = 0.0;
-      const SteppingSummary s = run_stepping(sc);
-      account(s);
-      p.run = to_outcome(s);
+    jobs.emplace_back([&p, &grid, &nominal, &run_into]() {
+      run_into(p.run, nominal(p.controller, p.slope, grid.slope_duration));
     });
   }
   for (DeadCellPoint& p : out.dead_cell_sweep) {
-    jobs.emplace_back([&p, &grid, &account]() {
-      SteppingScenario sc;
-      sc.slope = SlopeSchedule::constant(p.slope);
-      sc.duration = grid.dead_duration;
-      sc.post_fall_time = 0.0;
-      SensorFault f;
-      f.kind = FaultKind::dead;
-      f.corner = p.corner;
-      f.start = p.time;
-      sc.faults.push_back(f);
-      const SteppingSummary s = run_stepping(sc);
-      account(s);
-      p.run = to_outcome(s);
+    jobs.emplace_back([&p, &grid, &nominal, &run_into]() {
+      SteppingScenario sc = nominal(SteppingController::cop, p.slope, grid.dead_duration);
+      sc.faults.push_back(SensorFault::with_defaults(FaultKind::dead, p.corner, p.time));
+      run_into(p.run, sc);
     });
   }
   for (LatencyPoint& p : out.latency_sweep) {
-    jobs.emplace_back([&p, &grid, &account]() {
-      SteppingScenario sc;
-      sc.controller = p.controller;
-      sc.slope = SlopeSchedule::constant(p.slope);
-      sc.duration = grid.latency_duration;
+    jobs.emplace_back([&p, &grid, &nominal, &run_into]() {
+      SteppingScenario sc = nominal(p.controller, p.slope, grid.latency_duration);
       sc.latency_ticks = p.ticks;
-      sc.post_fall_time = 0.0;
-      const SteppingSummary s = run_stepping(sc);
-      account(s);
-      p.run = to_outcome(s);
+      run_into(p.run, sc);
     });
   }
   for (EpisodeResult& e : out.episodes) {
-    jobs.emplace_back([&e, &config, &account]() {
-      const SteppingSummary s = run_stepping(episode_scenario(e.spec, e.controller, config.duration));
-      account(s);
-      e.run = to_outcome(s);
+    jobs.emplace_back([&e, &config, &run_into]() {
+      run_into(e.run, episode_scenario(e.spec, e.controller, config.duration));
     });
   }
   run_jobs(jobs, threads, config.progress, "stability map");
@@ -488,7 +443,7 @@ int bin_of(double v, double lo, double hi, int n) {
   return std::max(0, std::min(n - 1, b));
 }
 
-std::string optional_number(const std::optional<double>& v) { return v ? fmt_g(*v) : ""; }
+std::string optional_number(const std::optional<double>& v) { return v ? format_number(*v) : ""; }
 
 bool write_file(const std::filesystem::path& path, const std::string& text, std::string& error) {
   std::FILE* f = std::fopen(path.string().c_str(), "w");
@@ -544,10 +499,10 @@ std::string episodes_csv(const StabilityMapResult& r) {
   for (const EpisodeResult& e : r.episodes) {
     const EpisodeSpec& p = e.spec;
     const RunOutcome& o = e.run;
-    s += std::to_string(p.index) + "," + std::to_string(p.seed) + "," + ctl_name(e.controller) + "," +
-         fmt(p.slope, 6) + "," + fmt(p.mass_scale, 6) + "," + fmt_g(p.noise) + "," + p.fault_class + "," +
-         (p.fault ? p.fault->to_string() : "") + "," + (p.push ? fmt_g(p.push->impulse) : "") + "," +
-         (p.push ? fmt_g(p.push->time) : "") + "," + o.outcome + "," + (o.fell ? "1" : "0") + "," +
+    s += std::to_string(p.index) + "," + std::to_string(p.seed) + "," + controller_name(e.controller) + "," +
+         fmt(p.slope, 6) + "," + fmt(p.mass_scale, 6) + "," + format_number(p.noise) + "," + p.fault_class + "," +
+         (p.fault ? p.fault->to_string() : "") + "," + (p.push ? format_number(p.push->impulse) : "") + "," +
+         (p.push ? format_number(p.push->time) : "") + "," + o.outcome + "," + (o.fell ? "1" : "0") + "," +
          optional_number(o.fall_time_s) + "," + (o.safe ? "1" : "0") + "," + optional_number(o.safe_time_s) +
          "," + std::to_string(o.steps) + "," +
          (o.steps_after_fault ? std::to_string(*o.steps_after_fault) : "") + "," + fmt(o.cop_rms_mm, 3) +
@@ -560,7 +515,7 @@ std::string episodes_csv(const StabilityMapResult& r) {
 std::string map_bins_csv(const StabilityMapResult& r, const StabilityMapConfig& c) {
   std::map<std::string, std::vector<Tally>> bins;
   for (const EpisodeResult& e : r.episodes) {
-    auto& v = bins[ctl_name(e.controller)];
+    auto& v = bins[controller_name(e.controller)];
     if (v.empty()) v.resize(kSlopeBins * kMassBins);
     const int i = bin_of(e.spec.slope, -c.max_abs_slope, c.max_abs_slope, kSlopeBins);
     const int j = bin_of(e.spec.mass_scale, c.mass_scale_min, c.mass_scale_max, kMassBins);
@@ -592,7 +547,7 @@ std::string slope_sweep_csv(const StabilityMapResult& r) {
     return a->slope < b->slope;
   });
   for (const SlopePoint* p : v) {
-    s += std::string(ctl_name(p->controller)) + "," + fmt(p->slope, 3) + "," + p->run.outcome + "," +
+    s += std::string(controller_name(p->controller)) + "," + fmt(p->slope, 3) + "," + p->run.outcome + "," +
          (p->run.fell ? "1" : "0") + "," + optional_number(p->run.fall_time_s) + "," +
          (p->run.safe ? "1" : "0") + "," + std::to_string(p->run.steps) + "," + fmt(p->run.cop_rms_mm, 3) +
          "\n";
@@ -605,9 +560,9 @@ std::string push_sweep_csv(const StabilityMapResult& r) {
       "controller,slope,phase,push_time_s,direction,survived_ns,fell_at_ns,upper_bracket_survived,runs,"
       "note\n";
   for (const PushBisection& b : r.push_sweep) {
-    s += std::string(ctl_name(b.controller)) + "," + fmt(b.slope, 3) + "," + b.phase + "," + fmt_g(b.time) +
-         "," + (b.sign > 0 ? "+x" : "-x") + "," + (b.survived >= 0.0 ? fmt_g(b.survived) : "") + "," +
-         (b.survived >= 0.0 && !b.bracket_survived ? fmt_g(b.fell_at) : "") + "," +
+    s += std::string(controller_name(b.controller)) + "," + fmt(b.slope, 3) + "," + b.phase + "," + format_number(b.time) +
+         "," + (b.sign > 0 ? "+x" : "-x") + "," + (b.survived >= 0.0 ? format_number(b.survived) : "") + "," +
+         (b.survived >= 0.0 && !b.bracket_survived ? format_number(b.fell_at) : "") + "," +
          (b.bracket_survived ? "1" : "0") + "," + std::to_string(b.runs) + "," + b.error + "\n";
   }
   return s;
@@ -617,7 +572,7 @@ std::string dead_cell_csv(const StabilityMapResult& r) {
   std::string s =
       "slope,corner,fault_time_s,outcome,fell,fall_time_s,reached_safe_state,safe_time_s,steps_after_fault\n";
   for (const DeadCellPoint& p : r.dead_cell_sweep) {
-    s += fmt(p.slope, 3) + "," + corner_name(p.corner) + "," + fmt_g(p.time) + "," + p.run.outcome + "," +
+    s += fmt(p.slope, 3) + "," + corner_name(p.corner) + "," + format_number(p.time) + "," + p.run.outcome + "," +
          (p.run.fell ? "1" : "0") + "," + optional_number(p.run.fall_time_s) + "," +
          (p.run.safe ? "1" : "0") + "," + optional_number(p.run.safe_time_s) + "," +
          (p.run.steps_after_fault ? std::to_string(*p.run.steps_after_fault) : "") + "\n";
@@ -628,7 +583,7 @@ std::string dead_cell_csv(const StabilityMapResult& r) {
 std::string latency_csv(const StabilityMapResult& r) {
   std::string s = "controller,slope,latency_ticks,outcome,fell,fall_time_s,reached_safe_state,steps\n";
   for (const LatencyPoint& p : r.latency_sweep) {
-    s += std::string(ctl_name(p.controller)) + "," + fmt(p.slope, 3) + "," + std::to_string(p.ticks) + "," +
+    s += std::string(controller_name(p.controller)) + "," + fmt(p.slope, 3) + "," + std::to_string(p.ticks) + "," +
          p.run.outcome + "," + (p.run.fell ? "1" : "0") + "," + optional_number(p.run.fall_time_s) + "," +
          (p.run.safe ? "1" : "0") + "," + std::to_string(p.run.steps) + "\n";
   }
@@ -638,15 +593,11 @@ std::string latency_csv(const StabilityMapResult& r) {
 }  // namespace
 
 std::string stability_report(const StabilityMapResult& r, const StabilityMapConfig& c) {
+  const SweepGrid grid = make_grid(c.sweeps);  // the grids the sweeps ran on
   std::ostringstream o;
   std::vector<SteppingController> ctls;
   if (c.run_cop) ctls.push_back(SteppingController::cop);
   if (c.run_replay) ctls.push_back(SteppingController::replay);
-#ifdef POISE_SIM_HAVE_SENSOR_MONITOR
-  const char* monitor = "yes (include/poise/estimation/sensor_monitor.hpp was present at build time)";
-#else
-  const char* monitor = "no (include/poise/estimation/sensor_monitor.hpp was absent at build time)";
-#endif
 
   // Headline figures.
   o << "## Headline figures\n\n";
@@ -668,14 +619,16 @@ std::string stability_report(const StabilityMapResult& r, const StabilityMapConf
         }
         return s;
       };
-      o << "- Largest slope survived, `" << ctl_name(ct) << "`, " << fmt_g(r.slope_sweep_duration)
-        << " s, nominal robot, grid step 0.01 rad: uphill to the left (+alpha) " << side(up) << "; (-alpha) "
+      o << "- Largest slope survived, `" << controller_name(ct) << "`, " << format_number(r.slope_sweep_duration)
+        << " s, nominal robot, grid step "
+        << format_number(grid.slope_magnitudes.size() > 1 ? grid.slope_magnitudes[1] - grid.slope_magnitudes[0] : 0.0)
+        << " rad: uphill to the left (+alpha) " << side(up) << "; (-alpha) "
         << side(down) << ".\n";
     }
   }
   if (!r.push_sweep.empty()) {
     for (const SteppingController ct : ctls) {
-      for (const double slope : {0.0, 0.1, 0.2}) {
+      for (const double slope : grid.push_slopes) {
         double worst = 1e9;
         double best = -1.0;
         int n = 0;
@@ -686,7 +639,7 @@ std::string stability_report(const StabilityMapResult& r, const StabilityMapConf
           ++n;
         }
         if (n == 0) continue;
-        o << "- Largest push survived, `" << ctl_name(ct) << "`, slope " << fmt(slope, 1)
+        o << "- Largest push survived, `" << controller_name(ct) << "`, slope " << fmt(slope, 1)
           << " rad: " << fmt(worst, 3) << " N s in the worst phase/direction, " << fmt(best, 3)
           << " N s in the best (" << n << " bisections, see the push table).\n";
       }
@@ -719,7 +672,7 @@ std::string stability_report(const StabilityMapResult& r, const StabilityMapConf
         if (e.spec.fault_class == "none" && !e.spec.push) clean.add(e.run);
         if (e.spec.fault_class == "none" && !e.spec.push && e.spec.noise == 0.0) quiet.add(e.run);
       }
-      o << "- Monte Carlo, `" << ctl_name(ct) << "`: fall rate " << percent(all.fell, all.n) << " of "
+      o << "- Monte Carlo, `" << controller_name(ct) << "`: fall rate " << percent(all.fell, all.n) << " of "
         << all.n << " episodes (95 % CI " << wilson(all.fell, all.n) << "); with one dead cell "
         << percent(dead.fell, dead.n) << " of " << dead.n << " (safe state " << percent(dead.safe, dead.n)
         << "); without fault or push " << percent(clean.fell, clean.n) << " of " << clean.n
@@ -745,10 +698,10 @@ std::string stability_report(const StabilityMapResult& r, const StabilityMapConf
                 (ok >= 0 ? std::to_string(ok) + " ticks" : "falls without latency");
       }
       o << "- Largest measurement latency without a fall (the safe state counts as survived), `"
-        << ctl_name(ct) << "` (" << fmt_g(r.latency_duration) << " s, nominal robot): " << line << ".\n";
+        << controller_name(ct) << "` (" << format_number(r.latency_duration) << " s, nominal robot): " << line << ".\n";
     }
   }
-  o << "\nBuilt with the per-sensor monitor: " << monitor << ".\n\n";
+  o << "\n";
 
   // Settings.
   o << "## Settings\n\n";
@@ -756,18 +709,20 @@ std::string stability_report(const StabilityMapResult& r, const StabilityMapConf
     << (c.run_cop && c.run_replay ? "`cop` and `replay`"
         : c.run_cop               ? "`cop`"
                                   : "`replay`")
-    << " on the same draw: same seed, slope, mass, noise, fault and push), " << fmt_g(c.duration)
+    << " on the same draw: same seed, slope, mass, noise, fault and push), " << format_number(c.duration)
     << " s each at 1 kHz, base seed " << c.seed << "; episode i uses seed mix_seed(base + i).\n";
   o << "- Draws: slope ~ U(" << fmt(-c.max_abs_slope, 2) << ", " << fmt(c.max_abs_slope, 2)
     << ") rad; mass_scale ~ U(" << fmt(c.mass_scale_min, 2) << ", " << fmt(c.mass_scale_max, 2)
     << ") (plant only); noise std uniform in {";
-  for (std::size_t i = 0; i < c.noise_levels.size(); ++i) o << (i ? ", " : "") << fmt_g(c.noise_levels[i]);
+  for (std::size_t i = 0; i < c.noise_levels.size(); ++i) o << (i ? ", " : "") << format_number(c.noise_levels[i]);
   o << "} N; fault class uniform in {";
   for (std::size_t i = 0; i < c.fault_classes.size(); ++i) o << (i ? ", " : "") << c.fault_classes[i];
-  o << "} on a uniform corner from t ~ U(" << fmt_g(c.fault_window_start) << ", " << fmt_g(c.fault_window_end)
-    << ") s (dead, stuck, bias +-5 N until the end; spike +200 N for 5 ms); one push with probability "
-    << fmt_g(c.push_probability) << ", |impulse| ~ U(" << fmt_g(c.push_min) << ", " << fmt_g(c.push_max)
-    << ") N s, random sign, at t ~ U(" << fmt_g(c.fault_window_start) << ", " << fmt_g(c.fault_window_end)
+  o << "} on a uniform corner from t ~ U(" << format_number(c.fault_window_start) << ", " << format_number(c.fault_window_end)
+    << ") s (dead, stuck, bias +-" << format_number(SensorFault::default_bias) << " N until the end; spike +"
+    << format_number(SensorFault::default_spike) << " N for " << format_number(1e3 * SensorFault::default_spike_duration)
+    << " ms); one push with probability "
+    << format_number(c.push_probability) << ", |impulse| ~ U(" << format_number(c.push_min) << ", " << format_number(c.push_max)
+    << ") N s, random sign, at t ~ U(" << format_number(c.fault_window_start) << ", " << format_number(c.fault_window_end)
     << ") s.\n";
   o << "- Outcome of a run: **fell** (the plant's fall detector), **safe** (no fall, the controller reached "
        "its safe "
@@ -781,7 +736,7 @@ std::string stability_report(const StabilityMapResult& r, const StabilityMapConf
   if (!r.episodes.empty()) {
     o << "## Fall rate per condition (Monte Carlo)\n\n";
     o << "| condition |";
-    for (const SteppingController ct : ctls) o << " `" << ctl_name(ct) << "` n | fell | 95 % CI [%] | safe |";
+    for (const SteppingController ct : ctls) o << " `" << controller_name(ct) << "` n | fell | 95 % CI [%] | safe |";
     o << "\n|---|";
     for (std::size_t i = 0; i < ctls.size(); ++i) o << "---:|---:|---:|---:|";
     o << "\n";
@@ -794,7 +749,7 @@ std::string stability_report(const StabilityMapResult& r, const StabilityMapConf
     conds.push_back(
         {"no fault, no push", [](const EpisodeSpec& e) { return e.fault_class == "none" && !e.push; }});
     for (const double n : c.noise_levels) {
-      const std::string name = "no fault, no push, noise " + fmt_g(n) + " N";
+      const std::string name = "no fault, no push, noise " + format_number(n) + " N";
       bool seen = false;
       for (const Condition& x : conds) seen = seen || x.name == name;
       if (!seen) {
@@ -812,17 +767,17 @@ std::string stability_report(const StabilityMapResult& r, const StabilityMapConf
     }
     conds.push_back({"no push", [](const EpisodeSpec& e) { return !e.push; }});
     const double mid_push = 0.5 * (c.push_min + c.push_max);
-    conds.push_back({"push |J| < " + fmt_g(mid_push) + " N s", [mid_push](const EpisodeSpec& e) {
+    conds.push_back({"push |J| < " + format_number(mid_push) + " N s", [mid_push](const EpisodeSpec& e) {
                        return e.push && std::fabs(e.push->impulse) < mid_push;
                      }});
-    conds.push_back({"push |J| >= " + fmt_g(mid_push) + " N s", [mid_push](const EpisodeSpec& e) {
+    conds.push_back({"push |J| >= " + format_number(mid_push) + " N s", [mid_push](const EpisodeSpec& e) {
                        return e.push && std::fabs(e.push->impulse) >= mid_push;
                      }});
     for (const double n : c.noise_levels) {
       bool seen = false;
-      for (const Condition& x : conds) seen = seen || x.name == "noise " + fmt_g(n) + " N";
+      for (const Condition& x : conds) seen = seen || x.name == "noise " + format_number(n) + " N";
       if (!seen)
-        conds.push_back({"noise " + fmt_g(n) + " N", [n](const EpisodeSpec& e) { return e.noise == n; }});
+        conds.push_back({"noise " + format_number(n) + " N", [n](const EpisodeSpec& e) { return e.noise == n; }});
     }
     const double third = c.max_abs_slope / 3.0;
     for (int i = 0; i < 3; ++i) {
@@ -864,7 +819,7 @@ std::string stability_report(const StabilityMapResult& r, const StabilityMapConf
                                    bin_of(e.spec.mass_scale, c.mass_scale_min, c.mass_scale_max, kMassBins))]
             .add(e.run);
       }
-      o << "`" << ctl_name(ct) << "`: fall rate (episodes)\n\n| slope [rad] \\ mass_scale |";
+      o << "`" << controller_name(ct) << "`: fall rate (episodes)\n\n| slope [rad] \\ mass_scale |";
       for (int j = 0; j < kMassBins; ++j)
         o << " " << fmt(c.mass_scale_min + dm * j, 1) << "–" << fmt(c.mass_scale_min + dm * (j + 1), 1)
           << " |";
@@ -887,7 +842,7 @@ std::string stability_report(const StabilityMapResult& r, const StabilityMapConf
   }
 
   if (!r.slope_sweep.empty()) {
-    o << "## Slope sweep (nominal robot, no faults, " << fmt_g(r.slope_sweep_duration) << " s per run)\n\n";
+    o << "## Slope sweep (nominal robot, no faults, " << format_number(r.slope_sweep_duration) << " s per run)\n\n";
     o << "Falls (`fell at` in seconds) on the grid; every slope not listed survived.\n\n";
     o << "| controller | slopes that fell (rad: fall time s) |\n|---|---|\n";
     for (const SteppingController ct : ctls) {
@@ -902,22 +857,24 @@ std::string stability_report(const StabilityMapResult& r, const StabilityMapConf
         if (!s.empty()) s += ", ";
         s += fmt(p->slope, 2) + ": " + (p->run.fall_time_s ? fmt(*p->run.fall_time_s, 1) : "?");
       }
-      o << "| `" << ctl_name(ct) << "` | " << (s.empty() ? "none" : s) << " |\n";
+      o << "| `" << controller_name(ct) << "` | " << (s.empty() ? "none" : s) << " |\n";
     }
     o << "\n";
   }
 
   if (!r.push_sweep.empty()) {
     o << "## Push sweep (nominal robot, bisection of |impulse| on the body link, "
-      << fmt_g(r.push_sweep_after) << " s simulated after the push)\n\n";
+      << format_number(r.push_sweep_after) << " s simulated after the push)\n\n";
     o << "`double`: push in the middle of the first shift to the right (double support); `single`: in the "
          "middle of "
          "the first right single support (replay: the flat recording's phases). +x is toward the left foot. "
-         "Bisection to 0.02 N s between 0 and 3 N s, assuming a monotone outcome.\n\n";
+         "Bisection to "
+      << format_number(grid.push_tolerance) << " N s between 0 and " << format_number(grid.push_upper)
+      << " N s, assuming a monotone outcome.\n\n";
     o << "| controller | slope [rad] | phase | t [s] | direction | survived [N s] | fell at [N s] | runs |\n";
     o << "|---|---:|---|---:|---|---:|---:|---:|\n";
     for (const PushBisection& b : r.push_sweep) {
-      o << "| `" << ctl_name(b.controller) << "` | " << fmt(b.slope, 1) << " | " << b.phase << " | "
+      o << "| `" << controller_name(b.controller) << "` | " << fmt(b.slope, 1) << " | " << b.phase << " | "
         << fmt(b.time, 3) << " | " << (b.sign > 0 ? "+x" : "-x") << " | "
         << (b.survived >= 0.0 ? fmt(b.survived, 3) + (b.bracket_survived ? " (upper bracket)" : "") : "—")
         << " | "
@@ -928,7 +885,7 @@ std::string stability_report(const StabilityMapResult& r, const StabilityMapConf
   }
 
   if (!r.dead_cell_sweep.empty()) {
-    o << "## One dead load cell (`cop`, dead from the fault time to the end, " << fmt_g(r.dead_cell_duration)
+    o << "## One dead load cell (`cop`, dead from the fault time to the end, " << format_number(r.dead_cell_duration)
       << " s per run)\n\n";
     o << "| slope [rad] | corner | runs | fell | safe | kept stepping |\n|---:|---|---:|---:|---:|---:|\n";
     std::map<std::pair<double, int>, Tally> t;
@@ -957,14 +914,14 @@ std::string stability_report(const StabilityMapResult& r, const StabilityMapConf
     for (const DeadCellPoint& p : r.dead_cell_sweep) {
       if (std::find(times.begin(), times.end(), p.time) == times.end()) times.push_back(p.time);
     }
-    for (std::size_t i = 0; i < times.size(); ++i) o << (i ? ", " : "") << fmt_g(times[i]);
-    o << " s (a double step takes about 10 s, so every phase is hit). `replay` does not read the load cells: "
+    for (std::size_t i = 0; i < times.size(); ++i) o << (i ? ", " : "") << format_number(times[i]);
+    o << " s. `replay` does not read the load cells: "
          "its "
          "dead-cell outcome is its clean outcome.\n\n";
   }
 
   if (!r.latency_sweep.empty()) {
-    o << "## Latency sweep (nominal robot, " << fmt_g(r.latency_duration) << " s per run)\n\n";
+    o << "## Latency sweep (nominal robot, " << format_number(r.latency_duration) << " s per run)\n\n";
     o << "| controller | slope [rad] |";
     int kmax = 0;
     for (const LatencyPoint& p : r.latency_sweep) kmax = std::max(kmax, p.ticks);
@@ -978,7 +935,7 @@ std::string stability_report(const StabilityMapResult& r, const StabilityMapConf
     for (auto& [key, v] : rows) {
       std::sort(v.begin(), v.end(),
                 [](const LatencyPoint* a, const LatencyPoint* b) { return a->ticks < b->ticks; });
-      o << "| `" << ctl_name(static_cast<SteppingController>(key.first)) << "` | " << fmt(key.second, 1)
+      o << "| `" << controller_name(static_cast<SteppingController>(key.first)) << "` | " << fmt(key.second, 1)
         << " |";
       for (const LatencyPoint* p : v) {
         o << " "

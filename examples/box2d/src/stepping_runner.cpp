@@ -33,12 +33,6 @@ void require(std::string& out, bool ok, const char* field, const std::string& re
   out += '\n';
 }
 
-std::string format_number(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.10g", v);
-  return buf;
-}
-
 /// The flat-ground recording replayed by the `replay` controller.
 struct Recording {
   std::vector<std::array<double, 4>> theta;
@@ -940,6 +934,21 @@ const char* csv_header() noexcept {
          "slope,phase_id,steps,fallen,ankle_R_x,ankle_R_y,ankle_L_x,ankle_L_y,foot_R_angle,"
          "foot_L_angle,hip_R_x,hip_R_y,hip_L_x,hip_L_y,body_tilt,contact_R,contact_L,"
          "half_foot_width,foot_height,meas_RO,meas_RI,meas_LI,meas_LO,stale,status";
+}
+
+PhaseIntervals first_phase_intervals(SteppingScenario scenario) {
+  PhaseIntervals out;
+  poise::Phase current = poise::Phase::balance;
+  double since = 0.0;
+  scenario.on_tick = [&](Box2DRobot&, const SteppingTick& t) {
+    if (t.phase != current) {
+      if (out.first.find(current) == out.first.end()) out.first[current] = {since, t.time};
+      current = t.phase;
+      since = t.time;
+    }
+  };
+  out.summary = run_stepping(scenario);
+  return out;
 }
 
 }  // namespace poise_sim

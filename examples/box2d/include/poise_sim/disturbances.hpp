@@ -66,6 +66,21 @@ struct SensorFault {
   std::optional<double> duration;  ///< [s] > 0; nullopt: until the end of the run
   double magnitude = 0.0;          ///< [N] added by bias and spike; unused by the others
 
+  /// A fault of `kind` on `corner` from `start` with the defaults: bias +default_bias until
+  /// the end, spike +default_spike for default_spike_duration, the others until the end.
+  static SensorFault with_defaults(FaultKind kind, int corner, double start) noexcept {
+    SensorFault f;
+    f.kind = kind;
+    f.corner = corner;
+    f.start = start;
+    if (kind == FaultKind::bias) f.magnitude = default_bias;
+    if (kind == FaultKind::spike) {
+      f.magnitude = default_spike;
+      f.duration = default_spike_duration;
+    }
+    return f;
+  }
+
   /// Empty when valid, otherwise "reason" (one line).
   std::string validate() const;
   /// The text form accepted by parse_fault (round trip).
@@ -113,15 +128,8 @@ class MeasurementChannel {
   /// next call).
   const SteppingInput& process(const Sensors& s);
 
-  /// The last delivered frame was a repeat (dropout).
-  bool stale() const noexcept { return out_.stale; }
   /// Frames lost so far (dropout).
   long long dropped_frames() const noexcept { return dropped_; }
-  /// The faulted sensor frame of this tick before latency and dropout (what the load cells
-  /// reported now).
-  const std::array<double, 4>& sensed_forces() const noexcept { return sensed_; }
-  /// Bit i set: a fault on corner i is active this tick.
-  std::uint32_t active_faults() const noexcept { return active_; }
 
  private:
   MeasurementChannelConfig config_;
@@ -135,10 +143,7 @@ class MeasurementChannel {
   std::size_t head_ = 0;             // next write position
   long long frames_ = 0;             // frames written so far
   SteppingInput out_;
-  bool have_out_ = false;
   long long dropped_ = 0;
-  std::array<double, 4> sensed_{};
-  std::uint32_t active_ = 0;
 };
 
 /// splitmix64: a well-mixed 64-bit value from `x` (seed derivation).

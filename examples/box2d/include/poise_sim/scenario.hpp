@@ -25,6 +25,9 @@ bool parse_number(std::string_view s, double& out);
 /// false when it is not one or does not fit.
 bool parse_unsigned(std::string_view s, unsigned long long& out);
 
+/// A number as text, "%.10g" (shortest round-trip-enough form used in CSV, JSON and flags).
+std::string format_number(double v);
+
 /// Slope alpha(t) [rad], piecewise linear through (time, slope) points, constant before the
 /// first and after the last point. Text form: "T:RAD,T:RAD,..." with T [s] non-decreasing
 /// (two equal times make a step change), e.g. "0:0,5:0.2,20:0.2,25:-0.1". Spaces around

@@ -140,7 +140,7 @@ struct StabilityMapResult {
   double dead_cell_duration = 0.0;
   double latency_duration = 0.0;
   double wall_time_s = 0.0;
-  double simulated_s = 0.0;  ///< total simulated time of all runs (replay recordings included)
+  double simulated_s = 0.0;  ///< total simulated time of all runs (replay's flat recordings not counted)
   int threads = 0;
   long long runs = 0;
 };

@@ -43,9 +43,11 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace poise_sim {
@@ -245,6 +247,14 @@ const char* outcome_name(const SteppingSummary& summary) noexcept;
 /// Run one scenario. Never throws; on invalid input or an internal error the summary's
 /// `error` is set.
 SteppingSummary run_stepping(const SteppingScenario& scenario);
+
+/// The first interval [start, end) [s] of each phase entered in a run of `scenario` (its
+/// on_tick is replaced), e.g. to time a fault or a push in a given phase.
+struct PhaseIntervals {
+  std::map<poise::Phase, std::pair<double, double>> first;
+  SteppingSummary summary;  ///< of that run
+};
+PhaseIntervals first_phase_intervals(SteppingScenario scenario);
 
 /// Drop the cached flat recordings of replay.
 void clear_replay_cache();
