@@ -36,9 +36,25 @@ if(POISE_BUILD_TESTS)
   # installed (.ci/run installs it).
   find_program(POISE_VALGRIND valgrind)
   if(POISE_VALGRIND)
+    # Passes only if the script exits 0 and prints a non-zero count for both traces (a
+    # PASS_REGULAR_EXPRESSION alone would ignore the exit status and the stepping run).
+    set(POISE_CALLGRIND_CHECK ${CMAKE_CURRENT_BINARY_DIR}/callgrind_check.cmake)
+    file(WRITE ${POISE_CALLGRIND_CHECK} [=[
+execute_process(COMMAND "${SCRIPT}" "${BENCH}" "${TICKS}"
+  RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+message("${out}${err}")
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "callgrind_tick.sh exited with status ${rc}")
+endif()
+foreach(trace balance stepping)
+  if(NOT out MATCHES "(^|\n)${trace}: [1-9][0-9]* instructions in ${TICKS} ticks = ")
+    message(FATAL_ERROR "callgrind_tick.sh printed no non-zero instruction count for the ${trace} trace")
+  endif()
+endforeach()
+]=])
     add_test(NAME bench_callgrind_instructions
-      COMMAND ${PROJECT_SOURCE_DIR}/scripts/callgrind_tick.sh $<TARGET_FILE:poise_bench> 2000)
-    set_tests_properties(bench_callgrind_instructions PROPERTIES LABELS benchmark
-      PASS_REGULAR_EXPRESSION "balance: [0-9]+ instructions in 2000 ticks")
+      COMMAND ${CMAKE_COMMAND} -DSCRIPT=${PROJECT_SOURCE_DIR}/scripts/callgrind_tick.sh
+        -DBENCH=$<TARGET_FILE:poise_bench> -DTICKS=2000 -P ${POISE_CALLGRIND_CHECK})
+    set_tests_properties(bench_callgrind_instructions PROPERTIES LABELS benchmark)
   endif()
 endif()

@@ -14,6 +14,7 @@ OUT defaults to docs/benchmarks.md.
 """
 import json
 import os
+import re
 import sys
 
 BUDGET_NS = 1.0e6  # the paper's 1 ms control period
@@ -30,7 +31,7 @@ def load(d, name, required=True):
 
 
 def medians(bench):
-    """name -> (real median ns, cpu median ns, repetitions)."""
+    """name -> (real median ns, cpu median ns)."""
     out = {}
     scale = {"ns": 1.0, "us": 1e3, "ms": 1e6, "s": 1e9}
     for b in bench["benchmarks"]:
@@ -38,7 +39,7 @@ def medians(bench):
             continue
         name = b["run_name"] if "run_name" in b else b["name"].rsplit("_median", 1)[0]
         k = scale[b.get("time_unit", "ns")]
-        out[name] = (b["real_time"] * k, b["cpu_time"] * k, b.get("repetitions", 0))
+        out[name] = (b["real_time"] * k, b["cpu_time"] * k)
     return out
 
 
@@ -47,6 +48,9 @@ def fmt_ns(v):
 
 
 def main():
+    if len(sys.argv) > 1 and sys.argv[1] in ("-h", "--help"):
+        print(__doc__)
+        return
     if len(sys.argv) < 2:
         sys.exit(__doc__)
     d = sys.argv[1]
@@ -84,7 +88,7 @@ def main():
         r = med.get(name)
         if not r:
             return None
-        real, cpu, reps = r
+        real, cpu = r
         return f"| `{name}` | {fmt_ns(real)} | {fmt_ns(cpu)} | {BUDGET_NS / real:,.0f} |"
 
     L.append("## Full tick")
@@ -108,16 +112,21 @@ def main():
     lib = med.get("FullTick/double")
     hand = med.get("FullTick_HandWritten/double")
     naive = med.get("FullTick_Naive/double")
-    L.append("| target (Release, this machine, double) | measured | met |")
-    L.append("|---|---:|:---:|")
+    # (key, label, measured, met) of each target that could be evaluated.
+    targets = []
     if lib:
-        L.append(f"| full tick median <= 250 ns | {fmt_ns(lib[0])} ns | {'yes' if lib[0] <= 250 else 'no'} |")
+        targets.append(("median", "full tick median <= 250 ns", f"{fmt_ns(lib[0])} ns", lib[0] <= 250))
     if lib and hand:
         ratio = lib[0] / hand[0]
-        L.append(f"| library / hand-written <= 1.2 | {ratio:.2f} | {'yes' if ratio <= 1.2 else 'no'} |")
+        targets.append(("hand", "library / hand-written <= 1.2", f"{ratio:.2f}", ratio <= 1.2))
     if lib and naive:
         ratio = naive[0] / lib[0]
-        L.append(f"| naive / library >= 10 | {ratio:.1f} | {'yes' if ratio >= 10 else 'no'} |")
+        targets.append(("naive", "naive / library >= 10", f"{ratio:.1f}", ratio >= 10))
+    missed = [t for t in targets if not t[3]]
+    L.append("| target (Release, this machine, double) | measured | met |")
+    L.append("|---|---:|:---:|")
+    for _, label, measured, met in targets:
+        L.append(f"| {label} | {measured} | {'yes' if met else 'no'} |")
     L.append("")
 
     L.append("## Components")
@@ -132,7 +141,7 @@ def main():
         L.append(row(n))
     L.append("")
 
-    L.append("## Worst case over 10^6 ticks")
+    L.append(f"## Worst case over {worst['ticks']:,} ticks")
     L.append("")
     L.append(f"`poise-bench --worst-case`: a {worst['ticks']:,}-tick closed-loop stepping trace "
              f"({worst['phase_switches']} phase switches, {worst['steps']} steps) replayed through the")
@@ -173,20 +182,43 @@ def main():
         for t in top:
             L.append(f"| `{t['function']}` | {t['per_tick']:,.0f} |")
         L.append("")
-    L.append("### Why the targets are missed")
-    L.append("")
-    L.append("The three targets of the table above were set before the tick was measured. What the profile")
-    L.append("shows: no single hot spot is left after the load-aware split's KKT system was solved through")
-    L.append("its Schur complement with a 4x4 LDL^T (it was a 5x5 partial-pivot LU, 30 % of the tick). The")
-    L.append("library's tick also does work the hand-written one skips: every update fills the full")
-    L.append("`SteppingCommand` (status bits of every component, CoP, reference, phi, tau_phi, loads, swing")
-    L.append("diagnostics) and the allocator's output (J, G, p, per-foot CoP, sideways forces, achieved")
-    L.append("tau_phi), validates every input and intermediate (`all_finite`), and copies the policy inputs")
-    L.append("by value; the trigonometry of eqs. (33)-(36) and of the sideways-force model (five libm calls")
-    L.append("in double) is common to all three implementations. The naive baseline is close to 10x slower,")
-    L.append("not more, because at this size even dynamic Eigen with a 4x4 SVD costs only a few")
-    L.append("microseconds. In every case the tick uses well under 0.1 % of the 1 ms budget.")
-    L.append("")
+    if missed:
+        # Only figures from this run's JSON files; the rest describes the code.
+        missed_keys = {t[0] for t in missed}
+        L.append("### Why the targets are missed")
+        L.append("")
+        L.append("Missed in this run: " + "; ".join(f"{label} (measured {measured})" for _, label, measured, _ in missed)
+                 + ". The targets were set before the tick was measured.")
+        bal = cg["balance"]
+        if top and bal.get("per_tick"):
+            share = top[0]["per_tick"] / bal["per_tick"] * 100
+            L.append(f"Profile of the balance trace ({bal['per_tick']:,.0f} instructions per tick): the largest self cost,")
+            L.append(f"`{top[0]['function']}`, is {share:.0f} % of the tick.")
+            libm = [t for t in top if re.match(r"^_*(sin|cos|sincos|tan|asin|acos|atan2?|exp|log|pow|sqrt|hypot)f?(_|$)",
+                                             t["function"])]
+            if libm:
+                libm_per_tick = sum(t["per_tick"] for t in libm)
+                names = ", ".join(f"`{n}`" for n in dict.fromkeys(t["function"] for t in libm))
+                L.append(f"The libm functions among the largest self costs ({names}) take {libm_per_tick:,.0f}")
+                L.append(f"instructions per tick ({libm_per_tick / bal['per_tick'] * 100:.0f} %); the trigonometry of eqs. (33)-(36)")
+                L.append("and of the sideways-force model is common to all three implementations.")
+        if missed_keys & {"median", "hand"}:
+            L.append("The library's tick does work the hand-written one skips: every update fills the full")
+            L.append("`SteppingCommand` (status bits of every component, CoP, reference, phi, tau_phi, loads, swing")
+            L.append("diagnostics) and the allocator's output (J, G, p, per-foot CoP, sideways forces, achieved")
+            L.append("tau_phi), validates every input and intermediate (`all_finite`), and copies the policy inputs")
+            L.append("by value.")
+        if "naive" in missed_keys:
+            L.append(f"The naive baseline (dynamic-size Eigen, SVDs) is {naive[0] / lib[0]:.1f}x slower than the library:")
+            L.append(f"{naive[0] / 1e3:.2f} us per tick.")
+        budget = [f"library {lib[0] / BUDGET_NS * 100:.3f} %"]
+        if hand:
+            budget.append(f"hand-written {hand[0] / BUDGET_NS * 100:.3f} %")
+        if naive:
+            budget.append(f"naive {naive[0] / BUDGET_NS * 100:.2f} %")
+        L.append(f"Median tick against the 1 ms budget: {', '.join(budget)}; the worst tick of the")
+        L.append(f"{worst['ticks']:,}-tick run above (double): {worst['double']['max_ns'] / BUDGET_NS * 100:.2f} %.")
+        L.append("")
 
     L.append("## Closed-loop simulation speed")
     L.append("")
@@ -227,10 +259,11 @@ def main():
     L.append("cmake --workflow --preset release          # Release build (benchmarks included)")
     L.append("scripts/update_benchmarks.sh               # all of the above, then this page")
     L.append("# or one by one:")
-    L.append("build/release/benchmarks/poise-bench --benchmark_repetitions=10 --benchmark_report_aggregates_only=true")
-    L.append("build/release/benchmarks/poise-bench --worst-case            # 10^6 ticks")
+    bench_args = machine.get("bench_args") or "--benchmark_repetitions=10 --benchmark_report_aggregates_only=true"
+    L.append(f"build/release/benchmarks/poise-bench {bench_args}")
+    L.append(f"build/release/benchmarks/poise-bench --worst-case --ticks {worst['ticks']}")
     L.append("build/release/benchmarks/poise-bench --sim-speed")
-    L.append("scripts/callgrind_tick.sh build/release/benchmarks/poise-bench")
+    L.append(f"scripts/callgrind_tick.sh build/release/benchmarks/poise-bench {cg['balance']['ticks']}")
     L.append("scripts/mcu_size.sh                        # needs gcc-arm-none-eabi, libnewlib-arm-none-eabi, libstdc++-arm-none-eabi-newlib")
     L.append("```")
     L.append("")

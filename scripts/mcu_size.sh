@@ -131,8 +131,8 @@ tick_line="$("${prefix}nm" -S -C --size-sort "${elf}" | grep -E ' poise_tick\(' 
 [[ -n "${tick_line}" ]] || { echo "mcu_size.sh: poise_tick not found in ${elf}" >&2; exit 1; }
 tick_size=$((16#$(awk '{print $2}' <<<"${tick_line}")))
 update_line="$("${prefix}nm" -S -C --size-sort "${elf}" | grep -E 'LateralSteppingController<float, poise::EdgePair>::update\(' | tail -n 1 || true)"
-update_size=0
-[[ -z "${update_line}" ]] || update_size=$((16#$(awk '{print $2}' <<<"${update_line}")))
+[[ -n "${update_line}" ]] || { echo "mcu_size.sh: LateralSteppingController<float, poise::EdgePair>::update not found in ${elf}" >&2; exit 1; }
+update_size=$((16#$(awk '{print $2}' <<<"${update_line}")))
 
 # Direct calls and tail calls (b*, bl) to a symbol's start, per function: "caller callee".
 "${prefix}objdump" -d --no-show-raw-insn "${elf}" | awk -F'\t' '

@@ -11,7 +11,13 @@ out="${2:-${build}/bench-results}"
 reps="${POISE_BENCH_REPETITIONS:-10}"
 ticks="${POISE_WORST_TICKS:-1000000}"
 if [ ! -x "${build}/benchmarks/poise-bench" ]; then
-  (cd "${root}" && cmake --preset release && cmake --build --preset release --target poise_bench)
+  if [ "${build}" = "${root}/build/release" ]; then
+    (cd "${root}" && cmake --preset release)
+  elif [ ! -f "${build}/CMakeCache.txt" ]; then  # the release preset's settings, in BUILD_DIR
+    cmake -S "${root}" -B "${build}" -DCMAKE_BUILD_TYPE=Release -DPOISE_BUILD_TESTS=ON \
+      -DPOISE_BUILD_EXAMPLES=ON -DPOISE_BUILD_BENCHMARKS=ON
+  fi
+  cmake --build "${build}" --target poise_bench
 fi
 bench="${build}/benchmarks/poise-bench"
 mkdir -p "${out}"

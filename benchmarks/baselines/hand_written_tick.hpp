@@ -453,8 +453,6 @@ class HandWrittenMonitor {
     return !lost;
   }
 
-  double weight() const noexcept { return weight_; }
-
  private:
   double prev_raw_[4] = {0, 0, 0, 0};
   double accepted_[4] = {0, 0, 0, 0};

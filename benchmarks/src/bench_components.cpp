@@ -29,11 +29,13 @@ const char* scalar_name() {
 
 // --- CoP estimator, for each geometry policy (eqs. 16, 18, 19) ---------------------------
 
-template <typename S, template <typename> class G, int N>
+template <typename S, template <typename> class G>
 void bm_cop_estimator(benchmark::State& state, const G<S>& geometry) {
+  using Estimator = poise::CopEstimator<S, G>;
+  constexpr int N = Estimator::points;
   const auto& trace = trace_of<S>();
-  poise::CopEstimator<S, G> estimator(geometry);
-  std::vector<Eigen::Matrix<S, N, 1>> forces(trace.size());
+  Estimator estimator(geometry);
+  std::vector<typename Estimator::Forces> forces(trace.size());
   for (std::size_t k = 0; k < trace.size(); ++k)
     for (int i = 0; i < N; ++i) forces[k](i) = trace[k].forces(i % 4) * S(4) / S(N);
   std::size_t k = 0;
@@ -45,26 +47,16 @@ void bm_cop_estimator(benchmark::State& state, const G<S>& geometry) {
 }
 
 template <typename S>
-using TwoEdgePairs = poise::TwoFeet<S, poise::EdgePair>;
-template <typename S>
-using TwoLoadCells3 = poise::TwoFeet<S, poise::LoadCells3>;
-
-template <typename S>
 void bm_cop_double_support_edges(benchmark::State& state) {
-  bm_cop_estimator<S, poise::DoubleSupportEdges, 4>(
-      state, poise::make_double_support_edges(S(0.07), S(0.02)));
+  bm_cop_estimator<S, poise::DoubleSupportEdges>(state, poise::make_double_support_edges(S(0.07), S(0.02)));
 }
 template <typename S>
-void bm_cop_two_edge_pairs(benchmark::State& state) {
-  bm_cop_estimator<S, TwoEdgePairs, 4>(state, TwoEdgePairs<S>(S(0.07), poise::EdgePair<S>(S(0.02))));
-}
-template <typename S>
-void bm_cop_two_load_cells3(benchmark::State& state) {
-  bm_cop_estimator<S, TwoLoadCells3, 6>(state, TwoLoadCells3<S>(S(0.07)));
+void bm_cop_double_support_load_cells(benchmark::State& state) {
+  bm_cop_estimator<S, poise::DoubleSupportLoadCells>(state, poise::DoubleSupportLoadCells<S>(S(0.07)));
 }
 template <typename S>
 void bm_cop_edge_pair(benchmark::State& state) {
-  bm_cop_estimator<S, poise::EdgePair, 2>(state, poise::EdgePair<S>(S(0.02)));
+  bm_cop_estimator<S, poise::EdgePair>(state, poise::EdgePair<S>(S(0.02)));
 }
 
 // --- Sensor monitor ---------------------------------------------------------------------
@@ -198,8 +190,7 @@ template <typename S>
 void register_components() {
   const std::string s = scalar_name<S>();
   benchmark::RegisterBenchmark(("CopEstimator_DoubleSupportEdges/" + s).c_str(), bm_cop_double_support_edges<S>);
-  benchmark::RegisterBenchmark(("CopEstimator_TwoEdgePairs/" + s).c_str(), bm_cop_two_edge_pairs<S>);
-  benchmark::RegisterBenchmark(("CopEstimator_TwoLoadCells3/" + s).c_str(), bm_cop_two_load_cells3<S>);
+  benchmark::RegisterBenchmark(("CopEstimator_TwoLoadCells3/" + s).c_str(), bm_cop_double_support_load_cells<S>);
   benchmark::RegisterBenchmark(("CopEstimator_EdgePair/" + s).c_str(), bm_cop_edge_pair<S>);
   benchmark::RegisterBenchmark(("SensorMonitor/" + s).c_str(), bm_sensor_monitor<S>);
   benchmark::RegisterBenchmark(("IntegralCopLaw/" + s).c_str(), bm_integral_cop_law<S>);

@@ -77,23 +77,29 @@ Stats stats_of(std::vector<double> v) {
   return s;
 }
 
+struct Replay {
+  Stats stats;
+  int switches = 0;  ///< phase transitions seen
+  int steps = 0;     ///< steps completed at the end
+};
+
 template <typename S>
-Stats time_replay(const std::vector<poise_bench::Measurement>& trace64, int& switches, int& steps) {
+Replay time_replay(const std::vector<poise_bench::Measurement>& trace64) {
   const auto trace = poise_bench::cast_trace<S>(trace64);
   poise::LateralSteppingController<S> controller;
   std::vector<double> ns(trace.size());
-  switches = 0;
-  steps = 0;
+  Replay r;
   for (std::size_t k = 0; k < trace.size(); ++k) {
     const auto t0 = Clock::now();
     const auto cmd = controller.update(trace[k]);
     const auto t1 = Clock::now();
     benchmark::DoNotOptimize(cmd);
     ns[k] = static_cast<double>(std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0).count());
-    if (cmd.transition != poise::Transition::none) ++switches;
-    steps = cmd.steps_completed;
+    if (cmd.transition != poise::Transition::none) ++r.switches;
+    r.steps = cmd.steps_completed;
   }
-  return stats_of(std::move(ns));
+  r.stats = stats_of(std::move(ns));
+  return r;
 }
 
 std::string stats_json(const Stats& s) {
@@ -130,15 +136,14 @@ int worst_case(const Options& o) {
     const auto t1 = Clock::now();
     v = static_cast<double>(std::chrono::duration_cast<std::chrono::nanoseconds>(t1 - t0).count());
   }
-  int sw_d = 0, st_d = 0, sw_f = 0, st_f = 0;
-  const Stats d = time_replay<double>(trace, sw_d, st_d);
-  const Stats f = time_replay<float>(trace, sw_f, st_f);
+  const Replay d = time_replay<double>(trace);
+  const Replay f = time_replay<float>(trace);
   const Stats c = stats_of(overhead);
   std::string json = "{\"mode\": \"worst_case\", \"ticks\": " + std::to_string(trace.size()) +
-                     ", \"phase_switches\": " + std::to_string(sw_d) +
-                     ", \"steps\": " + std::to_string(st_d) +
-                     ", \"double\": " + stats_json(d) + ", \"float\": " + stats_json(f) +
-                     ", \"float_phase_switches\": " + std::to_string(sw_f) +
+                     ", \"phase_switches\": " + std::to_string(d.switches) +
+                     ", \"steps\": " + std::to_string(d.steps) +
+                     ", \"double\": " + stats_json(d.stats) + ", \"float\": " + stats_json(f.stats) +
+                     ", \"float_phase_switches\": " + std::to_string(f.switches) +
                      ", \"clock_overhead\": " + stats_json(c) + "}";
   emit(json, o.json);
   return 0;

@@ -92,7 +92,9 @@ void replay(Controller& lib, poise_bench::HandWrittenTick& hw, poise_bench::Naiv
       dh = std::max(dh, std::abs(a[i] - cmd.tau(i)));
       dn = std::max(dn, std::abs(b[i] - cmd.tau(i)));
       r.max_abs_tau = std::max(r.max_abs_tau, std::abs(cmd.tau(i)));
-      // A NaN torque would compare false above: count it as a mismatch.
+      // A NaN torque would compare false above (std::max keeps the old value): count a
+      // non-finite torque from either side, the library's included, as a mismatch.
+      if (!std::isfinite(cmd.tau(i))) dh = dn = std::numeric_limits<double>::infinity();
       if (!std::isfinite(a[i])) dh = std::numeric_limits<double>::infinity();
       if (!std::isfinite(b[i])) dn = std::numeric_limits<double>::infinity();
     }
@@ -212,7 +214,7 @@ std::vector<Segment> synthetic_sequence(std::uint64_t seed) {
                             0.6 * std::sin(2.0 * pi * t / 2.0));
       const int p = static_cast<int>(s.uniform(0.0, 4.0)) % 4;
       if (s.chance(0.03)) in.forces[p] = -s.uniform(0.0, 0.5);  // clipped to zero
-      if (s.chance(0.01)) in.forces[p] = -s.uniform(0.6, 5.0);  // excluded
+      if (s.chance(0.01)) in.forces[p] = -s.uniform(0.6, 5.0);  // negative: the monitor passes down to -5 N on as 0
       if (s.chance(0.01)) in.forces[p] = nan;
       if (s.chance(0.005)) in.forces[p] = inf;
       if (s.chance(0.01)) in.forces[p] = 2e4;  // above max_force
@@ -344,20 +346,13 @@ TEST_CASE("baselines: same torques as the library on the recorded balance trace 
 
   SUBCASE("seeded synthetic sequence: saturation, anti-windup, rejected readings, invalid frames, safe state") {
     const std::vector<Segment> segments = synthetic_sequence(20240611u);
-    Replay all;
+    long long law_frozen = 0, unloaded = 0;  // over all segments
     for (const Segment& g : segments) {
       Replay r;
       replay(lib, hw, nv, g.ticks, r);
       report(g.name, r);
-      all.ticks += r.ticks;
-      all.saturated += r.saturated;
-      all.law_saturated += r.law_saturated;
-      all.law_frozen += r.law_frozen;
-      all.law_clamped += r.law_clamped;
-      all.invalid += r.invalid;
-      all.safe += r.safe;
-      all.excluded += r.excluded;
-      all.unloaded += r.unloaded;
+      law_frozen += r.law_frozen;
+      unloaded += r.unloaded;
       if (g.name == "saturation") {
         CHECK(r.law_clamped > 100);   // the integral reached its limit
         CHECK(r.law_saturated > 100); // the law's output reached its limit
@@ -376,7 +371,7 @@ TEST_CASE("baselines: same torques as the library on the recorded balance trace 
       }
       if (g.name != "saturation" && g.name != "faults") CHECK(r.safe > 100);
     }
-    CHECK(all.law_frozen > 100);  // anti-windup and unloaded ticks froze the integral
-    CHECK(all.unloaded > 100);    // the CoP was not computed (airborne, sensors lost)
+    CHECK(law_frozen > 100);  // anti-windup and unloaded ticks froze the integral
+    CHECK(unloaded > 100);    // the CoP was not computed (airborne, sensors lost)
   }
 }
