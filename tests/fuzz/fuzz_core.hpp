@@ -397,16 +397,6 @@ T abs_of(const T& x) noexcept {
   return x < T(0) ? T(-x) : x;
 }
 
-/// The per-sensor validation's bits of a command, if the command reports them separately.
-template <typename C, typename = void>
-struct SensorStatusOf {
-  static Status get(const C&) noexcept { return Status::ok; }
-};
-template <typename C>
-struct SensorStatusOf<C, decltype(void(std::declval<const C&>().sensor_status))> {
-  static Status get(const C& c) noexcept { return c.sensor_status; }
-};
-
 /// The controller's invariant after one update. `prev` is the previous command of the same
 /// controller (`have_prev` false on its first update since construction or reset).
 template <typename T, typename Sink>
@@ -459,7 +449,7 @@ void check_controller(Sink& sink, const poise::LateralSteppingController<T>& ctl
   for (int i = 0; i < 4; ++i)
     if (((m.valid_mask >> i) & 1u) != 0u && !is_finite(m.forces(i))) force_bad = true;
   if (force_bad && !m.stale) {
-    const Status all = cmd.status | cmd.cop_status | SensorStatusOf<poise::SteppingCommand<T>>::get(cmd);
+    const Status all = cmd.status | cmd.cop_status | cmd.sensor_status;
     POISE_FUZZ_EXPECT(sink, has(all, Status::non_finite_input) || has(all, Status::sensor_fault));
   }
   // Bad joint data or dt: the last valid torques are held.

@@ -103,7 +103,8 @@ def corpus():
     out["invalid_config"] = seed(ds, [frame(), frame(F_CORNERS, forces=(NAN, 0, 0, 0))],
                                  perturbations=((14, 16 + 14), (3, 9)))
     out["invalid_config_float_nan_limit"] = seed(FLOAT, [frame(), frame()], perturbations=((75, 0),))
-    # Valid perturbations: gains x 10 and a tenth of the torque limit (feedforward on).
+    # A valid perturbation: the double-support law's kp x 10 (field 13, value class 26:
+    # factor 10), feedforward on.
     out["perturbed_valid"] = seed(ds, [frame(cop=0.02), frame(cop=0.03), frame()], perturbations=((13, 16 + 10),))
     # Safe state, then more input.
     out["safe_state"] = seed(ds | (START["safe"] << 5), [frame(), frame(TH_RAW, offsets=(NAN, 0, 0, 0))])

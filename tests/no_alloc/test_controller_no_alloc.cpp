@@ -103,6 +103,9 @@ void run(const char* name) {
   bool saw[7] = {false, false, false, false, false, false, false};
   bool finite = true;
   T stuck_value = T(0);
+  int stuck_start = -1;       // first tick of the stuck-cell window (set once, see the loop)
+  T prev_f3 = T(0);           // the plant's reading of cell 3 on the previous tick
+  bool stuck_flagged = false; // the monitor failed and rebuilt the frozen cell in that window
   poise::Status sensor_bits = poise::Status::ok;
 
   // Self-test: the counter and Eigen's check are live in this binary.
@@ -131,14 +134,30 @@ void run(const char* name) {
     if (k % 1033 == 0) m.theta_dot(3) = std::numeric_limits<T>::infinity();
     // Sensor monitor branches: a stuck cell (stuck verdict, reconstruction), spikes (jump
     // verdicts), then two failed cells (hold, then sensor_lost -> safe) just before the end.
-    if (k >= 50000 && k < 50400) m.forces(3) = stuck_value;
-    if (k == 50000) stuck_value = m.forces(3);
+    // The cell is frozen during a weight shift, where it is loaded (well above the zero band)
+    // and the other cells change by more than change_tolerance per tick (the middle of the
+    // shift): in single support every reading is constant and no stuck verdict is possible.
+    // The window opens on a smooth part of the shift (the reading moved by less than 0.1 N
+    // since the previous tick, so not on the tick after a bad-input fallback); the live
+    // reading is captured first, then held for 400 ticks.
+    const bool shifting = cmd.phase == poise::Phase::shift_to_right || cmd.phase == poise::Phase::shift_to_left;
+    const T f3 = m.forces(3);
+    if (stuck_start < 0 && k >= 50000 && shifting && f3 > T(8) && std::abs(double(f3 - prev_f3)) < 0.1) {
+      stuck_start = k;
+      stuck_value = f3;
+    }
+    prev_f3 = f3;
+    const bool stuck_window = stuck_start >= 0 && k < stuck_start + 400;
+    if (stuck_window) m.forces(3) = stuck_value;
     if (k % 1997 == 0) m.forces(0) += T(300);
     if (k >= 98600) m.forces(0) = m.forces(3) = T(-50);  // two cells out of range
     if (k >= 99000) m.theta(0) = nan;                    // persistent fault: safe state
     const poise::Phase before = cmd.phase;
     cmd = ctl.update(m);
     sensor_bits |= cmd.sensor_status;
+    if (stuck_window && (cmd.failed_points & 0b1000u) != 0u &&
+        has(cmd.sensor_status, poise::Status::reconstructed))
+      stuck_flagged = true;
     // The generalized-coordinate mapper on its own (eqs. 20-36), also allocation-free.
     const auto post = chain.inverse(cmd.phi);
     mapper_sum += double(chain.cog(post.theta)(0) + chain.jacobian(post.theta).j(1) +
@@ -156,6 +175,8 @@ void run(const char* name) {
   for (int p = 0; p < 7; ++p) check(saw[p], "every phase was visited");
   check(cmd.phase == poise::Phase::safe, "a persistent fault latched the safe state");
   check(finite, "every torque finite");
+  check(stuck_start >= 0 && stuck_start < 90000, "the stuck-cell window started during a weight shift");
+  check(stuck_flagged, "the frozen cell got a stuck verdict and was rebuilt");
   check(has(sensor_bits, poise::Status::reconstructed), "a failed cell was rebuilt");
   check(has(sensor_bits, poise::Status::cop_held), "two failed cells were held");
   check(has(sensor_bits, poise::Status::sensor_lost), "the hold ran out (sensor_lost)");

@@ -195,6 +195,26 @@ TEST_CASE_TEMPLATE("invariant: CopEstimator, any forces and mask: finite, bounde
     } else {
       POISE_EXPECT(chk, e.cop == T(0));  // the midpoint of the ankles
     }
+    // Eqs. (18), (19) recomputed in double from the independently classified readings and the
+    // geometry's positions. Rounding bounds for T: the sums of non-negative terms within a few
+    // ulp of the sum, the CoP within a few ulp of the reach (sum |F_i x_i| <= reach * F_all).
+    {
+      const double eps = double(std::numeric_limits<T>::epsilon());
+      double sum_f = 0.0, sum_fx = 0.0;
+      for (int i = 0; i < 4; ++i) {
+        sum_f += double(accepted(i));
+        sum_fx += double(accepted(i)) * double(est.geometry().position(i));
+      }
+      const double tol_f = 8.0 * eps * sum_f + 1e-30;
+      POISE_EXPECT(chk, std::abs(double(e.total_force) - sum_f) <= tol_f);
+      // `loaded` is total_force >= min_force, both ways; against the independent sum, both
+      // ways outside the rounding band around min_force.
+      POISE_EXPECT(chk, e.loaded == !(e.total_force < cfg.min_force));
+      if (sum_f >= double(cfg.min_force) + tol_f) POISE_EXPECT(chk, e.loaded);
+      if (sum_f < double(cfg.min_force) - tol_f) POISE_EXPECT(chk, !e.loaded);
+      if (e.loaded)
+        POISE_EXPECT(chk, std::abs(double(e.cop) - sum_fx / sum_f) <= 16.0 * eps * double(reach));
+    }
     if (pattern == 3 && mask == 0xFFFFFFFFu) {  // stuck readings: the same estimate (stateless)
       const auto again = est.update(previous);
       POISE_EXPECT(chk, again.cop == previous_estimate.cop || !(again.cop == again.cop));
@@ -339,8 +359,11 @@ TEST_CASE_TEMPLATE("invariant: IntegralCopLaw, any input and dt: bounded torque 
     const bool dt_ok = dt_valid(in.dt, cfg.max_dt);
     POISE_EXPECT(chk, has(out.status, Status::invalid_dt) == !dt_ok);
     if (!dt_ok) ++seen_bad_dt;
-    if (!dt_ok || !in.integrate) {  // rules 2, 3: no integration (a clamp to a new limit only)
-      POISE_EXPECT(chk, law.integral_torque() == poise::clamp_abs(integral_before, cfg.integral_limit));
+    // set_config (and reset, initialize_bumpless, update) keep the state within the limits,
+    // so a tick without integration leaves it exactly as it was.
+    POISE_EXPECT(chk, !(cfg.integral_limit < abs_v(integral_before)));
+    if (!dt_ok || !in.integrate) {  // rules 2, 3: no integration
+      POISE_EXPECT(chk, law.integral_torque() == integral_before);
     }
     if (dt_ok && !in.integrate) POISE_EXPECT(chk, has(out.status, Status::integrator_frozen));
     if (has(out.status, Status::integrator_clamped)) {
@@ -641,6 +664,10 @@ TEST_CASE_TEMPLATE("invariant: PhaseMachine, any guard input and dt: finite time
   bool seen[7] = {false, false, false, false, false, false, false};
   int invalid_run = 0, airborne_run = 0;
   long safe_ticks = 0;
+  // Bursts of invalid input or of zero total load, a few ticks longer than the guard's
+  // invalid_ticks / airborne_ticks: the random mix alone almost never holds either for 5
+  // ticks in a row (invalid input has p = 0.1 per tick).
+  int burst_left = 0, burst_kind = 0, bursts = 0, burst_latches = 0;
   for (long step = 0; step < 30000; ++step) {
     chk.step = step;
     const Phase before = machine.phase();
@@ -650,6 +677,7 @@ TEST_CASE_TEMPLATE("invariant: PhaseMachine, any guard input and dt: finite time
       POISE_EXPECT(chk, machine.phase() == Phase::balance && machine.time_in_phase() == T(0));
       invalid_run = airborne_run = 0;
       safe_ticks = 0;
+      burst_left = 0;
       continue;
     }
     poise::GuardInput<T> gi;
@@ -663,6 +691,22 @@ TEST_CASE_TEMPLATE("invariant: PhaseMachine, any guard input and dt: finite time
     gi.input_valid = !src.chance(0.1);
     gi.phi = src.chance(0.002) ? T(2) : src.value<T>(-0.3, 0.3, 0.02);
     gi.time_in_phase = src.special<T>();  // overwritten by the machine
+    if (burst_left == 0 && before != Phase::safe && src.chance(0.004)) {
+      burst_kind = src.integer(0, 1);
+      const int needed = burst_kind == 0 ? c.safety.invalid_ticks : c.safety.airborne_ticks;
+      burst_left = src.integer(needed, needed + 3);
+      ++bursts;
+    }
+    const bool in_burst = burst_left > 0;
+    if (in_burst) {
+      --burst_left;
+      if (burst_kind == 0) {
+        gi.input_valid = false;
+      } else {
+        gi.input_valid = true;
+        gi.total_load = T(0);
+      }
+    }
     const T dt = src.dt<T>(0.1);
     const T t_before = machine.time_in_phase();
     const poise::Transition tr = machine.update(gi, dt);
@@ -684,12 +728,19 @@ TEST_CASE_TEMPLATE("invariant: PhaseMachine, any guard input and dt: finite time
     // The safety guard: invalid_ticks consecutive invalid inputs, or airborne_ticks airborne.
     invalid_run = gi.input_valid ? 0 : invalid_run + 1;
     airborne_run = gi.input_valid && gi.total_load < c.safety.min_total_load ? airborne_run + 1 : 0;
-    if (invalid_run >= c.safety.invalid_ticks || airborne_run >= c.safety.airborne_ticks)
-      POISE_EXPECT(chk, ph == Phase::safe);
+    const bool guard_due = invalid_run >= c.safety.invalid_ticks || airborne_run >= c.safety.airborne_ticks;
+    if (guard_due) POISE_EXPECT(chk, ph == Phase::safe);
     if (ph == Phase::safe && before != Phase::safe)
       POISE_EXPECT(chk, tr == poise::Transition::safety || tr == poise::Transition::timeout);
+    if (in_burst && guard_due && before != Phase::safe && tr == poise::Transition::safety) ++burst_latches;
   }
   CHECK(chk.failures == 0);
+  // Not vacuous: the guard's run counters latched the safe state from the bursts (most bursts;
+  // a few end early on another safe entry: a fall, a timeout).
+  MESSAGE("bursts " << bursts << ", latched by the safety guard " << burst_latches);
+  CHECK(bursts > 50);
+  CHECK(burst_latches > 40);
+  CHECK(burst_latches * 10 > bursts * 8);
   for (int p = 0; p < 7; ++p) CHECK_MESSAGE(seen[p], poise::phase_name(static_cast<Phase>(p)));
 }
 
@@ -952,7 +1003,6 @@ TEST_CASE_TEMPLATE("regression: huge finite joint rates at the switch to single 
   Ctl ctl(c);
   REQUIRE(ctl.valid());
   typename Ctl::Measurement m;
-  m.dt = T(0.02);
   const auto standing = [&](double cop) {
     typename Ctl::Measurement s;
     s.dt = T(0.02);
@@ -979,6 +1029,7 @@ TEST_CASE_TEMPLATE("regression: huge finite joint rates at the switch to single 
     cmd = ctl.update(standing(0.085));
     CHECK(poise::all_finite(cmd.tau));
     CHECK(ctl.internal_state_finite());
+    for (int i = 0; i < 4; ++i) CHECK(!(c.torque_limit(i) < abs_v(cmd.tau(i))));
   }
 }
 

@@ -57,7 +57,9 @@ struct Truth {
 };
 
 /// Runs `ticks` ticks; `fault(k, f)` edits the readings. Returns the largest CoP error [m]
-/// over ticks >= `from` and collects status bits seen in that range.
+/// over ticks >= `from` and collects status bits seen in that range. A tick in that range
+/// whose cleaned readings carry no load to score (sum <= 2 N) makes the error infinite, so a
+/// small error never comes from ticks that were not scored.
 template <typename G, typename Fault>
 double run(const G& geometry, int ticks, int from, Fault fault, Status& seen,
            std::uint32_t& failed_seen, typename poise::SensorMonitor<typename G::Scalar, G::points>::Check* last = nullptr,
@@ -68,6 +70,7 @@ double run(const G& geometry, int ticks, int from, Fault fault, Status& seen,
   poise::SensorMonitor<S, n> monitor(cfg);
   const G g = geometry;
   double worst = 0.0;
+  int scored = 0;
   seen = Status::ok;
   failed_seen = 0;
   for (int k = 0; k < ticks; ++k) {
@@ -86,11 +89,15 @@ double run(const G& geometry, int ticks, int from, Fault fault, Status& seen,
     if (k >= from) {
       seen |= chk.status;
       failed_seen |= chk.failed_mask;
-      if (sum > 2.0) worst = std::max(worst, std::abs(moment / sum - truth.cop(k)));
+      if (sum > 2.0) {
+        worst = std::max(worst, std::abs(moment / sum - truth.cop(k)));
+        ++scored;
+      }
     }
     if (last) *last = chk;
   }
-  return worst;
+  const int in_range = ticks > from ? ticks - from : 0;
+  return scored == in_range ? worst : std::numeric_limits<double>::infinity();
 }
 
 template <typename S>
@@ -161,14 +168,33 @@ void all_fault_kinds(const G& g, const char* name) {
     CHECK(e < tol);
     CHECK(last.stuck_mask == (1u << victim));
     CHECK(last.reconstructed == victim);
-    // Not before stuck_ticks: a run of 99 unchanged ticks is no verdict.
+    // The boundary: the reading frozen at k_fault is unchanged from tick k_fault + 1 on, so
+    // the verdict comes on tick k_fault + stuck_ticks (stuck_ticks unchanged ticks in a row;
+    // the other points change with the noise on nearly every tick), not one tick earlier.
+    const int stuck_ticks = poise::SensorMonitorConfig<S>().stuck_ticks;
+    REQUIRE(stuck_ticks == 100);  // the comments below
+    const auto freeze = [&](int k, auto& f, std::uint32_t&) {
+      if (k == k_fault) frozen = f(victim);
+      if (k >= k_fault) f(victim) = frozen;
+    };
+    // Not before stuck_ticks: runs of ticks 0 .. k_fault + 98 and 0 .. k_fault + 99 (the
+    // latter with stuck_ticks - 1 = 99 unchanged ticks) give no verdict.
     Status early;
     std::uint32_t early_failed;
-    run(g, k_fault + 99, k_fault, [&](int k, auto& f, std::uint32_t&) {
-          if (k == k_fault) frozen = f(victim);
-          if (k >= k_fault) f(victim) = frozen;
-        }, early, early_failed);
+    run(g, k_fault + 99, k_fault, freeze, early, early_failed);
     CHECK(early_failed == 0u);
+    run(g, k_fault + stuck_ticks, k_fault, freeze, early, early_failed);
+    CHECK(early_failed == 0u);
+    // A run of ticks 0 .. k_fault + stuck_ticks: the verdict is there on its last tick, and
+    // the point rebuilt.
+    typename poise::SensorMonitor<S, n>::Check at;
+    Status on_time;
+    std::uint32_t on_time_failed;
+    run(g, k_fault + stuck_ticks + 1, k_fault, freeze, on_time, on_time_failed, &at);
+    CHECK(on_time_failed == (1u << victim));
+    CHECK(at.stuck_mask == (1u << victim));
+    CHECK(at.failed_mask == (1u << victim));
+    CHECK(at.reconstructed == victim);
   }
   SUBCASE("spike: dropped on every spiking tick, accepted again after") {
     typename poise::SensorMonitor<S, n>::Check last;
@@ -185,6 +211,18 @@ void all_fault_kinds(const G& g, const char* name) {
                              seen, failed, &last);
     CHECK(after < tol);
     CHECK(last.failed_mask == 0u);
+    // And at once: on the first ticks after the spike the point is valid and unfailed again.
+    const double soon = run(g, k_fault + 6, k_fault + 3,
+                            [&](int k, auto& f, std::uint32_t&) {
+                              if (k >= k_fault && k < k_fault + 3) f(victim) += S(200);
+                            },
+                            seen, failed, &last);
+    CHECK(soon < tol);
+    CHECK(failed == 0u);  // over ticks k_fault + 3 .. k_fault + 5
+    CHECK(last.failed_mask == 0u);
+    CHECK(last.jump_mask == 0u);
+    CHECK(((last.valid_mask >> victim) & 1u) == 1u);
+    CHECK(last.reconstructed == -1);
   }
   SUBCASE("large bias step (+20 N): rejected while it disagrees with the weight") {
     const double e = run(g, 3000, k_fault,
@@ -243,6 +281,7 @@ void all_fault_kinds(const G& g, const char* name) {
           }, seen, failed, &last);
       CHECK(has(last.status, Status::sensor_lost));
       CHECK((last.valid_mask & (1u << victim)) == 0u);
+      CHECK((last.valid_mask & (1u << other)) == 0u);
       CHECK(std::isfinite(static_cast<double>(last.forces.sum())));
     }
   }
@@ -283,6 +322,13 @@ TEST_CASE("sensor monitor: disabled passes through; validate names fields") {
   const auto chk = m.update(f, 0xBu, 0.001);
   CHECK(chk.valid_mask == 0xBu);
   CHECK(chk.status == Status::ok);
+  // The readings themselves pass unchanged, the NaN included; nothing is failed or rebuilt.
+  CHECK(chk.forces(0) == 1.0);
+  CHECK(std::isnan(chk.forces(1)));
+  CHECK(chk.forces(2) == 3.0);
+  CHECK(chk.forces(3) == 4.0);
+  CHECK(chk.failed_mask == 0u);
+  CHECK(chk.reconstructed == -1);
   poise::SensorMonitorConfig<double> bad;
   bad.stuck_ticks = 1;
   bad.min_jump = -1;
