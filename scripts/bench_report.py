@@ -188,7 +188,7 @@ def main():
         L.append("### Why the targets are missed")
         L.append("")
         L.append("Missed in this run: " + "; ".join(f"{label} (measured {measured})" for _, label, measured, _ in missed)
-                 + ". The targets were set before the tick was measured.")
+                 + ".")
         bal = cg["balance"]
         if top and bal.get("per_tick"):
             share = top[0]["per_tick"] / bal["per_tick"] * 100
