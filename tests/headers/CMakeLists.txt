@@ -20,10 +20,11 @@ endif()
 add_test(NAME headers_self_contained
   COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target poise_header_check)
 
-# -ffast-math would delete the NaN/Inf guards: the headers must refuse it (issue 6, section 3).
+# -ffast-math would delete the NaN/Inf guards: the headers must refuse it (docs/robustness.md,
+# "The invariant").
 add_test(NAME headers_refuse_fast_math
   COMMAND ${CMAKE_COMMAND}
     -DCXX=${CMAKE_CXX_COMPILER}
-    "-DINCLUDES=${PROJECT_SOURCE_DIR}/include;$<JOIN:$<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>,;>"
+    "-DINCLUDES=${PROJECT_SOURCE_DIR}/include;$<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>"
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/fast_math
     -P ${CMAKE_CURRENT_SOURCE_DIR}/check_fast_math.cmake)
