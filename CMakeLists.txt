@@ -16,6 +16,7 @@ option(POISE_BUILD_EXAMPLES "Build the poise examples" ${POISE_TOP_LEVEL})
 option(POISE_BUILD_BENCHMARKS "Build the poise benchmarks (needs Google Benchmark)" ${POISE_TOP_LEVEL})
 option(POISE_INSTALL "Generate the install and export rules" ${POISE_TOP_LEVEL})
 option(POISE_BUILD_FUZZERS "Build the libFuzzer harnesses (clang only; see tests/fuzz)" OFF)
+option(POISE_WARNINGS_AS_ERRORS "Treat warnings as errors in poise's own tests, examples and benchmarks (developers and CI)" OFF)
 
 # Eigen 3.4 (Debian libeigen3-dev). Accept 3.4 up to, not including, 6.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -45,7 +46,7 @@ if(POISE_INSTALL)
     INSTALL_DESTINATION ${POISE_CMAKE_DIR})
   write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/poiseConfigVersion.cmake
     VERSION ${PROJECT_VERSION}
-    COMPATIBILITY SameMajorVersion
+    COMPATIBILITY SameMinorVersion
     ARCH_INDEPENDENT)
   install(FILES
     ${CMAKE_CURRENT_BINARY_DIR}/poiseConfig.cmake
@@ -53,6 +54,7 @@ if(POISE_INSTALL)
     DESTINATION ${POISE_CMAKE_DIR})
 endif()
 
+include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/PoiseWarnings.cmake)
 include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/PoiseProgram.cmake)
 if(POISE_BUILD_TESTS)
   enable_testing()

@@ -17,12 +17,9 @@ set_target_properties(poise_bench PROPERTIES
   CXX_STANDARD_REQUIRED ON
   CXX_EXTENSIONS OFF
   RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/benchmarks)
-if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  target_compile_options(poise_bench PRIVATE -Wall -Wextra -Wpedantic
-    # A Debug tree (the dev preset) builds the benchmarks only to prove they run: optimise
-    # anyway so the smoke run is short. Figures come from the release preset.
-    $<$<CONFIG:Debug>:-O2>)
-endif()
+# A Debug tree (the dev preset) builds the benchmarks only to prove they run: optimise
+# anyway so the smoke run is short. Figures come from the release preset.
+poise_target_warnings(poise_bench $<$<CONFIG:Debug>:-O2>)
 
 if(POISE_BUILD_TESTS)
   # Smoke runs: prove every benchmark and every mode runs. No timing is asserted anywhere.

@@ -14,7 +14,5 @@ function(poise_program_properties target output_name)
     set_target_properties(${target} PROPERTIES
       RUNTIME_OUTPUT_DIRECTORY_${config_upper} ${CMAKE_BINARY_DIR}/examples)
   endforeach()
-  if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-    target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic)
-  endif()
+  poise_target_warnings(${target})
 endfunction()

@@ -1,17 +1,19 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
 #
-# The main job's Box2D demo: runs the default lateral-stepping scenarios (120 s each) with
-# poise-lateral-stepping into one folder, draws the figures of the key runs and writes the
-# results table.
+# The main job: builds the Box2D demo (Release, the `release` preset, only the
+# poise-lateral-stepping target and what it links: about 10 objects), runs the default
+# lateral-stepping scenarios (120 s each) into one folder, draws the figures of the key runs
+# and writes the results table.
 #
-#   cmake --workflow --preset release && scripts/main_job.sh [OUTDIR]
+#   scripts/main_job.sh [OUTDIR]
 #
 # OUTDIR (default: out) receives <name>.summary.json and <name>.csv (every 10th tick) per
 # run, figures/ (PNG and GIF of the key runs), results.md and main_job.log. Nothing outside
-# OUTDIR is written (scripts/update_docs.sh copies results.md and the key figures into
-# docs/). Environment: POISE_STEPPING_BIN (default build/release/examples/
-# poise-lateral-stepping), POISE_PYTHON (default /usr/bin/python3 if present, else python3),
+# OUTDIR and build/release is written (scripts/update_docs.sh copies results.md and the key
+# figures into docs/). It fails (non-zero status) when the build, a run, a figure or the
+# table fails. Environment: POISE_STEPPING_BIN (a prebuilt poise-lateral-stepping: then
+# nothing is built), POISE_PYTHON (default /usr/bin/python3 if present, else python3),
 # POISE_DURATION (default 120 s; shorter only for a quick look).
 set -euo pipefail
 
@@ -28,8 +30,13 @@ else
   python=python3
 fi
 
+if [[ -z "${POISE_STEPPING_BIN:-}" ]]; then
+  echo "main_job.sh: building poise-lateral-stepping (cmake --preset release, then only its target)"
+  (cd "${root}" && cmake --preset release > /dev/null && \
+    cmake --build --preset release --target poise_lateral_stepping)
+fi
 if [[ ! -x "${bin}" ]]; then
-  echo "main_job.sh: ${bin} not found; build first: cmake --workflow --preset release" >&2
+  echo "main_job.sh: ${bin} not found" >&2
   exit 1
 fi
 mkdir -p "${outdir}/figures"
@@ -75,4 +82,20 @@ for entry in "${scenarios[@]}"; do
 done
 
 "${python}" "${here}/results_table.py" "${outdir}" > "${outdir}/results.md"
-echo "main_job.sh: wrote ${outdir}/results.md and ${outdir}/figures/" | tee -a "${log}"
+# Every scenario marked for figures must have drawn them (a missing matplotlib, a broken
+# plot script or a run that stopped early must not pass as a main job that worked).
+missing=0
+for entry in "${scenarios[@]}"; do
+  IFS='|' read -r name figures args <<< "${entry}"
+  [[ "${figures}" == 1 ]] || continue
+  if ! compgen -G "${outdir}/figures/${name}_*.png" > /dev/null; then
+    echo "main_job.sh: no figure written for ${name}" | tee -a "${log}" >&2
+    missing=1
+  fi
+done
+if [[ ! -s "${outdir}/results.md" || ${missing} != 0 ]]; then
+  echo "main_job.sh: FAILED (figures or results table missing)" | tee -a "${log}" >&2
+  exit 1
+fi
+count=$(find "${outdir}/figures" -name '*.png' | wc -l)
+echo "main_job.sh: wrote ${outdir}/results.md and ${count} figures in ${outdir}/figures/" | tee -a "${log}"

@@ -28,6 +28,7 @@ try:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib import animation
+    from matplotlib.lines import Line2D
     from matplotlib.patches import Patch, Polygon
 except ImportError as e:  # pragma: no cover - depends on the machine
     sys.stderr.write(
@@ -86,21 +87,57 @@ def fall_time(d):
     return float(d["t"][i[0]]) if len(i) else None
 
 
+FALL_STYLE = dict(color="red", lw=1.4, ls="-.")  # dash-dot: not confused with the red CoP
+
+
 def shade(ax, d, t0=None, t1=None):
-    for phase, (color, alpha, _) in SHADE.items():
+    """Shades the single-support (and touchdown-hold) phases in [t0, t1] and draws the fall
+    line; returns legend proxies for exactly what was drawn."""
+    handles = []
+    for phase, (color, alpha, label) in SHADE.items():
+        drawn = False
         for a, b in spans(d, phase):
             if t1 is not None and a > t1:
                 continue
             if t0 is not None and b < t0:
                 continue
             ax.axvspan(a, b, color=color, alpha=alpha, lw=0)
+            drawn = True
+        if drawn:
+            # The proxy is filled like the span (colour and alpha) and outlined in the full
+            # colour, so that the faint fill is still recognisable in the legend.
+            rgb = matplotlib.colors.to_rgb(color)
+            handles.append(Patch(facecolor=rgb + (alpha,), edgecolor=color, lw=0.8, label=label))
     tf = fall_time(d)
-    if tf is not None:
-        ax.axvline(tf, color="red", lw=1.2, ls="-")
+    if tf is not None and (t0 is None or tf >= t0) and (t1 is None or tf <= t1):
+        ax.axvline(tf, **FALL_STYLE)
+        handles.append(Line2D([], [], label="fall detected (t = %.2f s)" % tf, **FALL_STYLE))
+    return handles
 
 
-def legend_patches():
-    return [Patch(color=c, alpha=min(1.0, 2.5 * a), label=l) for c, a, l in SHADE.values()]
+def merge_handles(*groups):
+    """Legend handles of several groups, in order, without repeated labels."""
+    out, seen = [], set()
+    for group in groups:
+        for h in group:
+            label = h.get_label()
+            if label in seen or label.startswith("_"):
+                continue
+            seen.add(label)
+            out.append(h)
+    return out
+
+
+def legend_outside(ax, handles, **kw):
+    """The legend to the right of ax, outside the axes, so it never covers the data
+    (tight_layout makes room for it)."""
+    return ax.legend(handles=handles, labels=[h.get_label() for h in handles], fontsize=7,
+                     loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0,
+                     frameon=False, **kw)
+
+
+def zoom_title(a, b):
+    return "zoom: %.1f-%.1f s" % (a, b)
 
 
 def zoom_window(d):
@@ -144,21 +181,22 @@ def savefig(fig, out, name, suffix):
 def fig_cop(d, out, name, title):
     t = d["t"]
     z0, z1 = zoom_window(d)
-    fig, axes = plt.subplots(2, 1, figsize=(10, 6.4))
+    fig, axes = plt.subplots(2, 1, figsize=(12, 6.4))
+    groups = []
     for ax, (a, b) in zip(axes, [(t[0], t[-1]), (z0, z1)]):
         m = (t >= a) & (t <= b)
-        shade(ax, d, a, b)
+        shaded = shade(ax, d, a, b)
         ax.plot(t[m], 1e3 * d["cop_ref"][m], color="k", ls="--", lw=1.0, label="CoP reference $P_d$")
         ax.plot(t[m], 1e3 * d["cop"][m], color="#d62728", lw=0.8, label="measured CoP $P_{CoP}$")
+        groups += [ax.get_legend_handles_labels()[0], shaded]
         ax.set_xlim(a, b)
         ax.set_ylabel("CoP x [mm]")
         ax.grid(alpha=0.3)
     axes[0].set_title("%s: CoP (+x toward the left foot)" % title)
     axes[1].set_xlabel("time [s]")
-    axes[1].set_title("zoom", fontsize=9)
-    h, l = axes[0].get_legend_handles_labels()
-    axes[0].legend(h + legend_patches(), l + [p.get_label() for p in legend_patches()],
-                   fontsize=7, loc="upper right", ncol=2)
+    axes[1].set_title(zoom_title(z0, z1), fontsize=9)
+    # One legend for both panels (same styles), outside the data.
+    legend_outside(axes[0], merge_handles(*groups))
     fig.tight_layout()
     return savefig(fig, out, name, "cop")
 
@@ -166,28 +204,30 @@ def fig_cop(d, out, name, title):
 def fig_com(d, out, name, title):
     t = d["t"]
     z0, z1 = zoom_window(d)
-    fig, axes = plt.subplots(2, 1, figsize=(10, 6.0))
+    fig, axes = plt.subplots(2, 1, figsize=(12, 6.0))
+    groups = []
     for ax, (a, b) in zip(axes, [(t[0], t[-1]), (z0, z1)]):
         m = (t >= a) & (t <= b)
-        shade(ax, d, a, b)
+        shaded = shade(ax, d, a, b)
         ax.plot(t[m], 1e3 * d["com_x"][m], color="#2ca02c", lw=1.0, label="CoM x (truth)")
-        ax.plot(t[m], 1e3 * d["ankle_R_x"][m], color="#1f77b4", lw=0.6, ls=":", label="right ankle")
-        ax.plot(t[m], 1e3 * d["ankle_L_x"][m], color="#ff7f0e", lw=0.6, ls=":", label="left ankle")
+        ax.plot(t[m], 1e3 * d["ankle_R_x"][m], color="#1f77b4", lw=0.6, ls=":", label="right ankle x")
+        ax.plot(t[m], 1e3 * d["ankle_L_x"][m], color="#ff7f0e", lw=0.6, ls=":", label="left ankle x")
+        groups += [ax.get_legend_handles_labels()[0], shaded]
         ax.set_xlim(a, b)
         ax.set_ylabel("x [mm]")
         ax.grid(alpha=0.3)
     axes[0].set_title("%s: horizontal CoM position (ground frame)" % title)
-    axes[0].legend(fontsize=7, loc="upper right", ncol=3)
+    legend_outside(axes[0], merge_handles(*groups))
     axes[1].set_xlabel("time [s]")
-    axes[1].set_title("zoom", fontsize=9)
+    axes[1].set_title(zoom_title(z0, z1), fontsize=9)
     fig.tight_layout()
     return savefig(fig, out, name, "com")
 
 
 def fig_phi(d, out, name, title):
     t = d["t"]
-    fig, ax = plt.subplots(1, 1, figsize=(10, 3.6))
-    shade(ax, d)
+    fig, ax = plt.subplots(1, 1, figsize=(12, 3.6))
+    shaded = shade(ax, d)
     ax.plot(t, d["phi"], color="#9467bd", lw=0.8, label=r"sway angle $\phi$")
     # Mean over one stepping cycle (about 10 s: two steps), i.e. the lean.
     if len(t) > 2 and t[-1] - t[0] > 12.0:
@@ -203,7 +243,7 @@ def fig_phi(d, out, name, title):
     ax.set_ylabel("[rad]")
     ax.grid(alpha=0.3)
     ax.set_title("%s: sway angle" % title)
-    ax.legend(fontsize=7, loc="upper right")
+    legend_outside(ax, merge_handles(ax.get_legend_handles_labels()[0], shaded))
     fig.tight_layout()
     return savefig(fig, out, name, "phi")
 
@@ -260,6 +300,18 @@ class RobotDrawer:
         return art
 
 
+def robot_legend_handles():
+    """Proxies for what RobotDrawer draws (same colours and styles)."""
+    return [
+        Patch(facecolor="#d9c7a7", edgecolor="#7a5c2e", label="ground (tilted by the slope)"),
+        Line2D([], [], color="#1f77b4", lw=4, solid_capstyle="round", label="right foot and leg"),
+        Line2D([], [], color="#ff7f0e", lw=4, solid_capstyle="round", label="left foot and leg"),
+        Line2D([], [], color="#444444", lw=7, solid_capstyle="butt", label="pelvis (hip to hip)"),
+        Line2D([], [], color="#d62728", marker="o", ms=5, ls="none", label="CoM"),
+        Line2D([], [], color="#d62728", lw=0.6, ls=":", label="CoM plumb line (gravity)"),
+    ]
+
+
 def frame_axes(ax):
     ax.set_xlim(-0.22, 0.22)
     ax.set_ylim(-0.08, 0.30)
@@ -296,15 +348,25 @@ def fig_filmstrip(d, out, name, title, frames=8):
     a, b = cycle_window(d)
     times = filmstrip_times(d, a, b, frames)
     frames = len(times)
-    fig, axes = plt.subplots(1, frames, figsize=(2.0 * frames, 2.6))
+    width = 2.0 * frames
+    handles = robot_legend_handles()
+    # Legend rows below the frames: one row if the figure is wide enough (about 1.75 in per
+    # entry at this font size), else two or three.
+    ncol = max(1, min(len(handles), int(width // 1.75)))
+    rows = -(-len(handles) // ncol)
+    height = 2.6 + 0.2 * rows
+    fig, axes = plt.subplots(1, frames, figsize=(width, height))
     for ax, tt in zip(np.atleast_1d(axes), times):
         i = int(np.clip(np.searchsorted(t, tt), 0, len(t) - 1))
         RobotDrawer(ax, d).draw(i)
         frame_axes(ax)
         fallen = " (fallen)" if d["fallen"][i] > 0.5 else ""
         ax.set_title("t=%.1f s\n%s%s" % (t[i], d["phase"][i], fallen), fontsize=7)
-    fig.suptitle("%s: robot on the slope (gravity down; red: CoM and its plumb line)" % title, fontsize=9)
-    fig.tight_layout()
+    fig.suptitle("%s: robot on the slope (gravity down), %.1f-%.1f s" % (title, a, b), fontsize=9)
+    # Legend below the frames, outside every axes (tight_layout leaves its strip free).
+    fig.legend(handles=handles, labels=[h.get_label() for h in handles], loc="lower center",
+               ncol=ncol, fontsize=7, frameon=False, bbox_to_anchor=(0.5, 0.0))
+    fig.tight_layout(rect=(0.0, (0.05 + 0.2 * rows) / height, 1.0, 1.0))
     return savefig(fig, out, name, "filmstrip")
 
 

@@ -57,9 +57,7 @@ set_target_properties(poise_box2d_sim PROPERTIES
   CXX_STANDARD_REQUIRED ON
   CXX_EXTENSIONS OFF
   POSITION_INDEPENDENT_CODE ON)
-if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  target_compile_options(poise_box2d_sim PRIVATE -Wall -Wextra -Wpedantic)
-endif()
+poise_target_warnings(poise_box2d_sim)
 
 # The closed-loop runner inlines the whole header-only controller. Unoptimised, one update
 # costs about 40 us instead of 0.5 us and a 120 s scenario about 6 s instead of 2 s (Box2D

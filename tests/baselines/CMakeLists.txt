@@ -10,18 +10,14 @@ if(NOT TARGET poise_box2d_sim)
 endif()
 
 add_executable(poise_baselines_test
-  ${PROJECT_SOURCE_DIR}/tests/main.cpp
   test_baselines.cpp
   ${PROJECT_SOURCE_DIR}/benchmarks/src/bench_inputs.cpp)
 target_include_directories(poise_baselines_test PRIVATE ${PROJECT_SOURCE_DIR}/benchmarks)
-target_link_libraries(poise_baselines_test PRIVATE poise::poise poise::box2d_sim doctest::doctest)
+target_link_libraries(poise_baselines_test PRIVATE poise_doctest_main_cxx17 poise::poise poise::box2d_sim doctest::doctest)
 set_target_properties(poise_baselines_test PROPERTIES
   CXX_STANDARD 17
   CXX_STANDARD_REQUIRED ON
   CXX_EXTENSIONS OFF)
-if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  target_compile_options(poise_baselines_test PRIVATE -Wall -Wextra -Wpedantic -Werror
-    $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
-endif()
+poise_target_warnings(poise_baselines_test)
 add_test(NAME baselines_equivalence COMMAND poise_baselines_test)
 set_tests_properties(baselines_equivalence PROPERTIES LABELS benchmark TIMEOUT 600)

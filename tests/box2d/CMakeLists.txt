@@ -10,21 +10,18 @@ if(NOT TARGET poise_box2d_sim)
 endif()
 
 add_executable(poise_box2d_tests
-  main.cpp
   test_build_pose.cpp
   test_torque_mapping.cpp
   test_statics.cpp
   test_hold_and_fall.cpp
   test_slope_schedule.cpp
   test_cost.cpp)
-target_link_libraries(poise_box2d_tests PRIVATE poise::box2d_sim doctest::doctest)
+target_link_libraries(poise_box2d_tests PRIVATE poise_doctest_main_cxx17 poise::box2d_sim doctest::doctest)
 set_target_properties(poise_box2d_tests PROPERTIES
   CXX_STANDARD 17
   CXX_STANDARD_REQUIRED ON
   CXX_EXTENSIONS OFF)
-if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  target_compile_options(poise_box2d_tests PRIVATE -Wall -Wextra -Wpedantic -Werror $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
-endif()
+poise_target_warnings(poise_box2d_tests)
 add_test(NAME box2d_plant COMMAND poise_box2d_tests)
 set_tests_properties(box2d_plant PROPERTIES LABELS box2d TIMEOUT 300)
 
@@ -32,18 +29,15 @@ set_tests_properties(box2d_plant PROPERTIES LABELS box2d TIMEOUT 300)
 # CLI: executable poise_box2d_stepping_tests, one CTest test per doctest suite so that
 # `ctest -j` runs the 120 s scenarios in parallel.
 add_executable(poise_box2d_stepping_tests
-  main.cpp
   test_stepping.cpp
   test_stepping_cli.cpp
   test_faults.cpp)
-target_link_libraries(poise_box2d_stepping_tests PRIVATE poise::box2d_sim doctest::doctest)
+target_link_libraries(poise_box2d_stepping_tests PRIVATE poise_doctest_main_cxx17 poise::box2d_sim doctest::doctest)
 set_target_properties(poise_box2d_stepping_tests PROPERTIES
   CXX_STANDARD 17
   CXX_STANDARD_REQUIRED ON
   CXX_EXTENSIONS OFF)
-if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  target_compile_options(poise_box2d_stepping_tests PRIVATE -Wall -Wextra -Wpedantic -Werror $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
-endif()
+poise_target_warnings(poise_box2d_stepping_tests)
 foreach(suite stepping_slopes stepping_robustness stepping_runner fault_injection faults_flat
               faults_slope disturbances)
   add_test(NAME box2d_${suite} COMMAND poise_box2d_stepping_tests --test-suite=${suite})

@@ -11,7 +11,8 @@ set(POISE_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=a
 add_executable(poise_fuzz_controller fuzz_controller.cpp)
 target_link_libraries(poise_fuzz_controller PRIVATE poise::poise)
 set_target_properties(poise_fuzz_controller PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON CXX_EXTENSIONS OFF)
-target_compile_options(poise_fuzz_controller PRIVATE ${POISE_FUZZ_FLAGS} -Wall -Wextra -Wpedantic -Werror)
+target_compile_options(poise_fuzz_controller PRIVATE ${POISE_FUZZ_FLAGS})
+poise_target_warnings(poise_fuzz_controller)
 target_link_options(poise_fuzz_controller PRIVATE ${POISE_FUZZ_FLAGS})
 
 # Short campaign: the committed seed corpus is copied into a scratch directory under the build

@@ -675,15 +675,21 @@ class ComponentRun {
 /// Constructed (and warmed-up) controllers, keyed by the configuration bytes. Building a
 /// controller with the feedforward on tabulates its static map (milliseconds under the
 /// sanitizers), so the fuzzer copies cached prototypes instead; a copy behaves exactly like
-/// the original.
+/// the original. The key is the configuration bytes packed into one integer (at most 8 of
+/// them: header, extra, and up to three field/value pairs; the pair count is in `extra`, so
+/// the zero padding is unambiguous). A std::map keyed by std::vector<std::uint8_t> made GCC 12
+/// report a false -Wstringop-overread in the inlined memcmp of its lexicographic comparison
+/// (Release, C++20: "__builtin_memcmp specified bound [2^63, 2^64-1] exceeds maximum object
+/// size"); an integer key has no such comparison.
 template <typename T>
 class PrototypeCache {
  public:
   using Run = ControllerRun<T>;
 
   template <typename Sink>
-  const Run& get(Sink& sink, const std::vector<std::uint8_t>& key,
+  const Run& get(Sink& sink, const std::vector<std::uint8_t>& bytes,
                  const poise::LateralSteppingConfig<T>& config, unsigned start) {
+    const std::uint64_t key = pack(bytes);
     auto it = cache_.find(key);
     if (it != cache_.end()) return *it->second;
     if (cache_.size() >= max_entries) cache_.clear();
@@ -693,8 +699,14 @@ class PrototypeCache {
   }
 
  private:
+  static std::uint64_t pack(const std::vector<std::uint8_t>& bytes) {
+    std::uint64_t key = 0;
+    for (std::size_t i = 0; i < bytes.size() && i < 8; ++i) key |= std::uint64_t(bytes[i]) << (8 * i);
+    return key;
+  }
+
   static constexpr std::size_t max_entries = 8192;
-  std::map<std::vector<std::uint8_t>, std::unique_ptr<Run>> cache_;
+  std::map<std::uint64_t, std::unique_ptr<Run>> cache_;
 };
 
 /// Run one input for scalar T. `cache` may be null (every controller is then built afresh).

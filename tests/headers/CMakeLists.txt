@@ -9,16 +9,26 @@ foreach(header IN LISTS POISE_PUBLIC_HEADERS)
   file(CONFIGURE OUTPUT ${src} CONTENT "#include <${header}>\n#include <${header}>\n")
   list(APPEND sources ${src})
 endforeach()
-add_library(poise_header_check OBJECT ${sources})
-target_link_libraries(poise_header_check PRIVATE poise::poise)
-set_target_properties(poise_header_check PROPERTIES CXX_STANDARD 17 CXX_EXTENSIONS OFF)
-if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  target_compile_options(poise_header_check PRIVATE -Wall -Wextra -Wpedantic -Werror $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
-endif()
-# The check is the build itself; this test makes it visible in CTest and fails when a header
-# stops compiling on its own.
-add_test(NAME headers_self_contained
-  COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target poise_header_check)
+# As C++17 (the minimum standard) and as C++20 (the default build's C++20 coverage of the
+# headers; see tests/CMakeLists.txt).
+foreach(std 17 20)
+  add_library(poise_header_check_cxx${std} OBJECT ${sources})
+  target_link_libraries(poise_header_check_cxx${std} PRIVATE poise::poise)
+  set_target_properties(poise_header_check_cxx${std} PROPERTIES CXX_STANDARD ${std} CXX_STANDARD_REQUIRED ON CXX_EXTENSIONS OFF)
+  poise_target_warnings(poise_header_check_cxx${std})
+  # The check is the build itself; this test makes it visible in CTest and fails when a
+  # header stops compiling on its own.
+  add_test(NAME headers_self_contained_cxx${std}
+    COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target poise_header_check_cxx${std})
+endforeach()
+
+# The runtime header (<poise/runtime.hpp>, for the 1 kHz loop) must not pull in the offline
+# analysis or Eigen's eigenvalue solvers: the preprocessor's list of included files is checked.
+add_test(NAME headers_runtime_is_light
+  COMMAND ${CMAKE_COMMAND}
+    -DCXX=${CMAKE_CXX_COMPILER}
+    "-DINCLUDES=${PROJECT_SOURCE_DIR}/include;$<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>"
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/check_runtime_header.cmake)
 
 # -ffast-math would delete the NaN/Inf guards: the headers must refuse it (docs/robustness.md,
 # "The invariant").

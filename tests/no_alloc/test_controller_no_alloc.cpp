@@ -8,7 +8,7 @@
 // allocation helper in it carries the check, and so that the replaced allocation functions
 // affect nothing else.
 #define EIGEN_RUNTIME_NO_MALLOC
-#include <poise/poise.hpp>
+#include <poise/runtime.hpp>  // the 1 kHz loop needs no analysis header
 
 #include "scripted_plant.hpp"
 

@@ -2,10 +2,9 @@
 cmake_minimum_required(VERSION 3.16)
 project(poise_subdir_consumer LANGUAGES CXX)
 
-if(NOT POISE_SOURCE_DIR)
-  message(FATAL_ERROR "pass -DPOISE_SOURCE_DIR=<poise source tree>")
-endif()
-add_subdirectory("${POISE_SOURCE_DIR}" poise)
+# As README.md shows it (tests/packaging/run_subdir_test.cmake lays out external/poise).
+add_subdirectory(external/poise)
+set(POISE_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}/external/poise")
 
 if(NOT TARGET poise::poise)
   message(FATAL_ERROR "add_subdirectory(poise) did not define poise::poise")
@@ -17,7 +16,7 @@ foreach(option POISE_BUILD_TESTS POISE_BUILD_EXAMPLES POISE_BUILD_BENCHMARKS POI
     message(FATAL_ERROR "${option} is ON although poise is not the top-level project")
   endif()
 endforeach()
-foreach(target poise_tests_cxx17 poise_tests_cxx20 poise_header_check poise_example_cop_torque)
+foreach(target poise_tests_cxx17 poise_tests_cxx20 poise_header_check_cxx17 poise_example_cop_torque)
   if(TARGET ${target})
     message(FATAL_ERROR "poise target ${target} exists in a consumer build")
   endif()
@@ -30,11 +29,11 @@ get_directory_property(poise_tests DIRECTORY "${POISE_SOURCE_DIR}" TESTS)
 if(poise_tests)
   message(FATAL_ERROR "poise added its own tests in a consumer build: ${poise_tests}")
 endif()
-if(EXISTS "${CMAKE_CURRENT_BINARY_DIR}/poise/poiseConfigVersion.cmake")
+if(EXISTS "${CMAKE_CURRENT_BINARY_DIR}/external/poise/poiseConfigVersion.cmake")
   message(FATAL_ERROR "poise generated its package files although POISE_INSTALL is OFF")
 endif()
 
-add_executable(app ../consumer/main.cpp)
+add_executable(app main.cpp)
 target_link_libraries(app PRIVATE poise::poise)
 
 enable_testing()

@@ -1,0 +1,32 @@
+# SPDX-License-Identifier: MIT
+# Each README ```cmake block (BLOCKS: one file each) must appear word for word, as a run of
+# consecutive lines, in one of the consumer projects (CONSUMERS) that the packaging tests
+# configure, build and run; comments and blank lines of the block are ignored.
+#   cmake "-DBLOCKS=a;b" "-DCONSUMERS=x;y" -P check_cmake_blocks.cmake
+if(NOT BLOCKS)
+  message(FATAL_ERROR "no README cmake blocks given")
+endif()
+foreach(block_file IN LISTS BLOCKS)
+  file(STRINGS ${block_file} lines)
+  set(code "")
+  foreach(line IN LISTS lines)
+    string(STRIP "${line}" stripped)
+    if(stripped STREQUAL "" OR stripped MATCHES "^#")
+      continue()
+    endif()
+    string(APPEND code "${line}\n")
+  endforeach()
+  set(found FALSE)
+  foreach(consumer IN LISTS CONSUMERS)
+    file(READ ${consumer} text)
+    string(FIND "${text}" "${code}" at)
+    if(NOT at LESS 0)
+      set(found TRUE)
+      message(STATUS "README block found in ${consumer}:\n${code}")
+      break()
+    endif()
+  endforeach()
+  if(NOT found)
+    message(FATAL_ERROR "README.md cmake block is in no consumer project that the packaging tests build:\n${code}")
+  endif()
+endforeach()
