@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 cmake_minimum_required(VERSION 3.16)
 
 project(poise
@@ -16,6 +17,7 @@ option(POISE_BUILD_EXAMPLES "Build the poise examples" ${POISE_TOP_LEVEL})
 option(POISE_BUILD_BENCHMARKS "Build the poise benchmarks (needs Google Benchmark)" ${POISE_TOP_LEVEL})
 option(POISE_INSTALL "Generate the install and export rules" ${POISE_TOP_LEVEL})
 option(POISE_BUILD_FUZZERS "Build the libFuzzer harnesses (clang only; see tests/fuzz)" OFF)
+option(POISE_BUILD_DOCS "Build the API reference with Doxygen (target poise_docs, CTest docs_doxygen)" OFF)
 option(POISE_WARNINGS_AS_ERRORS "Treat warnings as errors in poise's own tests, examples and benchmarks (developers and CI)" OFF)
 
 # Eigen 3.4 (Debian libeigen3-dev). Accept 3.4 up to, not including, 6.
@@ -69,4 +71,7 @@ endif()
 if(POISE_BUILD_FUZZERS)
   enable_testing()
   add_subdirectory(tests/fuzz)
+endif()
+if(POISE_BUILD_DOCS)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/PoiseDocs.cmake)
 endif()

@@ -50,7 +50,7 @@ add_test(NAME box2d_faults_known_falls COMMAND poise_box2d_stepping_tests --test
 set_tests_properties(box2d_faults_known_falls PROPERTIES LABELS "box2d;known_failure" TIMEOUT 300)
 
 if(TARGET poise_lateral_stepping)
-  foreach(mode help bad summary plot_missing)
+  foreach(mode help bad summary plot_missing outputs)
     add_test(NAME box2d_stepping_cli_${mode}
              COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:poise_lateral_stepping> -DMODE=${mode}
                      -DWORK=${CMAKE_CURRENT_BINARY_DIR}/stepping_cli_${mode}

@@ -1,11 +1,12 @@
 # SPDX-License-Identifier: MIT
 # Process-level checks of poise-lateral-stepping (exit codes, --summary JSON, CSV header,
-# --plot without python), run as `cmake -DEXE=<binary> -DMODE=<mode> -DWORK=<dir> -P
-# test_stepping_cli.cmake`. Needs CMake >= 3.19 (string(JSON)); no python.
+# --plot without python, outputs that cannot be written), run as `cmake -DEXE=<binary>
+# -DMODE=<mode> -DWORK=<dir> -P test_stepping_cli.cmake`. Needs CMake >= 3.19 (string(JSON),
+# file(CHMOD)); no python.
 cmake_minimum_required(VERSION 3.19)
 
 if(NOT EXE OR NOT MODE)
-  message(FATAL_ERROR "usage: cmake -DEXE=<poise-lateral-stepping> -DMODE=help|bad|summary|plot_missing [-DWORK=<dir>] -P test_stepping_cli.cmake")
+  message(FATAL_ERROR "usage: cmake -DEXE=<poise-lateral-stepping> -DMODE=help|bad|summary|plot_missing|outputs [-DWORK=<dir>] -P test_stepping_cli.cmake")
 endif()
 if(NOT WORK)
   set(WORK "${CMAKE_CURRENT_BINARY_DIR}/stepping_cli_work")
@@ -26,12 +27,36 @@ if(MODE STREQUAL "help")
   run(0 --help)
   foreach(flag --slope --slope-schedule --duration --controller --mass-scale --body-mass
                --leg-mass --foot-half-width --stance --seed --csv --csv-every --summary --plot
-               --noise --force-noise --fault --latency --dropout --push --torque-limit)
+               --noise --force-noise --fault --latency --dropout --push --torque-limit
+               --experiment-ankle --replay-feedforward --name)
     string(FIND "${OUT}" "${flag}" at)
     if(at LESS 0)
       message(FATAL_ERROR "--help does not mention ${flag}")
     endif()
   endforeach()
+  string(FIND "${OUT}" "except --fault and --push, which are repeatable" at)
+  if(at LESS 0)
+    message(FATAL_ERROR "--help does not say which flags are repeatable\n${OUT}")
+  endif()
+  # The experiment profile's default is printed from the code; STEPPING.md must agree.
+  if(NOT OUT MATCHES "experiment: support-ankle offset profile[^(]*\\(default ([-+0-9.eE:]+); the paper's robot: ([-+0-9.eE:]+)\\)")
+    message(FATAL_ERROR "--help does not state the --experiment-ankle default\n${OUT}")
+  endif()
+  set(ankle_default "${CMAKE_MATCH_1}")
+  set(ankle_paper "${CMAKE_MATCH_2}")
+  if(ankle_default STREQUAL ankle_paper)
+    message(FATAL_ERROR "--experiment-ankle: default and paper profile both ${ankle_default}")
+  endif()
+  set(stepping_md "${CMAKE_CURRENT_LIST_DIR}/../../examples/box2d/STEPPING.md")
+  if(EXISTS "${stepping_md}")
+    file(READ "${stepping_md}" md)
+    string(REGEX REPLACE "[ \n]+" " " md "${md}")
+    string(FIND "${md}" "default support-ankle profile of `LateralSteppingConfig::experiment_ankle`, `${ankle_default}`" at)
+    string(FIND "${md}" "The paper's profile, `${ankle_paper}`" at_paper)
+    if(at LESS 0 OR at_paper LESS 0)
+      message(FATAL_ERROR "examples/box2d/STEPPING.md does not give the --experiment-ankle default ${ankle_default} (paper ${ankle_paper}) that --help prints")
+    endif()
+  endif()
 
 elseif(MODE STREQUAL "bad")
   # Each case: arguments separated by '|'; every one must exit 2 with a message on stderr.
@@ -59,7 +84,61 @@ elseif(MODE STREQUAL "bad")
     "--push|1"
     "--latency|x"
     "--torque-limit|0")
-  foreach(case IN LISTS cases)
+  # Refusals of what the run would silently ignore: "FLAG=>args"; stderr must name FLAG.
+  set(named_cases
+    # slope schedule: negative, decreasing, three points at one time, a step at t = 0
+    "--slope-schedule=>--slope-schedule|-1:0,5:0.1"
+    "--slope-schedule=>--slope-schedule|0:0,-2:0.1"
+    "--slope-schedule=>--slope-schedule|0:0,5:0.1,4:0"
+    "--slope-schedule=>--slope-schedule|0:0,2:0,2:0.1,2:0.2"
+    "--slope-schedule=>--slope-schedule|0:0,0:0.1"
+    # a flag given twice (only --fault and --push are repeatable)
+    "--duration=>--duration|3|--duration|4"
+    "--noise=>--seed|1|--noise|1|--noise|2"
+    "--force-noise=>--seed|1|--noise|1|--force-noise|2"
+    "--slope=>--slope|0.1|--slope|0.2"
+    "--slope-schedule=>--slope-schedule|0:0|--slope-schedule|0:0.1"
+    "--controller=>--controller|cop|--controller=replay"
+    "--experiment-ankle=>--experiment-ankle|-0.2:3:2:3|--experiment-ankle=-0.2:3:2:3"
+    "--replay-feedforward=>--replay-feedforward|--replay-feedforward"
+    "--seed=>--seed|1|--seed|2"
+    "--latency=>--latency|1|--latency|2"
+    "--dropout=>--seed|1|--dropout|0.1|--dropout|0.2"
+    "--torque-limit=>--torque-limit|5|--torque-limit|6"
+    "--mass-scale=>--mass-scale|1|--mass-scale|1.1"
+    "--body-mass=>--body-mass|2.5|--body-mass|2.5"
+    "--leg-mass=>--leg-mass|1|--leg-mass|1.2"
+    "--foot-half-width=>--foot-half-width|0.02|--foot-half-width|0.02"
+    "--stance=>--stance|0.07|--stance|0.08"
+    "--csv=>--csv|a.csv|--csv|b.csv"
+    "--csv-every=>--csv-every|1|--csv-every|2"
+    "--summary=>--summary|a.json|--summary|b.json"
+    "--plot=>--plot|a|--plot|b"
+    "--name=>--name|a|--name|b"
+    "--help=>--help|-h"
+    # a --fault or --push at or after the end (also of the default 120 s)
+    "--fault=>--fault|dead:RO@120"
+    "--fault=>--duration|5|--fault|dead:RO@5"
+    "--fault=>--fault|dead:RO@1|--fault|stuck:LI@9|--duration|8"
+    "--push=>--push|0.6@130"
+    "--push=>--duration|10|--push|0.6@10.5"
+    # a missing value: the next argument is an option
+    "--stance=>--stance|--duration|3"
+    "--slope=>--slope|--duration|3"
+    "--csv=>--csv|--summary|s.json"
+    "--summary=>--summary|--csv|a.csv"
+    "--plot=>--plot|--name|x"
+    "--name=>--name|-h"
+    "--fault=>--fault|--push|1@2"
+    "--experiment-ankle=>--experiment-ankle|--controller|experiment")
+  foreach(case IN LISTS cases named_cases)
+    set(flag "")
+    string(FIND "${case}" "=>" sep)
+    if(sep GREATER 0)
+      string(SUBSTRING "${case}" 0 ${sep} flag)
+      math(EXPR sep "${sep} + 2")
+      string(SUBSTRING "${case}" ${sep} -1 case)
+    endif()
     string(REPLACE "|" ";" args "${case}")
     run(2 ${args})
     if(ERR STREQUAL "")
@@ -67,6 +146,12 @@ elseif(MODE STREQUAL "bad")
     endif()
     if(NOT OUT STREQUAL "")
       message(FATAL_ERROR "'${args}': unexpected stdout: ${OUT}")
+    endif()
+    if(flag)
+      string(FIND "${ERR}" "${flag}" at)
+      if(at LESS 0)
+        message(FATAL_ERROR "'${args}': the message does not name ${flag}: ${ERR}")
+      endif()
     endif()
   endforeach()
 
@@ -117,6 +202,18 @@ elseif(MODE STREQUAL "summary")
     message(FATAL_ERROR "schedule summary on stdout: slope ${slope_type} '${slope}'\n${OUT}")
   endif()
 
+  # Command lines that must still be accepted (negative values, --flag=VALUE, a schedule
+  # with a step, repeatable --fault and --push).
+  foreach(valid "--slope|-0.2|--duration|0.2"
+                "--controller|experiment|--experiment-ankle=-0.2:3:2:3|--duration|0.2"
+                "--slope-schedule|0:0,30:0.2,60:-0.2,120:0|--duration|0.2"
+                "--slope-schedule|0:0,0.1:0,0.1:0.05|--duration|0.2"
+                "--fault|dead:RO@5|--push|0.6@9.4|--duration|10"
+                "--fault|dead:RO@0.1|--fault|bias=-2:LI@0.2|--push|0.1@0.1|--push=-0.1@0.3|--duration|0.5")
+    string(REPLACE "|" ";" args "${valid}")
+    run(0 ${args})
+  endforeach()
+
   # Faults, pushes and the rest are recorded in the summary.
   run(0 --duration 2 --seed 2 --noise 0.3 --fault dead:RO@1 --fault "spike=+150:LI@1.5"
         --push "0.2@1.2" --latency 1 --dropout 0.05 --torque-limit 9)
@@ -137,6 +234,81 @@ elseif(MODE STREQUAL "summary")
   if(NOT nf EQUAL 2 OR NOT np EQUAL 1 OR NOT spec STREQUAL "spike=+150:LI@1.5:0.005" OR NOT lat EQUAL 1
      OR NOT first EQUAL 1 OR NOT safe STREQUAL "BOOLEAN")
     message(FATAL_ERROR "fault summary: ${nf} faults, ${np} pushes, spec '${spec}', latency ${lat}, first ${first}, safe ${safe}\n${OUT}")
+  endif()
+
+elseif(MODE STREQUAL "outputs")
+  # Outputs that cannot be written are refused before the simulation starts (exit 2, the
+  # flag named, nothing written). --duration 100000 would take minutes to simulate: the
+  # TIMEOUT catches a run that starts anyway.
+  set(d "${WORK}/out")
+  file(REMOVE_RECURSE "${d}")
+  file(MAKE_DIRECTORY "${d}/sub")
+  file(WRITE "${d}/afile" "keep")
+  set(cases
+    "--summary=>--summary|${d}/missing/s.json"
+    "--csv=>--csv|${d}/missing/c.csv"
+    "--summary=>--summary|${d}/sub"
+    "--csv=>--csv|${d}/sub"
+    "--summary=>--summary|${d}/afile/s.json"
+    "--plot=>--plot|${d}/afile"
+    "--plot=>--plot|${d}/afile/figs"
+    "--plot=>--plot|${d}/sub|--name|sub2"  # DIR/NAME.csv is a directory (made below)
+    "--summary=>--csv|${d}/c.csv|--summary|${d}/c.csv"
+    "--summary=>--plot|${d}/figs|--summary|${d}/figs/stepping.csv"
+    "--summary=>--plot|${d}/figs/inner|--summary|${d}/figs"
+    "--summary=>--plot|${d}/figs|--summary|${d}/other/s.json")
+  # DIR/NAME.csv of --plot without --csv must not be a directory either.
+  file(MAKE_DIRECTORY "${d}/sub/sub2.csv")
+  # A read-only directory (only checkable when not running as root).
+  file(MAKE_DIRECTORY "${d}/ro")
+  file(CHMOD "${d}/ro" PERMISSIONS OWNER_READ OWNER_EXECUTE GROUP_READ GROUP_EXECUTE)
+  execute_process(COMMAND "${CMAKE_COMMAND}" -E touch "${d}/ro/probe" RESULT_VARIABLE ro_rc
+                  OUTPUT_QUIET ERROR_QUIET)
+  if(ro_rc EQUAL 0)
+    file(REMOVE "${d}/ro/probe")
+    message(STATUS "running as a user who can write into a read-only directory (root?): read-only cases skipped")
+  else()
+    list(APPEND cases "--summary=>--summary|${d}/ro/s.json" "--csv=>--csv|${d}/ro/c.csv"
+                      "--plot=>--plot|${d}/ro" "--plot=>--plot|${d}/ro/figs")
+  endif()
+  file(GLOB_RECURSE before LIST_DIRECTORIES true "${d}/*")
+  foreach(case IN LISTS cases)
+    string(FIND "${case}" "=>" sep)
+    string(SUBSTRING "${case}" 0 ${sep} flag)
+    math(EXPR sep "${sep} + 2")
+    string(SUBSTRING "${case}" ${sep} -1 case)
+    string(REPLACE "|" ";" args "${case}")
+    execute_process(COMMAND "${EXE}" --duration 100000 ${args} TIMEOUT 60
+                    RESULT_VARIABLE rc OUTPUT_VARIABLE OUT ERROR_VARIABLE ERR)
+    if(NOT rc STREQUAL "2")
+      message(FATAL_ERROR "'${args}': exit code ${rc}, expected 2 before any simulation\nstdout: ${OUT}\nstderr: ${ERR}")
+    endif()
+    string(FIND "${ERR}" "${flag}" at)
+    if(NOT OUT STREQUAL "" OR at LESS 0)
+      message(FATAL_ERROR "'${args}': stdout '${OUT}', stderr does not name ${flag}: ${ERR}")
+    endif()
+    file(GLOB_RECURSE after LIST_DIRECTORIES true "${d}/*")
+    if(NOT after STREQUAL before)
+      message(FATAL_ERROR "'${args}': files were written or removed\nbefore: ${before}\nafter: ${after}")
+    endif()
+  endforeach()
+  file(READ "${d}/afile" kept)
+  if(NOT kept STREQUAL "keep")
+    message(FATAL_ERROR "an existing file was changed: '${kept}'")
+  endif()
+  file(CHMOD "${d}/ro" PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE)
+
+  # Still fine: a summary inside the directory that --plot creates, then writes into.
+  execute_process(COMMAND "${CMAKE_COMMAND}" -E env POISE_PYTHON=poise-no-such-python-3
+                          "${EXE}" --duration 0.5 --csv-every 100 --plot "${d}/new/figs"
+                          --summary "${d}/new/figs/run.json"
+                  RESULT_VARIABLE rc OUTPUT_VARIABLE OUT ERROR_VARIABLE ERR)
+  if(NOT rc EQUAL 0 OR NOT EXISTS "${d}/new/figs/run.json" OR NOT EXISTS "${d}/new/figs/stepping.csv")
+    message(FATAL_ERROR "--plot DIR --summary DIR/run.json: exit code ${rc}, or outputs missing\n${ERR}")
+  endif()
+  file(GLOB_RECURSE probes "${d}/*write-test*")
+  if(probes)
+    message(FATAL_ERROR "probe files left behind: ${probes}")
   endif()
 
 elseif(MODE STREQUAL "plot_missing")

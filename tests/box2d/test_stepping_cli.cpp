@@ -6,8 +6,14 @@
 
 #include <doctest/doctest.h>
 
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <initializer_list>
+#include <iterator>
+#include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 using poise_sim::parse_stepping_cli;
@@ -19,6 +25,54 @@ SteppingCliParse parse(std::initializer_list<const char*> args) {
   std::vector<const char*> argv{"poise-lateral-stepping"};
   argv.insert(argv.end(), args.begin(), args.end());
   return parse_stepping_cli(static_cast<int>(argv.size()), argv.data());
+}
+
+std::string joined(const std::vector<const char*>& args) {
+  std::string j;
+  for (const char* a : args) j += std::string(a) + " ";
+  return j;
+}
+
+SteppingCliParse parse_vector(const std::vector<const char*>& args) {
+  std::vector<const char*> argv{"poise-lateral-stepping"};
+  argv.insert(argv.end(), args.begin(), args.end());
+  return parse_stepping_cli(static_cast<int>(argv.size()), argv.data());
+}
+
+namespace fs = std::filesystem;
+
+/// A fresh, empty directory under the system's temporary directory, removed at the end.
+struct TempDir {
+  fs::path path;
+  TempDir() {
+    std::random_device rd;
+    for (int k = 0; k < 100 && path.empty(); ++k) {
+      const fs::path p = fs::temp_directory_path() /
+                         ("poise-stepping-cli-test-" + std::to_string(rd()) + "-" + std::to_string(k));
+      if (fs::create_directory(p)) path = p;
+    }
+    REQUIRE_FALSE(path.empty());
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  std::string operator/(const std::string& name) const { return (path / name).string(); }
+  /// Every entry below the directory (recursive), as relative paths.
+  std::vector<std::string> entries() const {
+    std::vector<std::string> out;
+    for (const auto& e : fs::recursive_directory_iterator(path)) {
+      out.push_back(fs::relative(e.path(), path).generic_string());
+    }
+    return out;
+  }
+};
+
+std::string read_all(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
 }  // namespace
@@ -150,17 +204,208 @@ TEST_SUITE("stepping_runner") {
         {"--experiment-ankle", "0.1:1"},
         {"--name", "a/b"},
         {"--help=yes"},
+        // every flag given twice (only --fault and --push are repeatable)
+        {"--duration", "3", "--duration", "4"},
+        {"--seed", "1", "--noise", "1", "--noise", "2"},
+        {"--seed", "1", "--noise", "1", "--force-noise", "2"},  // aliases: one flag
+        {"--slope", "0.1", "--slope", "0.2"},
+        {"--slope-schedule", "0:0", "--slope-schedule", "0:0"},
+        {"--controller", "cop", "--controller=replay"},
+        {"--seed", "1", "--seed", "1"},
+        {"--csv", "a.csv", "--csv", "b.csv"},
+        {"--summary", "a.json", "--summary", "b.json"},
+        {"--plot", "a", "--plot", "b"},
+        {"--name", "a", "--name", "b"},
+        {"--replay-feedforward", "--replay-feedforward"},
+        {"--help", "-h"},
+        {"--stance", "0.07", "--stance", "0.08"},
+        {"--latency", "1", "--latency", "1"},
+        {"--torque-limit", "5", "--torque-limit", "6"},
+        {"--experiment-ankle", "-0.2:3:2:3", "--experiment-ankle=-0.2:3:2:3"},
+        // a value that is the next option
+        {"--stance", "--duration", "3"},
+        {"--slope", "--duration", "3"},
+        {"--csv", "--summary", "s.json"},
+        {"--summary", "--csv", "a.csv"},
+        {"--plot", "--name", "x"},
+        {"--name", "-h"},
+        {"--controller", "--slope", "0.1"},
+        {"--fault", "--push", "1@2"},
+        {"--slope-schedule", "--duration", "5"},
+        {"--duration", "--"},
+        // slope schedule times that the run would ignore
+        {"--slope-schedule", "-1:0,5:0.1"},
+        {"--slope-schedule", "0:0,-0.5:0.1"},
+        {"--slope-schedule", "0:0,5:0.1,4:0"},
+        {"--slope-schedule", "0:0,0:0.1"},               // step at t = 0
+        {"--slope-schedule", "0:0,2:0,2:0.1,2:0.2"},     // three points at t = 2
+        // faults and pushes at or after the end of the run
+        {"--fault", "dead:RO@120"},                      // default duration 120 s
+        {"--fault", "dead:RO@500"},
+        {"--duration", "5", "--fault", "dead:RO@5"},
+        {"--fault", "dead:RO@1", "--fault", "stuck:LI@9", "--duration", "8"},
+        {"--push", "0.6@120"},
+        {"--duration", "10", "--push", "0.6@10.5"},
     };
     for (const auto& args : bad) {
-      std::vector<const char*> argv{"poise-lateral-stepping"};
-      argv.insert(argv.end(), args.begin(), args.end());
-      std::string joined;
-      for (const char* a : args) joined += std::string(a) + " ";
-      CAPTURE(joined);
-      const SteppingCliParse p = parse_stepping_cli(static_cast<int>(argv.size()), argv.data());
+      CAPTURE(joined(args));
+      const SteppingCliParse p = parse_vector(args);
       CHECK_FALSE(p.options);
       CHECK_FALSE(p.error.empty());
     }
+  }
+
+  TEST_CASE("CLI: the refusals name the flag") {
+    const std::vector<std::pair<std::vector<const char*>, const char*>> cases = {
+        {{"--duration", "3", "--duration", "4"}, "--duration given twice"},
+        {{"--seed", "1", "--noise", "1", "--force-noise", "2"}, "--force-noise given twice"},
+        {{"-h", "--help"}, "--help given twice"},
+        {{"--fault", "dead:RO@1", "--fault", "dead:RO@1", "--duration", "2", "--duration", "3"},
+         "--duration given twice"},
+        {{"--stance", "--duration", "3"}, "--stance: missing value"},
+        {{"--stance", "--duration", "3"}, "\"--duration\" is an option"},
+        {{"--csv", "--summary", "s.json"}, "--csv: missing file name"},
+        {{"--slope-schedule", "-1:0,5:0.1"}, "--slope-schedule: entry 1"},
+        {{"--slope-schedule", "0:0,5:0.1,4:0"}, "--slope-schedule:"},
+        {{"--slope-schedule", "0:0,2:0,2:0.1,2:0.2"}, "--slope-schedule: entry 4"},
+        {{"--fault", "dead:RO@120"}, "--fault dead:RO@120"},
+        {{"--fault", "dead:RO@120"}, "the default"},
+        {{"--duration", "5", "--fault", "bias:LI@7"}, "--fault bias"},
+        {{"--push", "0.6@130"}, "--push +0.6@130"},
+    };
+    for (const auto& [args, expect] : cases) {
+      CAPTURE(joined(args));
+      const SteppingCliParse p = parse_vector(args);
+      CHECK_FALSE(p.options);
+      CHECK_MESSAGE(p.error.find(expect) != std::string::npos, p.error);
+    }
+  }
+
+  TEST_CASE("CLI: valid command lines are still accepted") {
+    const std::vector<std::vector<const char*>> good = {
+        {"--slope", "-0.2"},
+        {"--slope=-0.2"},
+        {"--experiment-ankle=-0.2:3:2:3"},
+        {"--experiment-ankle", "-0.2:3:2:3", "--controller", "experiment"},
+        {"--slope-schedule", "0:0,30:0.2,60:-0.2,120:0"},
+        {"--slope-schedule", "0:0,2:0,2:0.3"},  // a step at t = 2
+        {"--slope-schedule", "0:-0.1"},
+        {"--fault", "dead:RO@5"},
+        {"--push", "0.6@9.4"},
+        {"--push", "-0.6@9.4"},
+        {"--fault", "dead:RO@5", "--fault", "stuck:LI@7", "--push", "0.6@9.4", "--push=-1@11"},
+        {"--fault", "dead:RO@119.999"},
+        {"--duration", "10", "--push", "0.6@9.4", "--fault", "nan:LO@9.999"},
+        {"--push", "0.6@9.4", "--duration", "10"},  // the end is checked after all arguments
+        {"--csv=--odd.csv"},                          // inline: any value
+        {"--seed", "2", "--noise", "0.5"},
+        {"--seed", "2", "--force-noise", "0.5"},
+    };
+    for (const auto& args : good) {
+      CAPTURE(joined(args));
+      const SteppingCliParse p = parse_vector(args);
+      CHECK_MESSAGE(p.options, p.error);
+    }
+    const SteppingCliParse p = parse({"--slope", "-0.2"});
+    REQUIRE(p.options);
+    CHECK(p.options->scenario.slope.at(5.0) == -0.2);
+    const SteppingCliParse q = parse({"--fault", "dead:RO@5", "--fault", "stuck:LI@7", "--push", "0.6@9.4",
+                                      "--push=-1@11"});
+    REQUIRE(q.options);
+    CHECK(q.options->scenario.faults.size() == 2);
+    CHECK(q.options->scenario.pushes.size() == 2);
+    const SteppingCliParse r = parse({"--csv=--odd.csv"});
+    REQUIRE(r.options);
+    CHECK(r.options->scenario.csv_path == "--odd.csv");
+  }
+
+  TEST_CASE("CLI: --help and the experiment profile's default come from the code") {
+    const poise::LateralSteppingConfig<double> cfg;
+    const std::string text = poise_sim::default_experiment_ankle_text();
+    const std::string arg = "--experiment-ankle=" + text;
+    const SteppingCliParse p = parse({arg.c_str()});
+    REQUIRE_MESSAGE(p.options, p.error);
+    REQUIRE(p.options->scenario.experiment_ankle);
+    const auto& e = *p.options->scenario.experiment_ankle;
+    CHECK(e[0] == cfg.experiment_ankle.amplitude);
+    CHECK(e[1] == cfg.experiment_ankle.up_time);
+    CHECK(e[2] == cfg.experiment_ankle.hold_time);
+    CHECK(e[3] == cfg.experiment_ankle.down_time);
+    const auto paper = poise::LateralSteppingConfig<double>::paper().experiment_ankle;
+    CHECK(poise_sim::paper_experiment_ankle_text() == "-0.2:3:2:3");
+    CHECK(paper.amplitude == -0.2);
+    const std::string usage = poise_sim::stepping_cli_usage("x");
+    CHECK(usage.find("(default " + text + ";") != std::string::npos);
+    CHECK(usage.find("default the controller's -0.2:3:2:3") == std::string::npos);
+    CHECK(usage.find("except --fault and --push, which are repeatable") != std::string::npos);
+  }
+
+  TEST_CASE("CLI: output paths are checked before the run, leaving nothing behind") {
+    using poise_sim::check_stepping_outputs;
+    using poise_sim::SteppingCliOptions;
+    TempDir dir;
+    {
+      std::ofstream f(dir / "afile");
+      f << "keep";
+    }
+    fs::create_directory(dir.path / "sub");
+    const auto before = dir.entries();
+
+    const auto outputs = [](const std::string& csv, const std::string& summary, const std::string& plot) {
+      SteppingCliOptions o;
+      o.scenario.csv_path = csv;
+      o.summary_path = summary;
+      o.plot_dir = plot;
+      return o;
+    };
+    struct Bad {
+      SteppingCliOptions options;
+      const char* expect;
+    };
+    const std::vector<Bad> bad = {
+        {outputs("", dir / "missing/s.json", ""), "--summary: cannot create"},
+        {outputs(dir / "missing/c.csv", "", ""), "--csv: cannot create"},
+        {outputs("", dir / "sub", ""), "--summary:"},                     // a directory
+        {outputs(dir / "sub", "", ""), "--csv:"},
+        {outputs("", dir / "afile/s.json", ""), "--summary:"},           // parent is a file
+        {outputs("", "", dir / "afile"), "--plot:"},                      // not a directory
+        {outputs("", "", dir / "afile/figs"), "--plot:"},
+        {outputs("", "", dir / "afile/x/y"), "--plot:"},
+        {outputs(dir / "c.csv", dir / "c.csv", ""), "same file"},
+        {outputs(dir / "sub/../c.csv", dir / "c.csv", ""), "same file"},
+        {outputs("", dir / "figs/stepping.csv", dir / "figs"), "--summary"},  // --plot's CSV
+        {outputs("", dir / "figs", dir / "figs/inner"), "--summary"},     // --plot makes it a directory
+        {outputs("", dir / "other/s.json", dir / "figs"), "--summary: cannot create"},
+    };
+    for (const Bad& b : bad) {
+      CAPTURE(b.options.scenario.csv_path);
+      CAPTURE(b.options.summary_path);
+      CAPTURE(b.options.plot_dir);
+      const std::string err = check_stepping_outputs(b.options);
+      CHECK_MESSAGE(err.find(b.expect) != std::string::npos, err);
+    }
+    const std::vector<SteppingCliOptions> good = {
+        outputs("", "", ""),
+        outputs(dir / "c.csv", dir / "s.json", ""),                        // new files
+        outputs(dir / "afile", "", ""),                                    // existing file
+        outputs("", "", dir / "sub"),                                      // existing directory
+        outputs("", "", dir / "figs/a/b"),                                 // created by the run
+        outputs("", dir / "figs/run.json", dir / "figs"),                  // inside --plot's DIR
+        outputs("", dir / "figs/run.json", dir / "figs/inner"),            // DIR's parent too
+        outputs(dir / "sub/c.csv", dir / "sub/c.json", dir / "sub/figs"),
+    };
+    for (const SteppingCliOptions& o : good) {
+      CAPTURE(o.scenario.csv_path);
+      CAPTURE(o.summary_path);
+      CAPTURE(o.plot_dir);
+      CHECK(check_stepping_outputs(o).empty());
+    }
+#if defined(__unix__) || defined(__APPLE__)
+    CHECK(check_stepping_outputs(outputs("/dev/null", "", "")).empty());  // a device: not probed
+#endif
+    // Nothing created, nothing removed, the existing file untouched.
+    CHECK(dir.entries() == before);
+    CHECK(read_all(dir / "afile") == "keep");
   }
 
   TEST_CASE("CLI: one argument split as --flag=VALUE or --flag VALUE") {
@@ -192,5 +437,26 @@ TEST_SUITE("stepping_runner") {
     CHECK(a.take_value(4, argv, i, v));  // inline value: argv untouched
     CHECK(v == "7=8");
     CHECK(i == 1);
+
+    // A next argument that is an option is a missing value; a negative number is a value.
+    const char* argv2[] = {"prog", "--stance", "--duration", "3", "--slope", "-0.2", "--name", "-h"};
+    i = 1;
+    v = "unchanged";
+    CHECK_FALSE(CliArgument::split(argv2[1]).take_value(8, argv2, i, v));
+    CHECK(i == 1);
+    CHECK(v == "unchanged");
+    i = 4;
+    CHECK(CliArgument::split(argv2[4]).take_value(8, argv2, i, v));
+    CHECK(v == "-0.2");
+    CHECK(i == 5);
+    i = 6;
+    CHECK_FALSE(CliArgument::split(argv2[6]).take_value(8, argv2, i, v));
+    CHECK(CliArgument::looks_like_option("--x"));
+    CHECK(CliArgument::looks_like_option("--"));
+    CHECK(CliArgument::looks_like_option("-h"));
+    CHECK_FALSE(CliArgument::looks_like_option("-0.2"));
+    CHECK_FALSE(CliArgument::looks_like_option("-"));
+    CHECK_FALSE(CliArgument::looks_like_option("file.csv"));
+    CHECK_FALSE(CliArgument::looks_like_option(nullptr));
   }
 }

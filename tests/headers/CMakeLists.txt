@@ -20,6 +20,8 @@ foreach(std 17 20)
   # header stops compiling on its own.
   add_test(NAME headers_self_contained_cxx${std}
     COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target poise_header_check_cxx${std})
+  # It runs ninja in this build tree, as docs_doxygen does: never two at once.
+  set_tests_properties(headers_self_contained_cxx${std} PROPERTIES RESOURCE_LOCK poise_build_tree)
 endforeach()
 
 # The runtime header (<poise/runtime.hpp>, for the 1 kHz loop) must not pull in the offline

@@ -73,7 +73,7 @@ TEST_CASE_TEMPLATE("eq. (18): double-support edges, hand-computed", T, float, do
   // Left foot: 35 N, CoP (1.0 + 1.35) / 35, local minus 0.07.
   CHECK(double(e.foot_cop(1)) == doctest::Approx(2.35 / 35.0).epsilon(tol<T>()));
   CHECK(double(e.foot_cop_local(1)) == doctest::Approx(2.35 / 35.0 - 0.07).epsilon(tol<T>()));
-  // Notes' foot moment balance: F_O - F_I = tau_A / l_f, foot-local inward CoP
+  // Foot moment balance (docs/conventions.md): F_O - F_I = tau_A / l_f, foot-local inward CoP
   // p = l_f (F_I - F_O) / (F_I + F_O): right foot inward = +x.
   CHECK(double(e.foot_cop_local(0)) == doctest::Approx(0.02 * (10.0 - 5.0) / 15.0).epsilon(tol<T>()));
   CHECK(double(-e.foot_cop_local(1)) == doctest::Approx(0.02 * (20.0 - 15.0) / 35.0).epsilon(tol<T>()));

@@ -459,8 +459,8 @@ TEST_CASE("double support model: nonlinear closed loop (42)-(44) and its lineari
   }
 }
 
-TEST_CASE("double support model: the NOTES.md reference example (x_f = 0.10, rods, 5/10/100)") {
-  // Reference numbers in NOTES.md: law (26) eigenvalues -35.5 and -0.22 +- 1.77j, the printed
+TEST_CASE("double support model: the reference example of docs/theory.md, correction 1 (x_f = 0.10, rods, 5/10/100)") {
+  // Reference numbers in docs/theory.md, correction 1: law (26) eigenvalues -35.5 and -0.22 +- 1.77j, the printed
   // (41) sign a real eigenvalue about +1.44, G' about -7.5, K_f below about 480.
   // Built here from the energy-based references at phi = 0 (P_d = 0, flat ground).
   const RefRobot ref(0.10, 0.0, true);

@@ -271,7 +271,7 @@ TEST_CASE_TEMPLATE("theorem1: the paper's single-support gains (30, 500, 1)", T,
     CHECK(double(r.poles(2).real()) == doctest::Approx(-0.7766).epsilon(1e-3));
     for (int i = 0; i < 3; ++i) CHECK(r.poles(i).imag() == T(0));
     CHECK(double(r.max_real_part) == doctest::Approx(-0.7766).epsilon(1e-3));
-    // NOTES.md: "slow pole near -0.8 1/s".
+    // docs/theory.md, correction 7: "a slow pole near -0.8 1/s".
     CHECK(double(r.max_real_part) < -0.7);
     CHECK(double(r.max_real_part) > -0.85);
     const auto eig = eigenvalues_of(force_form_matrix(inertia, al, hf, 500, 30, 1));
@@ -284,7 +284,7 @@ TEST_CASE_TEMPLATE("theorem1: the paper's single-support gains (30, 500, 1)", T,
     // Same numbers read as K_fP = 1 N m/(m s): K_f = K_fP l / Fbar = 0.02 / 49.05 = 4.0775e-4.
     // c0 = K_f A L = 0.003 (= K_fP l L since A = Fbar), c1 = 9.85285, c2 = 0.599954,
     // slow root ~ -c0 / c1 = -3.0448e-4 1/s (correction c0 c2 / c1^2 = 2e-5, negligible):
-    // a time constant of about 55 minutes, no usable integral action (NOTES.md: ~ -3e-4).
+    // a time constant of about 55 minutes, no usable integral action (docs/theory.md, correction 7: near -3e-4).
     // Fast pair from 0.00225 s^2 + 0.6 s + 9.853: (-0.6 +- 0.52084) / 0.0045 = -17.59, -249.0.
     g.form = poise::Theorem1ErrorForm::cop;
     const auto r = poise::analyze_theorem1(plant, g);

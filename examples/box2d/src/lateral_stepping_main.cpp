@@ -131,12 +131,14 @@ int run(int argc, char** argv) {
     return kExitOk;
   }
 
-  std::string name = opt.name;
-  if (name.empty()) {
-    name = opt.scenario.csv_path.empty() ? "stepping" : fs::path(opt.scenario.csv_path).stem().string();
-    // "run.csv" -> "run"; "run.summary" style names keep their first part only.
-    if (name.empty()) name = "stepping";
+  // Every output is checked before the simulation starts (nothing is left behind): an
+  // unwritable --summary, --csv or --plot is an invalid argument, not a lost 120 s run.
+  if (const std::string bad_output = poise_sim::check_stepping_outputs(opt); !bad_output.empty()) {
+    std::fprintf(stderr, "%s: %s\n", program.c_str(), bad_output.c_str());
+    std::fprintf(stderr, "Try '%s --help'.\n", program.c_str());
+    return kExitUsage;
   }
+  const std::string name = poise_sim::stepping_figure_name(opt);
   if (!opt.plot_dir.empty()) {
     std::error_code ec;
     fs::create_directories(opt.plot_dir, ec);

@@ -3,11 +3,16 @@
 #include <poise_sim/scenario.hpp>
 
 #include <array>
+#include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <exception>
+#include <filesystem>
+#include <map>
 #include <string_view>
 #include <system_error>
+#include <vector>
 
 namespace poise_sim {
 
@@ -19,6 +24,174 @@ struct Range {
   bool lo_open;  // lo excluded
   const char* text;
 };
+
+namespace fs = std::filesystem;
+
+std::string in_quotes(const std::string& s) { return "\"" + s + "\""; }
+
+std::string errno_message(int e) { return std::generic_category().message(e); }
+
+std::string profile_text(const poise::UpHoldDown<double>& e) {
+  return format_number(e.amplitude) + ":" + format_number(e.up_time) + ":" +
+         format_number(e.hold_time) + ":" + format_number(e.down_time);
+}
+
+/// One spelling per flag: the aliases count as the same flag.
+std::string canonical_flag(const std::string& arg) {
+  if (arg == "-h") return "--help";
+  if (arg == "--force-noise") return "--noise";
+  return arg;
+}
+
+/// Flags that may be given more than once (documented in --help and STEPPING.md).
+bool repeatable_flag(const std::string& arg) { return arg == "--fault" || arg == "--push"; }
+
+/// What SlopeSchedule::parse accepts but the run would silently ignore: a time below 0
+/// (the run starts at t = 0), a step at t = 0 (the first slope would never apply) and three
+/// or more points at one time (the middle ones would never apply). Decreasing times are
+/// already refused by the parser. Empty when fine.
+std::string check_schedule_times(const SlopeSchedule& sched) {
+  const auto& pts = sched.points();
+  for (std::size_t k = 0; k < pts.size(); ++k) {
+    const std::string entry = "entry " + std::to_string(k + 1) + " \"" + format_number(pts[k].time) +
+                              ":" + format_number(pts[k].slope) + "\": ";
+    if (pts[k].time < 0.0) {
+      return entry + "time " + format_number(pts[k].time) + " is negative (the run starts at t = 0)";
+    }
+    if (k >= 1 && pts[k].time < pts[k - 1].time) {
+      return entry + "time decreases (times must be non-decreasing)";
+    }
+    if (k == 1 && pts[1].time == pts[0].time && pts[0].time == 0.0) {
+      return entry + "a step at t = 0: entry 1's slope would never apply";
+    }
+    if (k >= 2 && pts[k].time == pts[k - 1].time && pts[k - 1].time == pts[k - 2].time) {
+      return entry + "a third point at t = " + format_number(pts[k].time) +
+             " (two equal times make a step; entry " + std::to_string(k) + " would never apply)";
+    }
+  }
+  return {};
+}
+
+/// 0 when a file can be created in dir (one is created and removed again), else errno.
+int probe_directory(const fs::path& dir) {
+  for (int k = 0; k < 100; ++k) {
+    const fs::path probe = dir / (".poise-lateral-stepping-write-test-" + std::to_string(k));
+    errno = 0;
+    std::FILE* f = std::fopen(probe.string().c_str(), "wx");
+    if (f != nullptr) {
+      std::fclose(f);
+      std::remove(probe.string().c_str());
+      return 0;
+    }
+    if (errno != EEXIST) return errno != 0 ? errno : EACCES;
+  }
+  return EEXIST;
+}
+
+/// Empty when `path` can be written as a file (checked as described at
+/// check_stepping_outputs), else the message.
+std::string check_output_file(const std::string& flag, const std::string& path) {
+  std::error_code ec;
+  const fs::path p(path);
+  const fs::file_status st = fs::status(p, ec);
+  if (fs::is_directory(st)) return flag + ": " + in_quotes(path) + " is a directory, not a file";
+  if (fs::exists(st)) {
+    // A device or pipe (/dev/null, /dev/stdout): not probed (opening a pipe could block).
+    if (!fs::is_regular_file(st)) return {};
+    // Opened for appending: not truncated, nothing written.
+    errno = 0;
+    std::FILE* f = std::fopen(path.c_str(), "ab");
+    if (f == nullptr) {
+      return flag + ": cannot write " + in_quotes(path) + ": " + errno_message(errno != 0 ? errno : EACCES);
+    }
+    std::fclose(f);
+    return {};
+  }
+  errno = 0;
+  std::FILE* f = std::fopen(path.c_str(), "wx");  // exclusive: never an existing file
+  if (f == nullptr) {
+    const int e = errno != 0 ? errno : EACCES;
+    const fs::path parent = p.parent_path();
+    if (!parent.empty()) {
+      const fs::file_status pst = fs::status(parent, ec);
+      if (!fs::exists(pst)) {
+        return flag + ": cannot create " + in_quotes(path) + ": the directory " + in_quotes(parent.string()) +
+               " does not exist";
+      }
+      if (!fs::is_directory(pst)) {
+        return flag + ": cannot create " + in_quotes(path) + ": " + in_quotes(parent.string()) +
+               " is not a directory";
+      }
+    }
+    return flag + ": cannot create " + in_quotes(path) + ": " + errno_message(e);
+  }
+  std::fclose(f);
+  std::remove(path.c_str());
+  return {};
+}
+
+/// Empty when `path` is a writable directory or can be created as one (nothing is
+/// created), else the message.
+std::string check_output_directory(const std::string& flag, const std::string& path) {
+  std::error_code ec;
+  const fs::path p(path);
+  const fs::file_status st = fs::status(p, ec);
+  if (fs::exists(st)) {
+    if (!fs::is_directory(st)) return flag + ": " + in_quotes(path) + " exists and is not a directory";
+    if (const int e = probe_directory(p)) {
+      return flag + ": the directory " + in_quotes(path) + " is not writable: " + errno_message(e);
+    }
+    return {};
+  }
+  // Nearest existing ancestor ("." for a relative path none of whose parents exists).
+  fs::path q = p;
+  for (int guard = 0; guard < 4096; ++guard) {
+    const fs::path up = q.parent_path();
+    if (up.empty() || up == q) {
+      q = up.empty() ? fs::path(".") : up;
+      break;
+    }
+    q = up;
+    if (fs::exists(fs::status(q, ec))) break;
+  }
+  const fs::file_status qst = fs::status(q, ec);
+  if (!fs::exists(qst)) {
+    return flag + ": cannot create the directory " + in_quotes(path) + ": " + in_quotes(q.string()) +
+           " does not exist";
+  }
+  if (!fs::is_directory(qst)) {
+    return flag + ": cannot create the directory " + in_quotes(path) + ": " + in_quotes(q.string()) +
+           " is not a directory";
+  }
+  if (const int e = probe_directory(q)) {
+    return flag + ": cannot create the directory " + in_quotes(path) + ": cannot write in " +
+           in_quotes(q.string()) + " (" + errno_message(e) + ")";
+  }
+  return {};
+}
+
+/// Absolute, normalized, symbolic links resolved as far as the path exists, no trailing
+/// separator: comparable whether or not the file exists yet.
+fs::path comparable_path(const std::string& s) {
+  std::error_code ec;
+  const fs::path abs = fs::absolute(fs::path(s), ec);
+  fs::path p = ec ? fs::path(s).lexically_normal() : fs::weakly_canonical(abs, ec);
+  if (ec) p = abs.lexically_normal();
+  if (!p.has_filename() && p.has_parent_path()) p = p.parent_path();  // "figs/" -> "figs"
+  return p;
+}
+
+/// a is b or one of b's ancestors (paths from comparable_path).
+bool same_or_ancestor(const fs::path& a, const fs::path& b) {
+  fs::path q = b;
+  for (int guard = 0; guard < 4096; ++guard) {
+    if (q == a) return true;
+    const fs::path up = q.parent_path();
+    if (up.empty() || up == q) return false;
+    q = up;
+  }
+  return false;
+}
 
 }  // namespace
 
@@ -41,30 +214,109 @@ bool CliArgument::take_value(int argc, const char* const* argv, int& i, std::str
     out = value;
     return true;
   }
-  if (i + 1 >= argc || argv[i + 1] == nullptr) return false;
+  if (i + 1 >= argc || argv[i + 1] == nullptr || looks_like_option(argv[i + 1])) return false;
   out = argv[++i];
   return true;
 }
 
+bool CliArgument::looks_like_option(const char* arg) noexcept {
+  if (arg == nullptr) return false;
+  const std::string_view a = arg;
+  return a.rfind("--", 0) == 0 || a == "-h";
+}
+
+std::string default_experiment_ankle_text() {
+  return profile_text(poise::LateralSteppingConfig<double>{}.experiment_ankle);
+}
+
+std::string paper_experiment_ankle_text() {
+  return profile_text(poise::LateralSteppingConfig<double>::paper().experiment_ankle);
+}
+
+std::string stepping_figure_name(const SteppingCliOptions& options) {
+  if (!options.name.empty()) return options.name;
+  std::string name;
+  if (!options.scenario.csv_path.empty()) name = fs::path(options.scenario.csv_path).stem().string();
+  return name.empty() ? "stepping" : name;
+}
+
+std::string check_stepping_outputs(const SteppingCliOptions& options) {
+  try {
+    std::vector<std::pair<std::string, std::string>> files;  // flag, path
+    const std::string& csv = options.scenario.csv_path;
+    if (!csv.empty()) files.emplace_back("--csv", csv);
+    const std::string& plot = options.plot_dir;
+    std::error_code ec;
+    fs::path plot_path;          // comparable form of --plot DIR
+    bool plot_creates = false;   // DIR does not exist yet: create_directories makes it
+    if (!plot.empty()) {
+      if (std::string err = check_output_directory("--plot", plot); !err.empty()) return err;
+      plot_path = comparable_path(plot);
+      plot_creates = !fs::exists(fs::status(plot, ec));
+      // Without --csv the CSV goes to DIR/NAME.csv.
+      if (csv.empty()) {
+        files.emplace_back("--plot", (fs::path(plot) / (stepping_figure_name(options) + ".csv")).string());
+      }
+    }
+    if (!options.summary_path.empty()) files.emplace_back("--summary", options.summary_path);
+    for (const auto& [flag, path] : files) {
+      if (!plot.empty()) {
+        const fs::path file = comparable_path(path);
+        if (same_or_ancestor(file, plot_path)) {
+          return flag + ": " + in_quotes(path) + " is a directory (--plot " + in_quotes(plot) +
+                 " is, or is inside, it)";
+        }
+        // A new file in a directory that --plot is going to create (DIR or one of its
+        // ancestors, e.g. --plot out/figs --summary out/figs/run.json): writable then.
+        const fs::path parent = file.parent_path();
+        if (plot_creates && same_or_ancestor(parent, plot_path) && !fs::exists(fs::status(parent, ec))) {
+          continue;
+        }
+      }
+      if (std::string err = check_output_file(flag, path); !err.empty()) return err;
+    }
+    for (std::size_t a = 0; a < files.size(); ++a) {
+      for (std::size_t b = a + 1; b < files.size(); ++b) {
+        if (comparable_path(files[a].second) == comparable_path(files[b].second)) {
+          const bool implicit = files[a].first == "--plot" || files[b].first == "--plot";
+          return files[b].first + " " + in_quotes(files[b].second) + " is the same file as " +
+                 (implicit ? "the CSV that --plot writes without --csv" : files[a].first + "'s") +
+                 " (" + in_quotes(files[a].second) + ")";
+        }
+      }
+    }
+    return {};
+  } catch (const std::exception& e) {
+    return std::string("checking the output paths failed: ") + e.what();
+  }
+}
+
 std::string stepping_cli_usage(const std::string& program) {
+  const std::string duration = format_number(SteppingScenario{}.duration);
   return "Usage: " + program + " [options]\n"
          "\n"
          "Closed-loop in-place lateral stepping of the paper's robot (Ito et al.) in Box2D,\n"
          "driven by poise::LateralSteppingController. Prints a JSON summary (or writes it\n"
          "with --summary). Exit code 0 when the run completed (also if the robot fell: the\n"
-         "summary says so), 2 on invalid arguments, 1 on internal errors.\n"
+         "summary says so), 2 on invalid arguments (checked before anything runs: also an\n"
+         "output that cannot be written), 1 on internal errors.\n"
+         "Values: \"--flag VALUE\" or \"--flag=VALUE\"; a next argument starting with \"--\" is\n"
+         "an option, not a value (negative numbers such as -0.2 are values). Every flag may\n"
+         "be given once, except --fault and --push, which are repeatable.\n"
          "\n"
          "Scenario:\n"
          "  --slope RAD             constant slope alpha, |alpha| < 1.5 (default 0)\n"
-         "  --slope-schedule TEXT   piecewise-linear alpha(t) \"T:RAD,T:RAD,...\" (times\n"
-         "                          non-decreasing, |alpha| < 1.5); not with --slope\n"
-         "  --duration S            simulated time, 0 < S <= 1e6 (default 120)\n"
+         "  --slope-schedule TEXT   piecewise-linear alpha(t) \"T:RAD,T:RAD,...\" (times >= 0\n"
+         "                          and non-decreasing; two equal times T > 0 make a step;\n"
+         "                          |alpha| < 1.5); not with --slope\n"
+         "  --duration S            simulated time, 0 < S <= 1e6 (default " + duration + ")\n"
          "  --controller NAME       cop (law (17) in single support, default), experiment\n"
          "                          (support ankle position-controlled, Sec. V.B), replay\n"
          "                          (flat-ground cop trajectory played back by a joint PD)\n"
          "  --experiment-ankle AMP:UP:HOLD:DOWN\n"
          "                          experiment: support-ankle offset profile [rad, s, s, s]\n"
-         "                          (default the controller's -0.2:3:2:3)\n"
+         "                          (default " + default_experiment_ankle_text() +
+         "; the paper's robot: " + paper_experiment_ankle_text() + ")\n"
          "  --replay-feedforward    replay: add the recorded torques to the PD\n"
          "  --seed N                0: deterministic (default); else random initial sway\n"
          "                          (+-5 mrad), and the seed of --noise and --dropout\n"
@@ -78,15 +330,17 @@ std::string stepping_cli_usage(const std::string& program) {
          "                          bias (adds MAG, default +5 N), spike (adds MAG, default\n"
          "                          +200 N, for DURATION default 0.005 s), nan (reads NaN).\n"
          "                          TARGET: RO, RI, LI, LO. T, DURATION [s]; no DURATION:\n"
-         "                          until the end (spike: 0.005 s). E.g. dead:RO@4.5,\n"
-         "                          bias=-3:LI@2:10, spike=+300:RO@9.4:0.002\n"
+         "                          until the end (spike: 0.005 s); T before the end of\n"
+         "                          --duration. E.g. dead:RO@4.5, bias=-3:LI@2:10,\n"
+         "                          spike=+300:RO@9.4:0.002\n"
          "  --latency TICKS         measurements reach the controller TICKS control periods\n"
          "                          (1 ms) late, 0..10000 (default 0)\n"
          "  --dropout P             each frame is lost with probability P, 0 <= P < 1: the\n"
          "                          controller gets the previous frame again, stale (needs\n"
          "                          --seed N > 0; default 0)\n"
          "  --push N_S@T            lateral impulse [N s] on the body link at time T [s],\n"
-         "                          + toward the left foot (+x), |N_S| <= 100; repeatable\n"
+         "                          + toward the left foot (+x), |N_S| <= 100, T before the\n"
+         "                          end of --duration; repeatable\n"
          "  --torque-limit NM       caps every joint's torque limit, the controller's\n"
          "                          (default 2/8/8/2 N m for RA/RH/LH/LA) and the plant's\n"
          "                          actuators (default 10 N m), at NM, 0 < NM <= 1000\n"
@@ -97,7 +351,7 @@ std::string stepping_cli_usage(const std::string& program) {
          "  --foot-half-width M     l_f, 0 < M <= 0.06 (default 0.02)\n"
          "  --stance M              x_f of the plant, 0 < M <= 0.3, > l_f, with a build pose\n"
          "                          for the legs (default 0.07)\n"
-         "Output:\n"
+         "Output (checked before the run: each FILE and DIR must be writable or creatable):\n"
          "  --csv FILE              one row per tick (or every K-th): t, phase (name),\n"
          "                          cop_ref, cop, phi, com_x, com_y, tau_RA..tau_LA,\n"
          "                          F_RO..F_LO, slope, then phase_id and drawing columns\n"
@@ -118,6 +372,7 @@ SteppingCliParse parse_stepping_cli(int argc, const char* const* argv) {
     bool have_schedule = false;
     double slope_value = 0.0;
     std::string schedule_text;
+    std::map<std::string, std::string> given;  // canonical flag -> spelling first given
     for (int i = 1; i < argc; ++i) {
       const CliArgument parsed = CliArgument::split(argv[i]);
       const std::string& arg = parsed.flag;
@@ -127,7 +382,23 @@ SteppingCliParse parse_stepping_cli(int argc, const char* const* argv) {
         result.error = message;
         return result;
       };
-      const auto take = [&](std::string& v) { return parsed.take_value(argc, argv, i, v); };
+      if (!repeatable_flag(arg)) {
+        const auto [at, first] = given.emplace(canonical_flag(arg), arg);
+        if (!first) {
+          if (at->second != arg) {
+            return fail(arg + " given twice (" + at->second + " and " + arg +
+                        " are the same flag; only --fault and --push are repeatable)");
+          }
+          return fail(arg + " given twice (only --fault and --push are repeatable)");
+        }
+      }
+      std::string option_as_value;  // the next argument, refused as a value: an option
+      const auto take = [&](std::string& v) {
+        if (!has_inline && i + 1 < argc && CliArgument::looks_like_option(argv[i + 1])) {
+          option_as_value = argv[i + 1];
+        }
+        return parsed.take_value(argc, argv, i, v);
+      };
       const auto number = [&](const Range& r, double& out) -> std::string {
         std::string v;
         if (!take(v)) return arg + ": missing value (expected " + r.text + ")";
@@ -147,12 +418,10 @@ SteppingCliParse parse_stepping_cli(int argc, const char* const* argv) {
         err = flag_only();
         o.help = true;
       } else if (arg == "--slope") {
-        if (have_slope) return fail("--slope given twice");
         err = number({-1.5, 1.5, true, "a slope in rad with |alpha| < 1.5"}, slope_value);
         if (err.empty() && std::fabs(slope_value) >= 1.5) err = "--slope: |alpha| must be < 1.5 rad";
         have_slope = true;
       } else if (arg == "--slope-schedule") {
-        if (have_schedule) return fail("--slope-schedule given twice");
         if (!take(schedule_text)) {
           err = "--slope-schedule: missing value (expected \"T:RAD,T:RAD,...\")";
         } else {
@@ -162,6 +431,8 @@ SteppingCliParse parse_stepping_cli(int argc, const char* const* argv) {
             err = "--slope-schedule: " + perr;
           } else if (!(sched->max_abs() < 1.5)) {
             err = "--slope-schedule: |alpha| must be < 1.5 rad";
+          } else if (std::string serr = check_schedule_times(*sched); !serr.empty()) {
+            err = "--slope-schedule: " + serr;
           } else {
             o.scenario.slope = *sched;
           }
@@ -296,7 +567,14 @@ SteppingCliParse parse_stepping_cli(int argc, const char* const* argv) {
       } else {
         err = "unknown option \"" + arg + "\" (see --help)";
       }
-      if (!err.empty()) return fail(err);
+      if (!err.empty()) {
+        if (!option_as_value.empty()) {
+          const bool text = arg == "--csv" || arg == "--summary" || arg == "--plot" || arg == "--name";
+          err += " (" + in_quotes(option_as_value) + " is an option, not a value" +
+                 (text ? "; a value starting with -- can be given as " + arg + "=VALUE)" : std::string(")"));
+        }
+        return fail(err);
+      }
     }
     if (have_slope && have_schedule) {
       result.error = "--slope and --slope-schedule are mutually exclusive";
@@ -315,6 +593,24 @@ SteppingCliParse parse_stepping_cli(int argc, const char* const* argv) {
     if (o.scenario.dropout > 0.0 && o.scenario.seed == 0) {
       result.error = "--dropout needs --seed N with N > 0";
       return result;
+    }
+    // Faults and pushes at or after the end would silently never happen.
+    const bool default_duration = given.count("--duration") == 0;
+    const std::string end = "the end of the run (--duration " + format_number(o.scenario.duration) +
+                            " s" + (default_duration ? ", the default)" : ")");
+    for (const SensorFault& f : o.scenario.faults) {
+      if (f.start >= o.scenario.duration) {
+        result.error = "--fault " + f.to_string() + ": starts at " + format_number(f.start) +
+                       " s, at or after " + end;
+        return result;
+      }
+    }
+    for (const LateralPush& p : o.scenario.pushes) {
+      if (p.time >= o.scenario.duration) {
+        result.error = "--push " + p.to_string() + ": at " + format_number(p.time) +
+                       " s, at or after " + end;
+        return result;
+      }
     }
     const std::string invalid = o.scenario.validate();
     if (!invalid.empty() && !o.help) {

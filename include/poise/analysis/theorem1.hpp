@@ -14,7 +14,7 @@
 ///
 /// Linearised about the stationary state (eq. 14: tau = 0, theta = theta_f, F_H = F_T,
 /// K_f tau_f = K_p (theta_f - theta_d)), with state (Delta theta, thetadot, Delta tau_f), the
-/// characteristic polynomial is (reconstructed eq. 15, see the paper notes)
+/// characteristic polynomial is (reconstructed eq. 15, derived in docs/theory.md)
 ///   I l s^3 + (K_d l - K_f I) s^2 + l (K_p - A L) s + K_f A L.
 /// With I l > 0 its Routh-Hurwitz conditions are c2 > 0, c0 > 0, c2 c1 > c3 c0, i.e.
 ///   c0 > 0            <=> K_f > 0                                      (part of 6)

@@ -359,7 +359,8 @@ class LateralSteppingController {
     gi.phi = phi;
     const Transition tr = machine_.update(gi, dt);
     // Keep the last sample before contact: on the first tick of a touchdown run, the
-    // previous tick's values are the pre-contact sample (stepping notes, "what closed the cycle").
+    // previous tick's values are the pre-contact sample (the torques at detection, after the
+    // landing transient, made the new foot unload in Box2D).
     if (machine_.first_contact()) {
       snapshot_tau_ = prev_tau_;
       snapshot_cop_ = prev_cop_;
@@ -624,7 +625,7 @@ class LateralSteppingController {
     return tau;
   }
 
-  /// Landing protection (stepping notes, item 2): each foot's CoP at its ankle, except that
+  /// Landing protection (needed on slopes in Box2D): each foot's CoP at its ankle, except that
   /// if the newly landed foot would carry less than landing_min_load, the old support foot's
   /// CoP moves outward (up to landing_cop_fraction l_f) until it does; the ankle torques
   /// follow from those loads; the hips supply the rest of tau_phi (J^T tau = tau_phi) with

@@ -229,8 +229,9 @@ struct ZeroNullSpace {
   static ValidationReport validate() noexcept { return ValidationReport(); }
 };
 
-/// Load-aware least-squares split (stepping notes, "Double support: the torque split decides
-/// everything"). Minimises, under the virtual-work constraint J^T tau = tau_phi (eq. 37),
+/// Load-aware least-squares split (docs/theory.md, "Null space p": with the paper's p = 0 the
+/// unloading foot rolls over beyond a CoP of about 0.05 m). Minimises, under the virtual-work
+/// constraint J^T tau = tau_phi (eq. 37),
 ///
 ///   w_a sum_feet (tau_A / (l_f (V + eps)))^2 + w_h (tau_RH^2 + tau_LH^2) / tau_s^2
 ///     + w_f sum_feet (H / (mu (V + eps)))^2
@@ -479,8 +480,8 @@ struct TorqueAllocatorConfig {
   /// x_f = l_B = 0.07 m (ClosedChainParams).
   ClosedChainParams<Scalar> model{};
   /// [N m] per-joint torque limit (RA, RH, LH, LA), finite and > 0, applied last. Defaults
-  /// sized for the paper's robot: the Box2D prototype peaked at 0.9 N m (ankles) and 5.9 N m
-  /// (hips) while stepping.
+  /// sized for the paper's robot: a Box2D prototype of the stepping controller peaked at
+  /// 0.9 N m (ankles) and 5.9 N m (hips) while stepping.
   Eigen::Matrix<Scalar, 4, 1> torque_limit =
       (Eigen::Matrix<Scalar, 4, 1>() << Scalar(2), Scalar(8), Scalar(8), Scalar(2)).finished();
   Scalar gravity = Scalar(9.81);  ///< g [m/s^2] for the leg and foot weights in the H model, >= 0

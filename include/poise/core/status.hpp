@@ -9,10 +9,16 @@
 
 #include <cstdint>
 
+/// Everything poise provides: contact geometries, CoP estimation, sensor validation, the
+/// integral-CoP law, the closed-chain model, the torque allocator, the phase machine, the
+/// stepping controller and the offline analysis. Implementation helpers live in
+/// `poise::detail` and are not part of the API.
 namespace poise {
 
+/// Conditions reported by an update function, as a bit set: combine with `|`, test one
+/// condition with has(), test for no condition at all with is_ok().
 enum class Status : std::uint32_t {
-  ok = 0,
+  ok = 0,                       ///< no bit set: valid input, no limit active
   // --- input problems -------------------------------------------------------------------
   non_finite_input = 1u << 0,   ///< a NaN or Inf input was rejected (the output is a fallback)
   negative_force = 1u << 1,     ///< a negative force reading was clipped to zero
@@ -39,12 +45,15 @@ enum class Status : std::uint32_t {
   sensor_lost = 1u << 21,       ///< too few good points for longer than the hold time
 };
 
+/// Union of two bit sets.
 constexpr Status operator|(Status a, Status b) noexcept {
   return static_cast<Status>(static_cast<std::uint32_t>(a) | static_cast<std::uint32_t>(b));
 }
+/// Intersection of two bit sets.
 constexpr Status operator&(Status a, Status b) noexcept {
   return static_cast<Status>(static_cast<std::uint32_t>(a) & static_cast<std::uint32_t>(b));
 }
+/// Adds the bits of `b` to `a`.
 constexpr Status& operator|=(Status& a, Status b) noexcept { return a = a | b; }
 
 /// True when every bit of `flag` is set in `s`.

@@ -9,7 +9,7 @@
 /// ankle midpoint, y = 0 at the soles in the build pose.
 ///
 /// The world is simulated in centimetres (SimConfig::scale = 100 units per metre; see
-/// box2d-notes): lengths, speeds and gravity x S, masses in kg, inertias x S^2, torques x S^2,
+/// examples/box2d/README.md, "Box2D facts"): lengths, speeds and gravity x S, masses in kg, inertias x S^2, torques x S^2,
 /// forces x S. All of that stays inside this adapter; every input and output here is SI and
 /// in the controller's conventions.
 ///

@@ -65,7 +65,7 @@ class SlopeSchedule {
 /// its inner edge (8.5 mrad); with very soft ankles (10 / 50) the hips squeeze the feet
 /// sideways and the uphill foot slides 0.57 mm in the first 0.15 s. These gains keep both
 /// feet flat (within Box2D's slop band) and stuck (0.013 mm). The ankle damping stays below
-/// 2 I_foot / dt (box2d-notes: the light-foot trap).
+/// 2 I_foot / dt (examples/box2d/README.md, "Box2D facts": the light foot).
 struct PdGains {
   std::array<double, 4> kp{20.0, 80.0, 80.0, 20.0};  ///< [N m/rad]
   std::array<double, 4> kd{0.5, 3.0, 3.0, 0.5};      ///< [N m s/rad]

@@ -22,8 +22,15 @@ struct CliArgument {
   /// Split argv[i] (nullptr reads as "").
   static CliArgument split(const char* arg);
 
-  /// The flag's value: the inline one, else argv[i + 1] (then ++i). False when missing.
+  /// The flag's value: the inline one, else argv[i + 1] (then ++i). False when missing,
+  /// and also when argv[i + 1] looks like an option (looks_like_option): "--stance
+  /// --duration 3" is a missing --stance value, not the stance "--duration". A value that
+  /// starts with "--" can still be given inline ("--csv=--odd-name.csv").
   bool take_value(int argc, const char* const* argv, int& i, std::string& out) const;
+
+  /// True for "--..." (any long option, also "--" alone) and "-h". Negative numbers such as
+  /// "-0.2" are not options.
+  static bool looks_like_option(const char* arg) noexcept;
 };
 
 struct SteppingCliOptions {
@@ -40,9 +47,31 @@ struct SteppingCliParse {
 };
 
 /// Parse argv (argv[0] is skipped). Accepts "--flag VALUE" and "--flag=VALUE". Rejects
-/// unknown flags, missing or non-numeric values, out-of-range values (see the usage text)
-/// and --slope together with --slope-schedule. Never throws.
+/// unknown flags, missing values (also a next argument that is an option), non-numeric and
+/// out-of-range values (see the usage text), a flag given twice (only --fault and --push are
+/// repeatable; --noise and --force-noise, -h and --help count as one flag), --slope
+/// together with --slope-schedule, a schedule time below 0, decreasing times or three
+/// points at one time, and a --fault or --push at or after the end of --duration. Does not
+/// touch the file system (see check_stepping_outputs). Never throws.
 SteppingCliParse parse_stepping_cli(int argc, const char* const* argv);
+
+/// The figure file prefix: --name, else the CSV's stem, else "stepping".
+std::string stepping_figure_name(const SteppingCliOptions& options);
+
+/// Checks, before anything runs, that the outputs can be written: --csv and --summary
+/// (an existing file must be writable and not a directory; a new one must be creatable: it
+/// is created and removed again), --plot (an existing writable directory, or one that
+/// create_directories could make: its nearest existing ancestor is a writable directory;
+/// nothing is created) and, for --plot without --csv, DIR/NAME.csv; --csv and --summary
+/// must not be the same file. Leaves nothing behind. Empty when fine, otherwise a one-line
+/// message naming the flag. Never throws.
+std::string check_stepping_outputs(const SteppingCliOptions& options);
+
+/// The experiment controller's default support-ankle profile as --experiment-ankle text
+/// (AMP:UP:HOLD:DOWN, from LateralSteppingConfig's defaults), and the paper's
+/// (LateralSteppingConfig::paper()).
+std::string default_experiment_ankle_text();
+std::string paper_experiment_ankle_text();
 
 /// The --help text.
 std::string stepping_cli_usage(const std::string& program);
