@@ -20,6 +20,17 @@ import sys
 BUDGET_NS = 1.0e6  # the paper's 1 ms control period
 
 
+COMPILE_COST_TEXT = """A header-only library is paid for in every translation unit that includes it.
+`scripts/compile_cost.sh` compiles one TU that includes `<poise/poise.hpp>` (everything)
+and one that includes `<poise/runtime.hpp>` (what a 1 kHz loop needs: no offline analysis,
+gain design or Eigen eigenvalue solvers), each instantiating `LateralSteppingController` in
+double and float (construction and one `update()`), with the Release flags (`-O3 -DNDEBUG`,
+C++17); and the same two TUs with only the header parsed. Wall time and the compiler's peak
+resident memory (GNU time), median of the runs, on this machine with nothing else running.
+Most of the cost is the instantiation of the controller, not the headers: keep the
+controller in one translation unit of your project."""
+
+
 def load(d, name, required=True):
     path = os.path.join(d, name)
     if not os.path.exists(path):
@@ -253,6 +264,18 @@ def main():
         L.append("Not measured in this run (arm-none-eabi-g++ missing).")
     L.append("")
 
+    L.append("## Compile cost")
+    L.append("")
+    L.append(COMPILE_COST_TEXT)
+    L.append("")
+    cc_path = os.path.join(d, "compile_cost.md")
+    if os.path.exists(cc_path):
+        with open(cc_path) as f:
+            L.append(f.read().rstrip("\n"))
+    else:
+        L.append("Not measured in this run (`scripts/compile_cost.sh` wrote no compile_cost.md).")
+    L.append("")
+
     L.append("## Reproduce")
     L.append("")
     L.append("```sh")
@@ -264,6 +287,7 @@ def main():
     L.append(f"build/release/benchmarks/poise-bench --worst-case --ticks {worst['ticks']}")
     L.append("build/release/benchmarks/poise-bench --sim-speed")
     L.append(f"scripts/callgrind_tick.sh build/release/benchmarks/poise-bench {cg['balance']['ticks']}")
+    L.append("scripts/compile_cost.sh 3                  # compile time and memory of a user's TU")
     L.append("scripts/mcu_size.sh                        # needs gcc-arm-none-eabi, libnewlib-arm-none-eabi, libstdc++-arm-none-eabi-newlib")
     L.append("```")
     L.append("")

@@ -28,6 +28,7 @@ args="--benchmark_repetitions=${reps} --benchmark_report_aggregates_only=true --
 "${bench}" --worst-case --ticks "${ticks}" --json "${out}/worst_case.json" >/dev/null
 "${bench}" --sim-speed --json "${out}/sim_speed.json" >/dev/null
 "${root}/scripts/callgrind_tick.sh" "${bench}" 20000 --json "${out}/callgrind.json"
+"${root}/scripts/compile_cost.sh" 3 > "${out}/compile_cost.md"
 if command -v arm-none-eabi-g++ >/dev/null; then
   "${root}/scripts/mcu_size.sh" "${build}/mcu" --json "${out}/mcu_size.json" >/dev/null
 fi

@@ -3,7 +3,7 @@
 #
 # Regenerates the committed results: runs scripts/main_job.sh into OUTDIR (default
 # out/docs), then copies OUTDIR/results.md to docs/results.md and the figures it links (the
-# key runs') to docs/figures/. Build first: cmake --workflow --preset release.
+# key runs') to docs/figures/. main_job.sh builds the demo (release preset) itself.
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
