@@ -49,6 +49,7 @@
 #include <poise/control/lateral_stepping_controller.hpp>  // setup only (make_hand_written_params)
 
 #include <cmath>
+#include <cstdint>
 
 namespace poise_bench {
 
@@ -135,8 +136,6 @@ namespace hand_written_detail {
 /// The StaticMap feedforward table, rebuilt with the library's StaticMap::build algorithm.
 inline bool build_static_table(const poise::ClosedChain<double>& chain, double g, HandWrittenParams& p) {
   constexpr int nodes = HandWrittenParams::map_nodes;
-  const poise::ClosedChainParams<double>& m = chain.params();
-  const double weight = g * (2.0 * m.leg_mass + m.body_mass + 2.0 * m.foot_mass);
   const auto cog_x = [&chain](double phi) { return chain.cog(chain.inverse(phi).theta)(0); };  // Eq. (21)
   double hi = 0.9;
   for (int k = 0; k < 40 && (chain.inverse(hi).status != poise::Status::ok); ++k) hi = hi * 0.95;
@@ -155,16 +154,25 @@ inline bool build_static_table(const poise::ClosedChain<double>& chain, double g
       if (cog_x(mid) < target) a = mid; else b = mid;
     }
     p.map_phi[i] = 0.5 * (a + b);
-    const double h = 1e-4;
-    const auto up = chain.inverse(p.map_phi[i] + h);
-    const auto dn = chain.inverse(p.map_phi[i] - h);
-    p.map_gravity[i] = weight * (chain.cog(up.theta)(1) - chain.cog(dn.theta)(1)) / (2.0 * h);  // Eq. (39): G = dV/dphi
+    p.map_gravity[i] = chain.gravity_force(chain.inverse(p.map_phi[i]).theta, g);  // Eq. (39): G = dV/dphi
   }
   for (int i = 1; i < nodes; ++i)
     if (!(p.map_phi[i - 1] < p.map_phi[i])) return false;
   for (int i = 0; i < nodes; ++i)
     if (!std::isfinite(p.map_gravity[i]) || !std::isfinite(p.map_phi[i])) return false;
   return true;
+}
+
+/// Exact time as the library keeps it (poise::Duration): integer nanoseconds; dt rounded to
+/// the nanosecond, configured limits to the microsecond, seconds computed from the integer.
+inline std::int64_t ns_of(double seconds) noexcept {
+  return seconds > 0.0 ? static_cast<std::int64_t>(seconds * 1e9 + 0.5) : 0;
+}
+inline std::int64_t threshold_ns(double seconds) noexcept {
+  return seconds > 0.0 ? static_cast<std::int64_t>(seconds * 1e6 + 0.5) * 1000 : 0;
+}
+inline double seconds_of(std::int64_t ns) noexcept {
+  return double(ns / 1000000000) + double(ns % 1000000000) * 1e-9;
 }
 
 /// Linear interpolation in a table (StaticMap::lookup): segment index and fraction of CoP c.
@@ -292,9 +300,9 @@ class HandWrittenMonitor {
     }
     have_prev_ = false;
     weight_ = 0.0;
-    weight_time_ = 0.0;
-    held_time_ = 0.0;
-    off_time_ = 0.0;
+    weight_ns_ = 0;
+    held_ns_ = 0;
+    off_ns_ = 0;
     stuck_prev_ = 0u;
     low_ticks_ = 0;
   }
@@ -310,7 +318,8 @@ class HandWrittenMonitor {
     }
     const bool dt_ok = dt > 0.0 && std::isfinite(dt);
     const double t_step = dt_ok ? dt : 0.0;
-    const bool w_ok = weight_time_ >= p.weight_warmup && weight_ > 0.0;
+    const std::int64_t step = dt_ok ? hand_written_detail::ns_of(dt) : 0;
+    const bool w_ok = weight_ns_ >= hand_written_detail::threshold_ns(p.weight_warmup) && weight_ > 0.0;
     const double jw = p.jump_fraction * weight_, bw = p.band_fraction * weight_;
     const double jump_th = p.min_jump < jw ? jw : p.min_jump;
     const double band = p.min_band < bw ? bw : p.min_band;
@@ -403,17 +412,17 @@ class HandWrittenMonitor {
       if (forces[i] < 0.0 && (usable & (1u << i))) forces[i] = 0.0;  // unloaded cell's noise
     }
     if (failed == 0) {
-      held_time_ = 0.0;
+      held_ns_ = 0;
     } else if (failed == 1 && w_ok) {
       const double others = sum_raw - ((usable & (1u << last_failed)) ? raw[last_failed] : 0.0);
       double v = weight_ - others;  // Eq. (19) solved for the missing F_i
       if (v < 0.0) v = 0.0;
       if (p.monitor_max_force < v) v = p.monitor_max_force;
       forces[last_failed] = v;
-      held_time_ = 0.0;
+      held_ns_ = 0;
     } else {
-      held_time_ += t_step;
-      const bool hold = !(p.hold_time < held_time_);
+      held_ns_ += step;
+      const bool hold = !(hand_written_detail::threshold_ns(p.hold_time) < held_ns_);
       for (int i = 0; i < 4; ++i) {
         if (!(failed_mask & (1u << i))) continue;
         if (hold && ever_accepted_[i]) {
@@ -436,19 +445,18 @@ class HandWrittenMonitor {
     }
     have_prev_ = true;
     const bool warming = !w_ok;
-    off_time_ = (failed == 0 && sum_off) ? off_time_ + t_step : 0.0;
-    const bool learn = warming || !sum_off || p.relearn_time < off_time_;
+    off_ns_ = (failed == 0 && sum_off) ? off_ns_ + step : 0;
+    const bool learn = warming || !sum_off || hand_written_detail::threshold_ns(p.relearn_time) < off_ns_;
     const bool clean = warming ? ((~usable & 0xFu) | stuck_now) == 0u : failed == 0;
     if (clean && learn && !(sum_raw < p.min_weight) && dt_ok) {
-      if (weight_time_ <= 0.0) {
+      if (weight_ns_ == 0) {
         weight_ = sum_raw;
       } else {
         const double tc = warming ? p.weight_warmup / 5.0 : p.weight_time_constant;
         const double a = t_step / (tc + t_step);
         weight_ += a * (sum_raw - weight_);
       }
-      weight_time_ += t_step;
-      if (1e6 < weight_time_) weight_time_ = 1e6;
+      if (weight_ns_ < (std::int64_t(1) << 62)) weight_ns_ += step;
     }
     return !lost;
   }
@@ -464,9 +472,9 @@ class HandWrittenMonitor {
   unsigned stuck_prev_ = 0u;  ///< last tick's stuck verdicts (they hold until a change)
   int low_ticks_ = 0;         ///< consecutive ticks with the sum below W - band
   double weight_ = 0.0;       ///< [N] weight estimate W
-  double weight_time_ = 0.0;  ///< [s] of learning
-  double held_time_ = 0.0;    ///< [s] of holding
-  double off_time_ = 0.0;     ///< [s] the sum has been off W with no verdict
+  std::int64_t weight_ns_ = 0;  ///< [ns] of learning
+  std::int64_t held_ns_ = 0;    ///< [ns] of holding
+  std::int64_t off_ns_ = 0;     ///< [ns] the sum has been off W with no verdict
 };
 
 /// The full controller tick for a balance configuration, by hand (see the file comment).
@@ -477,13 +485,13 @@ class HandWrittenTick {
   /// Back to the state after construction, as LateralSteppingController::reset().
   void reset() noexcept {
     monitor_.reset();
-    time_ = 0.0;
+    time_ns_ = 0;
     ds_started_ = false;
     have_last_ = false;
     safe_ = false;
     integral_ = 0.0;
     law_last_tau_ = 0.0;
-    blend_left_ = 0.0;
+    blending_ = false;
     invalid_count_ = 0;
     airborne_count_ = 0;
     entry_pending_ = false;
@@ -506,7 +514,7 @@ class HandWrittenTick {
     const bool dt_ok = in.dt > 0.0 && in.dt <= p_.max_dt;
     const bool valid = input_ok && dt_ok;
     const double dt = dt_ok ? in.dt : 0.0;
-    time_ += dt;
+    time_ns_ += dt_ok ? hand_written_detail::ns_of(in.dt) : 0;
 
     // ---- per-sensor validation, every tick (its history advances on invalid frames too)
     double forces[4];
@@ -570,7 +578,7 @@ class HandWrittenTick {
       // from zero torque.
       ds_started_ = true;
       ramp_start_ = loaded ? cop : 0.0;
-      phase_t0_ = time_;
+      phase_t0_ns_ = time_ns_;
       double phi_d = 0.0, ff = 0.0;
       if (p_.feedforward) {
         int i = 0;
@@ -598,12 +606,17 @@ class HandWrittenTick {
     for (int i = 0; i < 4; ++i) tau[i] = limit(tau[i], p_.torque_limit[i]);
     if ((entered_safe || pending) && have_last_) {
       for (int i = 0; i < 4; ++i) blend_offset_[i] = last_tau_[i] - tau[i];
-      blend_left_ = p_.blend_time;
+      blend_start_ns_ = time_ns_;
+      blending_ = true;
     }
-    if (blend_left_ > 0.0 && p_.blend_time > 0.0) {
-      const double w = blend_left_ / p_.blend_time;
-      for (int i = 0; i < 4; ++i) tau[i] = limit(tau[i] + blend_offset_[i] * w, p_.torque_limit[i]);
-      blend_left_ -= dt;
+    if (blending_) {
+      const std::int64_t since = time_ns_ - blend_start_ns_;
+      if (since < hand_written_detail::threshold_ns(p_.blend_time)) {
+        const double w = 1.0 - hand_written_detail::seconds_of(since) / p_.blend_time;
+        for (int i = 0; i < 4; ++i) tau[i] = limit(tau[i] + blend_offset_[i] * w, p_.torque_limit[i]);
+      } else {
+        blending_ = false;
+      }
     }
     for (int i = 0; i < 4; ++i) {
       last_tau_[i] = tau[i];
@@ -617,7 +630,7 @@ class HandWrittenTick {
 
   /// Entry action of the safe state: hold the posture of this tick.
   void capture_safe_posture(const TickInput& in) noexcept {
-    phase_t0_ = time_;
+    phase_t0_ns_ = time_ns_;
     for (int i = 0; i < 4; ++i) safe_posture_[i] = in.theta[i];
   }
 
@@ -648,7 +661,7 @@ class HandWrittenTick {
   void balance(const TickInput& in, double cop, bool integrate, const double foot_load[2], double phi,
                double phi_dot, double tau[4]) noexcept {
     // CoP reference: SmoothRamp from ramp_start_ to the midpoint over balance_time.
-    const double s = (time_ - phase_t0_) / p_.balance_time;
+    const double s = hand_written_detail::seconds_of(time_ns_ - phase_t0_ns_) / p_.balance_time;
     double blend = 1.0, blend_rate = 0.0;
     if (!(s > 0.0)) {
       blend = 0.0;
@@ -900,8 +913,8 @@ class HandWrittenTick {
 
   HandWrittenParams p_;
   HandWrittenMonitor monitor_;
-  double time_ = 0.0;
-  double phase_t0_ = 0.0;
+  std::int64_t time_ns_ = 0;      ///< [ns] since reset (exact, as poise::Duration)
+  std::int64_t phase_t0_ns_ = 0;  ///< [ns]
   double ramp_start_ = 0.0;
   bool ds_started_ = false;
   bool have_last_ = false;
@@ -911,7 +924,8 @@ class HandWrittenTick {
   double law_last_tau_ = 0.0;  ///< the law's last output [N m]
   double last_tau_[4] = {0.0, 0.0, 0.0, 0.0};
   double blend_offset_[4] = {0.0, 0.0, 0.0, 0.0};
-  double blend_left_ = 0.0;
+  bool blending_ = false;
+  std::int64_t blend_start_ns_ = 0;  ///< [ns]
   double safe_posture_[4] = {0.0, 0.0, 0.0, 0.0};  ///< [rad] held in the safe state
   int invalid_count_ = 0;
   int airborne_count_ = 0;

@@ -49,13 +49,13 @@ class NaiveTick {
   /// Back to the state after construction.
   void reset() noexcept {
     monitor_.reset();
-    time_ = 0.0;
+    time_ns_ = 0;
     started_ = false;
     have_last_ = false;
     safe_ = false;
     integral_ = 0.0;
     law_last_tau_ = 0.0;
-    blend_left_ = 0.0;
+    blending_ = false;
     invalid_count_ = 0;
     airborne_count_ = 0;
     entry_pending_ = false;
@@ -75,7 +75,7 @@ class NaiveTick {
                           theta.cwiseAbs().maxCoeff() <= p_.max_joint_angle;
     const bool dt_ok = std::isfinite(in.dt) && in.dt > 0.0 && in.dt <= p_.max_dt;
     const double dt = dt_ok ? in.dt : 0.0;
-    time_ += dt;
+    time_ns_ += dt_ok ? hand_written_detail::ns_of(in.dt) : 0;  // exact, as poise::Duration
     // Per-sensor validation (the hand-written monitor: logic only, no linear algebra).
     double cleaned[4];
     unsigned mask = 0xFu;
@@ -124,7 +124,7 @@ class NaiveTick {
     if (!started_) {
       started_ = true;
       ramp_start_ = loaded ? cop : 0.0;
-      phase_t0_ = time_;
+      phase_t0_ns_ = time_ns_;
       double phi_d = 0.0, ff = 0.0;
       if (p_.feedforward) {
         phi_d = lookup(map_phi_, ramp_start_);
@@ -138,7 +138,7 @@ class NaiveTick {
       law_last_tau_ = std::max(-p_.law_tau_limit, std::min(p_.law_tau_limit, clamped ? pd + integral_ : -ff));
     }
     if (entered_safe || pending || (safe_ && !had_started)) {  // entry action of the safe state
-      phase_t0_ = time_;
+      phase_t0_ns_ = time_ns_;
       safe_posture_ = theta;
     }
     entry_pending_ = false;
@@ -153,12 +153,17 @@ class NaiveTick {
     clamp_to_limits(tau);  // before the blend: its offset is state
     if ((entered_safe || pending) && have_last_) {
       blend_offset_ = last_tau_ - tau;
-      blend_left_ = p_.blend_time;
+      blend_start_ns_ = time_ns_;
+      blending_ = true;
     }
-    if (blend_left_ > 0.0 && p_.blend_time > 0.0) {
-      tau += blend_offset_ * (blend_left_ / p_.blend_time);
-      blend_left_ -= dt;
-      clamp_to_limits(tau);
+    if (blending_) {
+      const std::int64_t since = time_ns_ - blend_start_ns_;
+      if (since < hand_written_detail::threshold_ns(p_.blend_time)) {
+        tau += blend_offset_ * (1.0 - hand_written_detail::seconds_of(since) / p_.blend_time);
+        clamp_to_limits(tau);
+      } else {
+        blending_ = false;
+      }
     }
     last_tau_ = tau;
     have_last_ = true;
@@ -194,7 +199,7 @@ class NaiveTick {
   Eigen::VectorXd balance(const Eigen::VectorXd& theta, double cop, bool integrate,
                           const Eigen::VectorXd& foot_load, double phi, double phi_dot, double dt) {
     // CoP reference: smooth ramp from the first CoP to the midpoint.
-    const double s = (time_ - phase_t0_) / p_.balance_time;
+    const double s = hand_written_detail::seconds_of(time_ns_ - phase_t0_ns_) / p_.balance_time;
     double blend = 1.0, blend_rate = 0.0;
     if (s <= 0.0) {
       blend = 0.0;
@@ -353,8 +358,8 @@ class NaiveTick {
   Eigen::VectorXd limits_;
   std::vector<double> map_phi_;
   std::vector<double> map_gravity_;
-  double time_ = 0.0;
-  double phase_t0_ = 0.0;
+  std::int64_t time_ns_ = 0;
+  std::int64_t phase_t0_ns_ = 0;
   double ramp_start_ = 0.0;
   bool started_ = false;
   bool have_last_ = false;
@@ -364,7 +369,8 @@ class NaiveTick {
   double law_last_tau_ = 0.0;
   Eigen::VectorXd last_tau_;
   Eigen::VectorXd blend_offset_;
-  double blend_left_ = 0.0;
+  bool blending_ = false;
+  std::int64_t blend_start_ns_ = 0;
   Eigen::VectorXd safe_posture_;
   int invalid_count_ = 0;
   int airborne_count_ = 0;

@@ -456,7 +456,11 @@ void check_controller(Sink& sink, const poise::LateralSteppingController<T>& ctl
   const Eigen::Matrix<T, 4, 1> held = have_prev ? prev.tau : Eigen::Matrix<T, 4, 1>::Zero();
   if (!theta_ok || !dt_ok) POISE_FUZZ_EXPECT(sink, cmd.tau == held);
   // Time advances by exactly the accepted dt.
-  if (have_prev) POISE_FUZZ_EXPECT(sink, cmd.time == (dt_ok ? T(prev.time + m.dt) : prev.time));
+  // Exact time: the elapsed integer nanoseconds advance by dt rounded to the nanosecond (a
+  // rejected dt: not at all), and the seconds are computed from them.
+  if (have_prev)
+    POISE_FUZZ_EXPECT(sink, cmd.elapsed == (dt_ok ? prev.elapsed + poise::Duration::from_seconds(m.dt) : prev.elapsed));
+  POISE_FUZZ_EXPECT(sink, cmd.time == cmd.elapsed.template seconds<T>());
   POISE_FUZZ_EXPECT(sink, cmd.steps_completed >= 0);
   if (cfg.phase.steps >= 0) POISE_FUZZ_EXPECT(sink, cmd.steps_completed <= cfg.phase.steps);
 }
@@ -637,7 +641,7 @@ class ComponentRun {
     gi.input_valid = !m.stale && all_finite(m.theta);
     gi.phi = li.q;
     const poise::Phase before = machine_.phase();
-    const T t_before = machine_.time_in_phase();
+    const poise::Duration t_before = machine_.phase_time();
     const poise::Transition tr = machine_.update(gi, m.dt);
     const T t = machine_.time_in_phase();
     POISE_FUZZ_EXPECT(sink, is_finite(t) && !(t < T(0)));
@@ -645,8 +649,10 @@ class ComponentRun {
     if (tr == poise::Transition::none) {
       POISE_FUZZ_EXPECT(sink, machine_.phase() == before);
       const bool dt_ok = is_finite(m.dt) && m.dt > T(0);
-      const T advanced = T(t_before + m.dt);  // saturated at the largest finite value
-      POISE_FUZZ_EXPECT(sink, t == (dt_ok ? (is_finite(advanced) ? advanced : std::numeric_limits<T>::max()) : t_before));
+      // Exact time: dt rounded to the nanosecond, saturating; a bad dt does not advance it.
+      const poise::Duration expected = dt_ok ? t_before + poise::Duration::from_seconds(m.dt) : t_before;
+      POISE_FUZZ_EXPECT(sink, machine_.phase_time() == expected);
+      POISE_FUZZ_EXPECT(sink, t == expected.template seconds<T>());
     } else {
       POISE_FUZZ_EXPECT(sink, t == T(0));
       POISE_FUZZ_EXPECT(sink, before != poise::Phase::safe);

@@ -708,7 +708,7 @@ TEST_CASE_TEMPLATE("invariant: PhaseMachine, any guard input and dt: finite time
       }
     }
     const T dt = src.dt<T>(0.1);
-    const T t_before = machine.time_in_phase();
+    const poise::Duration t_before = machine.phase_time();
     const poise::Transition tr = machine.update(gi, dt);
     const T t = machine.time_in_phase();
     const Phase ph = machine.phase();
@@ -718,8 +718,11 @@ TEST_CASE_TEMPLATE("invariant: PhaseMachine, any guard input and dt: finite time
     const bool dt_ok = poise::is_finite(dt) && dt > T(0);
     if (tr == poise::Transition::none) {
       POISE_EXPECT(chk, ph == before);
-      const T advanced = T(t_before + dt);
-      POISE_EXPECT(chk, t == (dt_ok ? (poise::is_finite(advanced) ? advanced : std::numeric_limits<T>::max()) : t_before));
+      // Exact time: the integer phase time advances by dt rounded to the nanosecond
+      // (saturating), and not at all for a bad dt.
+      const poise::Duration expected = dt_ok ? t_before + poise::Duration::from_seconds(dt) : t_before;
+      POISE_EXPECT(chk, machine.phase_time() == expected);
+      POISE_EXPECT(chk, t == expected.template seconds<T>());
     } else {
       POISE_EXPECT(chk, t == T(0));
       POISE_EXPECT(chk, before != Phase::safe);
@@ -1248,6 +1251,7 @@ TEST_CASE_TEMPLATE("regression: IntegralCopLaw overflow fallback respects this t
 
 TEST_CASE_TEMPLATE("regression: PhaseMachine, a huge finite dt saturates the phase time", T, float, double) {
   // Bug: dt = max() was accepted (finite, > 0) and the second one made time_in_phase Inf.
+  // Now the phase time is an integer count of nanoseconds that saturates at Duration::max().
   poise::PhaseMachine<T> machine;
   poise::GuardInput<T> gi;
   gi.total_load = T(40);
@@ -1256,7 +1260,8 @@ TEST_CASE_TEMPLATE("regression: PhaseMachine, a huge finite dt saturates the pha
   machine.update(gi, std::numeric_limits<T>::max());
   machine.update(gi, std::numeric_limits<T>::max());
   CHECK(poise::is_finite(machine.time_in_phase()));
-  CHECK(machine.time_in_phase() == std::numeric_limits<T>::max());
+  CHECK(machine.phase_time() == poise::Duration::max());
+  CHECK(double(machine.time_in_phase()) == doctest::Approx(9223372036.854775807).epsilon(1e-6));
 }
 
 TEST_CASE_TEMPLATE("regression: a static map with an overflowing gravity table is not built", T, float, double) {

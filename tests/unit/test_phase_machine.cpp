@@ -165,17 +165,26 @@ TEST_CASE_TEMPLATE("phase machine: balance -> shift after start_time, not one ti
   }
 }
 
-TEST_CASE("phase machine: balance -> shift exactly at start_time (exact binary time step)") {
-  // dt = 2^-10 s and start_time = 10 * 2^-10 s are exact in binary: the 10th tick reaches
-  // start_time exactly and switches (balance lasts start_time); the 9th does not.
-  using T = double;
+TEST_CASE_TEMPLATE("phase machine: balance -> shift exactly at start_time (exact time)", T, float, double) {
+  // Time is kept in whole nanoseconds and limits in whole microseconds (core/duration.hpp):
+  // with dt = 0.5 ms and start_time = 5 ms the 10th tick reaches start_time exactly and
+  // switches (balance lasts start_time); the 9th does not. In float too, where a running sum
+  // of 0.0005f would not hit 0.005f exactly.
   auto c = test_config<T>();
-  const T dt = std::ldexp(1.0, -10);
-  c.start_time = 10 * dt;
+  const T dt = T(0.0005);
+  c.start_time = T(0.005);
   Machine<T> m(c);
   const Event e = run_until_transition(m, nominal<T>(), 1000, dt);
   CHECK(e.tick == 10);
   CHECK(e.why == Transition::start_stepping);
+  // A dt that is not a whole nanosecond is rounded to the nearest one: 2^-10 s = 976562.5 ns
+  // -> 976563 ns; 10 of them are 9.76563 ms, short of a limit of 9.766 ms (9765.625 us
+  // rounded to the microsecond), so the 11th tick switches.
+  auto c2 = test_config<T>();
+  c2.start_time = T(10 * std::ldexp(1.0, -10));
+  Machine<T> m2(c2);
+  const Event e2 = run_until_transition(m2, nominal<T>(), 1000, T(std::ldexp(1.0, -10)));
+  CHECK(e2.tick == 11);
 }
 
 TEST_CASE_TEMPLATE("phase machine: steps = 0 never leaves balance", T, float, double) {
@@ -541,6 +550,7 @@ GuardInput<T> cop_input(T cop, Side support = Side::left, T time = T(1)) {
   in.cop = cop;
   in.support = support;
   in.time_in_phase = time;
+  in.phase_time = poise::Duration::from_seconds(time);
   return in;
 }
 }  // namespace
@@ -584,11 +594,18 @@ TEST_CASE_TEMPLATE("phase machine / CopThresholdGuard: min_dwell", T, float, dou
     if (g.update(cop_input<T>(T(0.06), Side::left, T(i) * T(0.001)), c)) fired_at = i;
   }
   CHECK(fired_at == 31);
-  // At exactly min_dwell it fires (time_in_phase >= min_dwell).
+  // At exactly min_dwell (as a Duration: rounded to the microsecond, 30.5 ms in float and
+  // double) it fires; one nanosecond before, it does not.
   poise::CopThresholdGuard<T> h;
   for (int i = 0; i < 5; ++i) h.update(cop_input<T>(T(0.06), Side::left, T(0)), c);
-  CHECK_FALSE(h.update(cop_input<T>(T(0.06), Side::left, std::nextafter(c.min_dwell, T(0))), c));
-  CHECK(h.update(cop_input<T>(T(0.06), Side::left, c.min_dwell), c));
+  const poise::Duration dwell = poise::Duration::threshold(c.min_dwell);
+  CHECK(dwell.ns() == 30500000);
+  GuardInput<T> before = cop_input<T>(T(0.06), Side::left, T(0));
+  before.phase_time = poise::Duration::from_ns(dwell.ns() - 1);
+  CHECK_FALSE(h.update(before, c));
+  GuardInput<T> at = cop_input<T>(T(0.06), Side::left, T(0));
+  at.phase_time = dwell;
+  CHECK(h.update(at, c));
 }
 
 TEST_CASE_TEMPLATE("phase machine / CopThresholdGuard: hysteresis band", T, float, double) {
@@ -674,6 +691,7 @@ GuardInput<T> td_input(T load, int tick) {
   GuardInput<T> in = nominal<T>();
   in.swing_load = load;
   in.time_in_phase = T(tick) * T(0.001);
+  in.phase_time = poise::Duration::from_ns(std::int64_t(tick) * 1000000);
   return in;
 }
 }  // namespace

@@ -29,6 +29,7 @@
 #include <poise/control/references.hpp>
 #include <poise/control/static_map.hpp>
 #include <poise/control/torque_allocator.hpp>
+#include <poise/core/duration.hpp>
 #include <poise/core/scalar.hpp>
 #include <poise/core/status.hpp>
 #include <poise/core/validation.hpp>
@@ -251,7 +252,8 @@ struct SteppingCommand {
   Scalar support_cop = Scalar(0);      ///< [m] support foot's CoP, inward positive (single support)
   Eigen::Matrix<Scalar, 2, 1> swing_target = Eigen::Matrix<Scalar, 2, 1>::Zero();    ///< [m] support frame
   Eigen::Matrix<Scalar, 2, 1> swing_position = Eigen::Matrix<Scalar, 2, 1>::Zero();  ///< [m] support frame
-  Scalar time = Scalar(0);             ///< [s] since construction/reset
+  Scalar time = Scalar(0);             ///< [s] since construction/reset (from `elapsed`)
+  Duration elapsed{};                  ///< since construction/reset, exactly (integer ns)
 };
 
 /// The composed stepping controller over a one-sole geometry policy `Foot` (both feet use
@@ -295,12 +297,12 @@ class LateralSteppingController {
     have_check_ = false;
     ds_law_.reset();
     ss_law_.reset();
-    time_ = Scalar(0);
+    time_ = Duration();
     have_last_ = false;
     last_tau_.setZero();
     blend_offset_.setZero();
-    blend_left_ = Scalar(0);
-    since_touchdown_ = Scalar(1e9);
+    blending_ = false;
+    landed_ = false;
     ds_started_ = false;
     snapshot_valid_ = false;
     entry_pending_ = false;
@@ -326,7 +328,8 @@ class LateralSteppingController {
     if (!dt_ok) st |= Status::invalid_dt;
     if (m.stale) st |= Status::stale_input;
     const Scalar dt = dt_ok ? m.dt : Scalar(0);
-    time_ += dt;
+    const Duration step = dt_ok ? Duration::from_seconds(m.dt) : Duration();
+    time_ += step;  // exact: integer nanoseconds (core/duration.hpp)
 
     // Per-sensor validation; a stale frame repeats the previous verdict (no new history).
     if (!m.stale || !have_check_) {
@@ -357,7 +360,7 @@ class LateralSteppingController {
     gi.total_load = est.total_force;
     gi.input_valid = input_ok && dt_ok && sensors_ok;  // sensor_lost latches safe like bad input
     gi.phi = phi;
-    const Transition tr = machine_.update(gi, dt);
+    const Transition tr = machine_.update(gi, step);
     // Keep the last sample before contact: on the first tick of a touchdown run, the
     // previous tick's values are the pre-contact sample (the torques at detection, after the
     // landing transient, made the new foot unload in Box2D).
@@ -381,7 +384,8 @@ class LateralSteppingController {
       }
       cmd.tau = last_tau_;
       cmd.status = st | (cmd.phase == Phase::safe ? Status::safe_state : Status::ok);
-      cmd.time = time_;
+      cmd.elapsed = time_;
+      cmd.time = time_.seconds<Scalar>();
       return cmd;
     }
     last_phi_ = phi;
@@ -419,11 +423,17 @@ class LateralSteppingController {
     // ---- bumpless blend and limits ------------------------------------------------------
     if ((tr != Transition::none || pending) && have_last_) {
       blend_offset_ = last_tau_ - tau;  // this tick's torque equals the last one
-      blend_left_ = config_.blend_time;
+      blend_start_ = time_;
+      blending_ = true;
     }
-    if (blend_left_ > Scalar(0) && config_.blend_time > Scalar(0)) {
-      tau += blend_offset_ * (blend_left_ / config_.blend_time);
-      blend_left_ -= dt;
+    if (blending_) {
+      // The offset fades linearly from 1 at the switch to 0 after blend_time.
+      const Duration since = time_ - blend_start_;
+      if (since < blend_duration_) {
+        tau += blend_offset_ * (Scalar(1) - since.seconds<Scalar>() / config_.blend_time);
+      } else {
+        blending_ = false;
+      }
     }
     for (int i = 0; i < 4; ++i) {
       const Scalar lim = config_.torque_limit(i);
@@ -441,10 +451,10 @@ class LateralSteppingController {
     last_tau_ = tau;
     last_cop_ = est.cop;
     have_last_ = true;
-    since_touchdown_ += dt;
     cmd.tau = tau;
     cmd.status = st;
-    cmd.time = time_;
+    cmd.elapsed = time_;
+    cmd.time = time_.seconds<Scalar>();
     return cmd;
   }
 
@@ -458,9 +468,9 @@ class LateralSteppingController {
   /// True when every internal state value (time, integrators, references, held torques,
   /// blend, swing state) is finite: the invariant docs/robustness.md promises for any input.
   bool internal_state_finite() const noexcept {
-    const Scalar values[] = {time_, phase_t0_, ramp_.start, ramp_.target, ramp_.duration,
-                             last_cop_, prev_cop_, last_phi_, snapshot_cop_, blend_left_,
-                             since_touchdown_, swing_integral_, ds_law_.integral_torque(),
+    const Scalar values[] = {ramp_.start, ramp_.target, ramp_.duration,
+                             last_cop_, prev_cop_, last_phi_, snapshot_cop_,
+                             swing_integral_, ds_law_.integral_torque(),
                              ds_law_.last_torque(), ss_law_.integral_torque(), ss_law_.last_torque()};
     for (const Scalar& v : values)
       if (!is_finite(v)) return false;
@@ -497,6 +507,9 @@ class LateralSteppingController {
     ds_law_.set_config(config_.double_support_law);
     ss_law_.set_config(config_.single_support_law);
     machine_.set_config(config_.phase);
+    blend_duration_ = Duration::threshold(config_.blend_time);
+    landing_active_ = Duration::threshold(config_.landing_active_time);
+    landing_end_ = landing_active_ + Duration::threshold(config_.landing_fade_time);
     if (config_.feedforward && validation_.ok() && !static_map_.build(chain_, config_.gravity))
       validation_.add("feedforward", "the static map could not be built for this model");
     reset();
@@ -566,7 +579,8 @@ class LateralSteppingController {
       reference_terms(p0, phi_d, ff);
       const Scalar tau_phi0 = jacobian_of(m.theta).dot(tau0);  // Eq. (37): tau_phi = J^T tau
       ds_law_.initialize_bumpless(tau_phi0 - ff, phi, Scalar(0), phi_d);
-      since_touchdown_ = Scalar(0);
+      landed_ = true;
+      touchdown_at_ = time_;
       landing_side_ = other(machine_.support());  // support() flips only after the hold
     } else if (is_single_support(ph)) {
       const bool left = machine_.support() == Side::left;
@@ -587,7 +601,7 @@ class LateralSteppingController {
 
   Vec4 double_support(const Measurement& m, const CopEstimate<Scalar, points, 2>& est,
                       const Scalar& phi, const Scalar& phi_dot, bool integrate, Command& cmd) noexcept {
-    const Scalar t = time_ - phase_t0_;
+    const Scalar t = (time_ - phase_t0_).template seconds<Scalar>();
     const Scalar p_ref = ramp_.value(t);
     Scalar phi_d, ff;
     reference_terms(p_ref, phi_d, ff);
@@ -613,11 +627,13 @@ class LateralSteppingController {
     const auto out = allocator_.update(ai);  // Eq. (38)
     cmd.allocator_status = out.status;
     Vec4 tau = out.tau;
-    // Protect the newly landed foot right after touchdown.
-    if (since_touchdown_ < config_.landing_active_time + config_.landing_fade_time) {
+    // Protect the newly landed foot right after touchdown (full weight for
+    // landing_active_time, then faded out linearly over landing_fade_time).
+    const Duration since_touchdown = time_ - touchdown_at_;
+    if (landed_ && since_touchdown < landing_end_) {
       Scalar w = Scalar(1);
-      if (since_touchdown_ > config_.landing_active_time)
-        w = Scalar(1) - (since_touchdown_ - config_.landing_active_time) /
+      if (since_touchdown > landing_active_)
+        w = Scalar(1) - (since_touchdown - landing_active_).template seconds<Scalar>() /
                             (config_.landing_fade_time > Scalar(0) ? config_.landing_fade_time : Scalar(1));
       Vec4 prot;
       if (landing_split(m.theta, out.jacobian, tau_phi, est, prot)) tau = w * prot + (Scalar(1) - w) * tau;
@@ -689,7 +705,7 @@ class LateralSteppingController {
                       bool integrate, Command& cmd) noexcept {
     const bool left = machine_.support() == Side::left;
     const int sf = left ? 1 : 0;
-    const Scalar t = time_ - phase_t0_;
+    const Scalar t = (time_ - phase_t0_).template seconds<Scalar>();
     const SupportJoints<Scalar> q = to_support(m.theta, left);
     const SupportJoints<Scalar> qd = to_support(m.theta_dot, left);
     const SingleSupportPose<Scalar> pose = kin_.pose(q);
@@ -772,8 +788,8 @@ class LateralSteppingController {
   Machine machine_;
   StaticMap<Scalar> static_map_;
 
-  Scalar time_ = Scalar(0);
-  Scalar phase_t0_ = Scalar(0);
+  Duration time_{};      ///< since reset, exact
+  Duration phase_t0_{};  ///< time_ when the current phase's control began
   SmoothRamp<Scalar> ramp_{};
   bool ds_started_ = false;
   bool have_last_ = false;
@@ -786,8 +802,13 @@ class LateralSteppingController {
   Scalar snapshot_cop_ = Scalar(0);
   bool snapshot_valid_ = false;
   Vec4 blend_offset_ = Vec4::Zero();
-  Scalar blend_left_ = Scalar(0);
-  Scalar since_touchdown_ = Scalar(1e9);
+  bool blending_ = false;       ///< a switch's torque offset is fading out
+  Duration blend_start_{};      ///< time_ of that switch
+  Duration blend_duration_{};   ///< config_.blend_time as a threshold
+  bool landed_ = false;         ///< a touchdown happened (landing protection may be active)
+  Duration touchdown_at_{};     ///< time_ of the last touchdown
+  Duration landing_active_{};   ///< config_.landing_active_time as a threshold
+  Duration landing_end_{};      ///< active + fade time
   Side landing_side_ = Side::left;
   SupportJoints<Scalar> ss_q0_{};
   Vec2 swing_start_ = Vec2::Zero();

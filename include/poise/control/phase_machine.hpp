@@ -17,6 +17,7 @@
 /// same shape: a nested `Config` with `ValidationReport validate() const noexcept`, `reset()`,
 /// and `bool update(const GuardInput&, const Config&) noexcept`.
 
+#include <poise/core/duration.hpp>
 #include <poise/core/scalar.hpp>
 #include <poise/core/validation.hpp>
 
@@ -74,7 +75,11 @@ constexpr int foot_index(Side s) noexcept { return s == Side::left ? 1 : 0; }
 /// What the guards see every tick (filled by the controller).
 template <typename Scalar>
 struct GuardInput {
-  Scalar time_in_phase = Scalar(0);  ///< [s] since the current phase began
+  /// Since the current phase began, exactly (integer nanoseconds). Compare it with a
+  /// configured limit as `in.phase_time < Duration::threshold(limit)`: float and double then
+  /// decide on the same tick (core/duration.hpp).
+  Duration phase_time{};
+  Scalar time_in_phase = Scalar(0);  ///< [s] the same, as a scalar (computed, not summed)
   Scalar cop = Scalar(0);            ///< [m] total CoP, +x toward the left foot
   bool cop_valid = false;            ///< the CoP was computed from a loaded, valid reading
   Side support = Side::right;        ///< support side of the current or next single support
@@ -118,7 +123,7 @@ struct CopThresholdGuard {
     } else if (toward < c.threshold - c.hysteresis) {
       count_ = 0;
     }
-    return count_ >= c.debounce_ticks && !(in.time_in_phase < c.min_dwell);
+    return count_ >= c.debounce_ticks && !(in.phase_time < Duration::threshold(c.min_dwell));
   }
   int count() const noexcept { return count_; }
 
@@ -155,7 +160,7 @@ struct DebouncedTouchdownGuard {
   }
   bool update(const GuardInput<Scalar>& in, const Config& c) noexcept {
     first_ = false;
-    if (in.time_in_phase < c.min_time || !in.input_valid) {
+    if (in.phase_time < Duration::threshold(c.min_time) || !in.input_valid) {
       count_ = 0;
       return false;
     }
@@ -257,7 +262,8 @@ struct PhaseMachineConfig {
 };
 
 /// The phase state machine. `update` is noexcept and allocation-free; time advances by the
-/// dt given (non-finite or non-positive dt does not advance time).
+/// dt given (non-finite or non-positive dt does not advance time), kept exactly in integer
+/// nanoseconds (core/duration.hpp), and every time limit is compared as a Duration.
 template <typename Scalar, typename ShiftGuard = CopThresholdGuard<Scalar>,
           typename TouchdownGuard = DebouncedTouchdownGuard<Scalar>,
           typename SafetyGuard = DefaultSafetyGuard<Scalar>>
@@ -265,11 +271,14 @@ class PhaseMachine {
  public:
   using Config = PhaseMachineConfig<Scalar, ShiftGuard, TouchdownGuard, SafetyGuard>;
 
-  explicit PhaseMachine(const Config& config = Config()) noexcept : config_(config) { reset(); }
+  explicit PhaseMachine(const Config& config = Config()) noexcept { set_config(config); }
 
   /// Replace the configuration and restart from the initial balance (reset()).
   void set_config(const Config& c) noexcept {
     config_ = c;
+    start_time_ = Duration::threshold(c.start_time);
+    hold_time_ = Duration::threshold(c.hold_time);
+    timeout_ = Duration::threshold(c.single_support_timeout);
     reset();
   }
   const Config& config() const noexcept { return config_; }
@@ -278,7 +287,7 @@ class PhaseMachine {
   void reset() noexcept {
     phase_ = Phase::balance;
     support_ = config_.first_support;
-    time_in_phase_ = Scalar(0);
+    phase_time_ = Duration();
     steps_completed_ = 0;
     stepping_done_ = config_.steps == 0;
     shift_.reset();
@@ -286,23 +295,25 @@ class PhaseMachine {
     safety_.reset();
   }
 
-  /// Advance by dt [s] with this tick's guard input (its time_in_phase and support fields
-  /// are overwritten by the machine's own). Returns the transition taken (none if none).
+  /// Advance by dt [s] with this tick's guard input (its phase_time, time_in_phase and
+  /// support fields are overwritten by the machine's own). Returns the transition taken
+  /// (none if none).
   Transition update(GuardInput<Scalar> in, const Scalar& dt) noexcept {
+    return update(in, Duration::from_seconds(dt));
+  }
+  /// The same with the time step as a Duration (the controller converts dt once a tick). A
+  /// huge step saturates the phase time (still "late"), never overflows.
+  Transition update(GuardInput<Scalar> in, Duration dt) noexcept {
     first_contact_ = false;
-    if (is_finite(dt) && dt > Scalar(0)) {
-      time_in_phase_ += dt;
-      // A huge finite dt would overflow the phase time: it saturates instead (still "late").
-      if (!is_finite(time_in_phase_))
-        time_in_phase_ = Scalar(std::numeric_limits<typename ScalarTraits<Scalar>::Real>::max());
-    }
-    in.time_in_phase = time_in_phase_;
+    phase_time_ += dt;
+    in.phase_time = phase_time_;
+    in.time_in_phase = phase_time_.seconds<Scalar>();
     in.support = support_;
     if (phase_ == Phase::safe) return Transition::none;
     if (safety_.update(in, config_.safety)) return enter(Phase::safe, Transition::safety);
     switch (phase_) {
       case Phase::balance:
-        if (!stepping_done_ && !(time_in_phase_ < config_.start_time))
+        if (!stepping_done_ && !(phase_time_ < start_time_))
           return enter(shift_phase(support_), Transition::start_stepping);
         break;
       case Phase::shift_to_right:
@@ -318,12 +329,12 @@ class PhaseMachine {
           ++steps_completed_;
           return enter(Phase::touchdown_hold, Transition::touchdown);
         }
-        if (config_.single_support_timeout < time_in_phase_)
+        if (timeout_ < phase_time_)
           return enter(Phase::safe, Transition::timeout);
         break;
       }
       case Phase::touchdown_hold:
-        if (!(time_in_phase_ < config_.hold_time)) {
+        if (!(phase_time_ < hold_time_)) {
           support_ = other(support_);
           if (config_.steps >= 0 && steps_completed_ >= config_.steps) {
             stepping_done_ = true;
@@ -344,7 +355,10 @@ class PhaseMachine {
   Phase phase() const noexcept { return phase_; }
   /// Support side of the current single support, or of the next one during a shift.
   Side support() const noexcept { return support_; }
-  Scalar time_in_phase() const noexcept { return time_in_phase_; }
+  /// [s] since the current phase began (from the exact phase_time()).
+  Scalar time_in_phase() const noexcept { return phase_time_.seconds<Scalar>(); }
+  /// Since the current phase began, exactly.
+  Duration phase_time() const noexcept { return phase_time_; }
   int steps_completed() const noexcept { return steps_completed_; }
   const TouchdownGuard& touchdown_guard() const noexcept { return touchdown_; }
   /// True when, during this update, the touchdown guard saw the first tick of a run of
@@ -361,7 +375,7 @@ class PhaseMachine {
   }
   Transition enter(Phase p, Transition why) noexcept {
     phase_ = p;
-    time_in_phase_ = Scalar(0);
+    phase_time_ = Duration();
     shift_.reset();
     touchdown_.reset();
     return why;
@@ -370,7 +384,10 @@ class PhaseMachine {
   Config config_;
   Phase phase_ = Phase::balance;
   Side support_ = Side::left;
-  Scalar time_in_phase_ = Scalar(0);
+  Duration phase_time_{};
+  Duration start_time_{};  ///< config_.start_time as a threshold
+  Duration hold_time_{};   ///< config_.hold_time as a threshold
+  Duration timeout_{};     ///< config_.single_support_timeout as a threshold
   int steps_completed_ = 0;
   bool stepping_done_ = false;
   bool first_contact_ = false;

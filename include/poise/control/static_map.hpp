@@ -31,8 +31,7 @@ class StaticMap {
   /// posture at phi_max, the CoG is not monotonic in phi or a table entry is not finite.
   bool build(const ClosedChain<Scalar>& chain, const Scalar& g, const Scalar& phi_max = Scalar(0.9)) noexcept {
     valid_ = false;
-    const ClosedChainParams<Scalar>& p = chain.params();
-    weight_ = g * (Scalar(2) * p.leg_mass + p.body_mass + Scalar(2) * p.foot_mass);
+    g_ = g;
     Scalar hi = phi_max;
     // Shrink phi_max until a posture exists there.
     for (int k = 0; k < 40 && (chain.inverse(hi).status != Status::ok); ++k) hi = hi * Scalar(0.95);
@@ -82,12 +81,10 @@ class StaticMap {
   static Scalar cog_x(const ClosedChain<Scalar>& chain, const Scalar& phi_value) noexcept {
     return chain.cog(chain.inverse(phi_value).theta)(0);  // Eq. (21)
   }
-  /// G(phi) = d(m_total g y_G)/dphi by a central difference of eq. (22) along the inverse map.
+  /// G(phi) = d(m_total g y_G)/dphi at the posture of the inverse map, in closed form
+  /// (ClosedChain::gravity_force; a central difference lost up to 3e-3 N m in float).
   Scalar gravity_force(const ClosedChain<Scalar>& chain, const Scalar& phi_value) const noexcept {
-    const Scalar h = Scalar(1e-4);
-    const auto a = chain.inverse(phi_value + h);
-    const auto b = chain.inverse(phi_value - h);
-    return weight_ * (chain.cog(a.theta)(1) - chain.cog(b.theta)(1)) / (Scalar(2) * h);  // Eq. (39): G = dV/dphi
+    return chain.gravity_force(chain.inverse(phi_value).theta, g_);  // Eq. (39): G = dV/dphi
   }
   Scalar position(const Scalar& cop) const noexcept {
     Scalar s = (cop - p_min_) / p_step_;
@@ -111,7 +108,7 @@ class StaticMap {
   std::array<Scalar, Nodes> gravity_{};
   Scalar p_min_ = Scalar(0);
   Scalar p_step_ = Scalar(1);
-  Scalar weight_ = Scalar(0);
+  Scalar g_ = Scalar(0);
   bool valid_ = false;
 };
 

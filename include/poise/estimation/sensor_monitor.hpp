@@ -47,6 +47,7 @@
 /// its onset) is not detectable from the readings; its effect on the CoP is documented in
 /// docs/robustness.md.
 
+#include <poise/core/duration.hpp>
 #include <poise/core/scalar.hpp>
 #include <poise/core/status.hpp>
 #include <poise/core/validation.hpp>
@@ -152,15 +153,17 @@ class SensorMonitor {
     }
     have_prev_ = false;
     weight_ = Scalar(0);
-    weight_time_ = Scalar(0);
-    held_time_ = Scalar(0);
-    off_time_ = Scalar(0);
+    weight_time_ = Duration();
+    held_time_ = Duration();
+    off_time_ = Duration();
     stuck_prev_ = 0;
     low_ticks_ = 0;
   }
 
   Scalar weight() const noexcept { return weight_; }
-  bool weight_valid() const noexcept { return weight_time_ >= config_.weight_warmup && weight_ > Scalar(0); }
+  bool weight_valid() const noexcept {
+    return weight_time_ >= Duration::threshold(config_.weight_warmup) && weight_ > Scalar(0);
+  }
 
   /// One tick. `dt` [s] advances the weight filter and the hold timer (non-finite or <= 0:
   /// neither advances).
@@ -174,6 +177,8 @@ class SensorMonitor {
     }
     const bool dt_ok = is_finite(dt) && dt > Scalar(0);
     const Scalar t_step = dt_ok ? dt : Scalar(0);
+    // The timers are exact (integer nanoseconds, core/duration.hpp): no float sum of dt.
+    const Duration step = dt_ok ? Duration::from_seconds(dt) : Duration();
     const bool w_ok = weight_valid();
     const Scalar jump_th = max_of(config_.min_jump, Scalar(config_.jump_fraction * weight_));
     const Scalar band = max_of(config_.min_band, Scalar(config_.band_fraction * weight_));
@@ -280,7 +285,7 @@ class SensorMonitor {
       }
     }
     if (failed == 0) {
-      held_time_ = Scalar(0);
+      held_time_ = Duration();
     } else if (failed == 1 && w_ok && Points > 1) {
       const Scalar others = sum_raw - ((usable & bit(last_failed)) ? raw(last_failed) : Scalar(0));
       Scalar v = weight_ - others;  // Reconstruction from the weight (eq. 19 solved for F_i)
@@ -289,10 +294,10 @@ class SensorMonitor {
       out.forces(last_failed) = v;
       out.reconstructed = last_failed;
       st |= Status::reconstructed;
-      held_time_ = Scalar(0);
+      held_time_ = Duration();
     } else {
-      held_time_ += t_step;
-      const bool hold = !(config_.hold_time < held_time_);
+      held_time_ += step;
+      const bool hold = !(Duration::threshold(config_.hold_time) < held_time_);
       for (int i = 0; i < Points; ++i) {
         if (!(out.failed_mask & bit(i))) continue;
         if (hold && ever_accepted_[i]) {
@@ -306,7 +311,7 @@ class SensorMonitor {
       st |= hold ? Status::cop_held : Status::sensor_lost;
       if (!hold) st |= Status::point_excluded;
     }
-    out.held_time = held_time_;
+    out.held_time = held_time_.seconds<Scalar>();
 
     // History: accepted values, weight estimate, previous raw readings.
     for (int i = 0; i < Points; ++i) {
@@ -323,19 +328,18 @@ class SensorMonitor {
     // toward a faulty sum; a departure with no verdict at all that lasts relearn_time is taken
     // as a real change of the load (the robot's weight or the slope) and learned.
     const bool warming = !w_ok;
-    off_time_ = (failed == 0 && sum_off) ? off_time_ + t_step : Scalar(0);
-    const bool learn = warming || !sum_off || config_.relearn_time < off_time_;
+    off_time_ = (failed == 0 && sum_off) ? off_time_ + step : Duration();
+    const bool learn = warming || !sum_off || Duration::threshold(config_.relearn_time) < off_time_;
     const bool clean = warming ? (out.range_mask | out.stuck_mask | user_failed) == 0u : failed == 0;
     if (clean && learn && !(sum_raw < config_.min_weight) && dt_ok) {
-      if (weight_time_ <= Scalar(0)) {
+      if (weight_time_.ns() == 0) {
         weight_ = sum_raw;
       } else {
         const Scalar tc = warming ? Scalar(config_.weight_warmup / Scalar(5)) : config_.weight_time_constant;
         const Scalar a = t_step / (tc + t_step);
         weight_ += a * (sum_raw - weight_);
       }
-      weight_time_ += t_step;
-      if (Scalar(1e6) < weight_time_) weight_time_ = Scalar(1e6);
+      weight_time_ += step;  // saturates (Duration), never overflows
     }
     out.weight = weight_;
     out.weight_valid = weight_valid();
@@ -357,9 +361,9 @@ class SensorMonitor {
   bool jump_[Points];
   bool have_prev_ = false;
   Scalar weight_ = Scalar(0);
-  Scalar weight_time_ = Scalar(0);
-  Scalar held_time_ = Scalar(0);
-  Scalar off_time_ = Scalar(0);
+  Duration weight_time_{};  ///< loaded, consistent time the weight has learned from
+  Duration held_time_{};    ///< how long the current hold has lasted
+  Duration off_time_{};     ///< how long the sum has been off the weight with no verdict
   std::uint32_t stuck_prev_ = 0;
   int low_ticks_ = 0;
 };

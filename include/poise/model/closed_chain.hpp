@@ -137,6 +137,28 @@ class ClosedChain {
     return g;
   }
 
+  /// Generalized gravity force G = dV/dphi [N m] of eq. (39) on level ground, V = m_total g
+  /// y_G, exactly: with y_G = 2 rho cos(s) cos(phi) (eq. 22; s = (theta_RA + theta_LA) / 2,
+  /// phi = (theta_RA - theta_LA) / 2) and ds/dphi = (J_RA + J_LA) / 2 from the Jacobian
+  /// (eq. 33; dphi/dphi = (J_RA - J_LA) / 2 = 1),
+  ///   G = m_total g 2 rho (-sin(s) cos(phi) (J_RA + J_LA) / 2 - cos(s) sin(phi)).
+  /// At a singular posture J is the bounded stand-in of jacobian(); invalid parameters or
+  /// non-finite angles give 0.
+  Scalar gravity_force(const Joints& theta, const Scalar& g) const noexcept {
+    using std::cos;
+    using std::sin;
+    const ChainJacobian<Scalar> jac = jacobian(theta);
+    if (has(jac.status, Status::invalid_config) || has(jac.status, Status::non_finite_input))
+      return Scalar(0);
+    const Params& p = params_;
+    const Scalar weight = g * (Scalar(2) * p.leg_mass + p.body_mass + Scalar(2) * p.foot_mass);
+    const Scalar s = (theta(right_ankle) + theta(left_ankle)) / Scalar(2);
+    const Scalar ph = phi(theta);
+    const Scalar ds = (jac.j(right_ankle) + jac.j(left_ankle)) / Scalar(2);
+    return weight * Scalar(2) * rho() *
+           (Scalar(-sin(s) * cos(ph) * ds) - Scalar(cos(s) * sin(ph)));  // Eq. (39): G = dV/dphi
+  }
+
   /// Eq. (20): phi = atan(x_G / y_G) from the CoG (equals eq. 25 for this mass model).
   Scalar phi_from_cog(const Joints& theta) const noexcept {
     using std::atan2;
