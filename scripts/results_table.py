@@ -48,6 +48,8 @@ def variant(s):
     r = s.get("replay")
     if v == "replay" and r and r.get("feedforward"):
         v += " + feedforward"
+    if s.get("scalar") == "float":
+        v += ", float"
     return v
 
 

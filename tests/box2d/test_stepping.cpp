@@ -90,6 +90,30 @@ TEST_SUITE("stepping_slopes") {
   TEST_CASE("cop controller steps on alpha = -0.1 rad and leans by alpha") {
     check_slope(-0.1);
   }
+  // What a microcontroller runs: LateralSteppingController<float> in the same closed loop
+  // (measurement rounded to float, command widened back), against the double controller's
+  // figures on the same slope.
+  TEST_CASE("float cop controller steps on 0 and +-0.2 rad like the double one") {
+    for (const double alpha : {0.0, -0.2, 0.2}) {
+      SteppingScenario sc;
+      sc.controller = SteppingController::cop;
+      sc.scalar = poise_sim::SteppingScalar::single_precision;
+      sc.slope = SlopeSchedule::constant(alpha);
+      sc.duration = kDuration;
+      const SteppingSummary f = run_stepping(sc);
+      REQUIRE_MESSAGE(f.error.empty(), f.error);
+      const SteppingSummary d = alpha == 0.0 ? flat_cop() : run_cop(alpha);
+      CAPTURE(alpha);
+      report("float, alpha " + std::to_string(alpha), f);
+      CHECK(f.scalar == "float");
+      CHECK(d.scalar == "double");
+      CHECK_FALSE(f.fell);
+      CHECK(f.steps_completed >= 20);
+      CHECK(std::abs(f.steps_completed - d.steps_completed) <= 1);
+      CHECK(f.cop_tracking_rms_mm <= 3.0);
+      CHECK(std::fabs(f.mean_phi_rad - d.mean_phi_rad) <= 0.01);
+    }
+  }
 }
 
 

@@ -28,7 +28,7 @@ if(MODE STREQUAL "help")
   foreach(flag --slope --slope-schedule --duration --controller --mass-scale --body-mass
                --leg-mass --foot-half-width --stance --seed --csv --csv-every --summary --plot
                --noise --force-noise --fault --latency --dropout --push --torque-limit
-               --experiment-ankle --replay-feedforward --name)
+               --experiment-ankle --replay-feedforward --name --scalar)
     string(FIND "${OUT}" "${flag}" at)
     if(at LESS 0)
       message(FATAL_ERROR "--help does not mention ${flag}")
@@ -73,6 +73,10 @@ elseif(MODE STREQUAL "bad")
     "--body-mass|0"
     "--leg-mass|-3"
     "--controller|pid"
+    "--scalar|half"
+    "--scalar"
+    "--scalar|float|--scalar|double"
+    "--scalar|float|--controller|replay"
     "--csv-every|0"
     "--seed|x"
     "--stance|0.3"

@@ -313,6 +313,8 @@ std::string stepping_cli_usage(const std::string& program) {
          "  --controller NAME       cop (law (17) in single support, default), experiment\n"
          "                          (support ankle position-controlled, Sec. V.B), replay\n"
          "                          (flat-ground cop trajectory played back by a joint PD)\n"
+         "  --scalar TYPE           the cop / experiment controller's scalar: double (default)\n"
+         "                          or float (what a microcontroller runs)\n"
          "  --experiment-ankle AMP:UP:HOLD:DOWN\n"
          "                          experiment: support-ankle offset profile [rad, s, s, s]\n"
          "                          (default " + default_experiment_ankle_text() +
@@ -448,6 +450,15 @@ SteppingCliParse parse_stepping_cli(int argc, const char* const* argv) {
           o.scenario.controller = *c;
         } else {
           err = "--controller: unknown controller \"" + v + "\" (expected cop, experiment or replay)";
+        }
+      } else if (arg == "--scalar") {
+        std::string v;
+        if (!take(v)) {
+          err = "--scalar: missing value (expected double or float)";
+        } else if (const auto s = parse_scalar(v)) {
+          o.scenario.scalar = *s;
+        } else {
+          err = "--scalar: unknown scalar \"" + v + "\" (expected double or float)";
         }
       } else if (arg == "--experiment-ankle") {
         std::string v;
@@ -592,6 +603,11 @@ SteppingCliParse parse_stepping_cli(int argc, const char* const* argv) {
     }
     if (o.scenario.dropout > 0.0 && o.scenario.seed == 0) {
       result.error = "--dropout needs --seed N with N > 0";
+      return result;
+    }
+    if (o.scenario.scalar == SteppingScalar::single_precision &&
+        o.scenario.controller == SteppingController::replay) {
+      result.error = "--scalar float: the replay controller is a joint PD in double (use --controller cop or experiment)";
       return result;
     }
     // Faults and pushes at or after the end would silently never happen.

@@ -77,6 +77,105 @@ std::string recording_key(const SteppingScenario& sc) {
   return buf;
 }
 
+template <typename T>
+void apply_configure(const SteppingScenario& sc, poise::LateralSteppingConfig<T>& cfg);
+template <>
+void apply_configure(const SteppingScenario& sc, poise::LateralSteppingConfig<double>& cfg) {
+  if (sc.configure) sc.configure(cfg);
+}
+template <>
+void apply_configure(const SteppingScenario& sc, poise::LateralSteppingConfig<float>& cfg) {
+  if (sc.configure_float) sc.configure_float(cfg);
+}
+
+/// The controller configuration for scalar T (defaults of LateralSteppingConfig<T>, then the
+/// scenario's configure, the nominal model and the controller kind's settings).
+template <typename T>
+poise::LateralSteppingConfig<T> controller_config_for(const SteppingScenario& sc, SteppingController kind) {
+  poise::LateralSteppingConfig<T> cfg;
+  apply_configure(sc, cfg);
+  const poise::ClosedChainParams<double> model = sc.robot.to_closed_chain_params(false);
+  cfg.model.body_mass = T(model.body_mass);
+  cfg.model.leg_mass = T(model.leg_mass);
+  cfg.model.foot_mass = T(model.foot_mass);
+  cfg.model.leg_length = T(model.leg_length);
+  cfg.model.leg_com = T(model.leg_com);
+  cfg.model.half_hip_width = T(model.half_hip_width);
+  cfg.model.half_foot_width = T(model.half_foot_width);
+  cfg.model.half_stance = T(RobotParams().half_stance);  // x_f of the plant is not told
+  if (kind == SteppingController::experiment && sc.experiment_ankle) {
+    const auto& e = *sc.experiment_ankle;
+    cfg.experiment_ankle.amplitude = T(e[0]);
+    cfg.experiment_ankle.up_time = T(e[1]);
+    cfg.experiment_ankle.hold_time = T(e[2]);
+    cfg.experiment_ankle.down_time = T(e[3]);
+  }
+  cfg.single_support_mode = kind == SteppingController::experiment
+                                ? poise::SingleSupportMode::experiment
+                                : poise::SingleSupportMode::cop;
+  if (sc.torque_limit) {
+    for (int i = 0; i < 4; ++i) cfg.torque_limit(i) = std::min(cfg.torque_limit(i), T(*sc.torque_limit));
+  }
+  return cfg;
+}
+
+/// The cop / experiment controller in the scenario's scalar: double as it is, float fed the
+/// measurement rounded to float, its command widened back to double for the runner.
+class ScenarioController {
+ public:
+  ScenarioController(const SteppingScenario& sc, SteppingController kind) {
+    if (sc.scalar == SteppingScalar::single_precision) {
+      single_ = std::make_unique<poise::LateralSteppingController<float>>(
+          controller_config_for<float>(sc, kind));
+    } else {
+      double_ = std::make_unique<Controller>(controller_config_for<double>(sc, kind));
+    }
+  }
+  bool valid() const { return single_ ? single_->valid() : double_->valid(); }
+  std::string validation() const {
+    return single_ ? single_->validation().to_string() : double_->validation().to_string();
+  }
+  poise::SteppingCommand<double> update(const SteppingInput& m) {
+    if (double_) return double_->update(m);
+    poise::LateralSteppingController<float>::Measurement mf;
+    mf.theta = m.theta.cast<float>();
+    mf.theta_dot = m.theta_dot.cast<float>();
+    mf.forces = m.forces.cast<float>();
+    mf.valid_mask = m.valid_mask;
+    mf.dt = float(m.dt);
+    mf.stale = m.stale;
+    const poise::SteppingCommand<float> f = single_->update(mf);
+    poise::SteppingCommand<double> c;
+    c.tau = f.tau.cast<double>();
+    c.phase = f.phase;
+    c.support = f.support;
+    c.transition = f.transition;
+    c.steps_completed = f.steps_completed;
+    c.status = f.status;
+    c.cop_status = f.cop_status;
+    c.sensor_status = f.sensor_status;
+    c.failed_points = f.failed_points;
+    c.law_status = f.law_status;
+    c.allocator_status = f.allocator_status;
+    c.cop = f.cop;
+    c.cop_ref = f.cop_ref;
+    c.phi = f.phi;
+    c.phi_dot = f.phi_dot;
+    c.tau_phi = f.tau_phi;
+    c.foot_load = f.foot_load.cast<double>();
+    c.support_cop = f.support_cop;
+    c.swing_target = f.swing_target.cast<double>();
+    c.swing_position = f.swing_position.cast<double>();
+    c.time = f.time;
+    c.elapsed = f.elapsed;
+    return c;
+  }
+
+ private:
+  std::unique_ptr<Controller> double_;
+  std::unique_ptr<poise::LateralSteppingController<float>> single_;
+};
+
 poise::LateralSteppingConfig<double> controller_config(const SteppingScenario& sc,
                                                        SteppingController kind) {
   poise::LateralSteppingConfig<double> cfg;
@@ -214,6 +313,7 @@ SteppingSummary run_loop(const SteppingScenario& sc, SteppingController kind,
                          Recording* record, const Recording* replay) {
   SteppingSummary out;
   out.controller = controller_name(kind);
+  out.scalar = kind == SteppingController::replay ? "double" : scalar_name(sc.scalar);
   out.duration_s = sc.duration;
   out.seed = sc.seed;
   out.robot = sc.robot;
@@ -259,11 +359,11 @@ SteppingSummary run_loop(const SteppingScenario& sc, SteppingController kind,
   }
 
   const poise::LateralSteppingConfig<double> cfg = controller_config(sc, kind);
-  std::unique_ptr<Controller> ctl;
+  std::unique_ptr<ScenarioController> ctl;
   if (replay == nullptr) {
-    ctl = std::make_unique<Controller>(cfg);
+    ctl = std::make_unique<ScenarioController>(sc, kind);
     if (!ctl->valid()) {
-      out.error = "controller configuration: " + ctl->validation().to_string();
+      out.error = "controller configuration: " + ctl->validation();
       return out;
     }
   }
@@ -594,6 +694,16 @@ class JsonObject {
 
 }  // namespace
 
+const char* scalar_name(SteppingScalar s) noexcept {
+  return s == SteppingScalar::single_precision ? "float" : "double";
+}
+
+std::optional<SteppingScalar> parse_scalar(std::string_view name) noexcept {
+  if (name == "double") return SteppingScalar::double_precision;
+  if (name == "float") return SteppingScalar::single_precision;
+  return std::nullopt;
+}
+
 const char* controller_name(SteppingController c) noexcept {
   switch (c) {
     case SteppingController::cop: return "cop";
@@ -669,6 +779,7 @@ SteppingSummary run_stepping(const SteppingScenario& scenario) {
       s.slope_is_schedule = is_schedule;
       s.slope_value = value;
       s.controller = controller_name(scenario.controller);
+      s.scalar = scenario.controller == SteppingController::replay ? "double" : scalar_name(scenario.scalar);
       s.duration_s = scenario.duration;
       s.seed = scenario.seed;
       s.robot = scenario.robot;
@@ -705,6 +816,7 @@ SteppingSummary run_stepping(const SteppingScenario& scenario) {
     if (!rec) {
       SteppingScenario flat = scenario;
       flat.controller = SteppingController::cop;
+      flat.scalar = SteppingScalar::double_precision;  // the recording is always double's
       flat.slope = SlopeSchedule::constant(0.0);
       flat.slope_label.clear();
       flat.csv_path.clear();
@@ -764,6 +876,7 @@ std::string to_json(const SteppingSummary& s) {
   std::string out;
   JsonObject o(out, 0);
   o.str("controller", s.controller);
+  o.str("scalar", s.scalar);
   o.key("slope");
   if (s.slope_is_schedule) {
     json_string(out, s.slope);

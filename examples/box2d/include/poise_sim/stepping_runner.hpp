@@ -55,6 +55,15 @@ namespace poise_sim {
 /// Which controller drives the plant.
 enum class SteppingController : std::uint8_t { cop = 0, experiment = 1, replay = 2 };
 
+/// The scalar type of the controller (cop / experiment): what a PC runs (double) or what a
+/// microcontroller runs (float). The plant, the channel and the metrics stay double; a float
+/// controller gets the measurement rounded to float and its command is widened back.
+enum class SteppingScalar : std::uint8_t { double_precision = 0, single_precision = 1 };
+/// "double" / "float".
+const char* scalar_name(SteppingScalar s) noexcept;
+/// Inverse of scalar_name (exact); std::nullopt otherwise.
+std::optional<SteppingScalar> parse_scalar(std::string_view name) noexcept;
+
 /// "cop", "experiment", "replay".
 const char* controller_name(SteppingController c) noexcept;
 /// Inverse of controller_name (exact, lower case); std::nullopt otherwise.
@@ -92,6 +101,9 @@ struct SteppingScenario {
   std::string slope_label;
   double duration = 120.0;    ///< [s] simulated time (> 0)
   SteppingController controller = SteppingController::cop;
+  /// Scalar of the cop / experiment controller (replay ignores it; its flat recording is
+  /// always made with the double controller).
+  SteppingScalar scalar = SteppingScalar::double_precision;
   /// 0: deterministic nominal run (force_noise and dropout must then be 0). Otherwise the
   /// seed of a std::mt19937_64 that draws the initial sway angle uniformly in
   /// +-initial_phi_spread and then, if force_noise > 0, Gaussian noise on the four measured
@@ -133,6 +145,9 @@ struct SteppingScenario {
   /// replay). The model is set afterwards (nominal, see the file comment) and
   /// single_support_mode follows `controller`.
   std::function<void(poise::LateralSteppingConfig<double>&)> configure;
+  /// The same for a float controller (scalar == single_precision; `configure` is then not
+  /// used: a double configuration cannot be narrowed field by field here).
+  std::function<void(poise::LateralSteppingConfig<float>&)> configure_float;
   /// Replay: joint PD gains (RA, RH, LH, LA), tau = kp (theta_rec - theta) + kd (thetadot_rec
   /// - thetadot). Stiffer than run_pd_hold's, ankle damping below 2 I_foot / dt.
   PdGains replay_gains = default_replay_gains();
@@ -160,6 +175,7 @@ struct SteppingScenario {
 struct SteppingSummary {
   std::string error;          ///< non-empty: invalid scenario or internal error (nothing ran)
   std::string controller;     ///< "cop", "experiment", "replay"
+  std::string scalar;         ///< the controller's scalar: "double" or "float" (replay: "double")
   std::string slope;          ///< slope label (number or schedule text)
   bool slope_is_schedule = false;  ///< the label is a schedule, not a number
   double slope_value = 0.0;   ///< [rad] the constant slope (schedule: alpha at t = 0)
