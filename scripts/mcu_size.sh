@@ -130,8 +130,8 @@ trap 'rm -f "${syms}" "${graph}"' EXIT
 tick_line="$("${prefix}nm" -S -C --size-sort "${elf}" | grep -E ' poise_tick\(' | tail -n 1 || true)"
 [[ -n "${tick_line}" ]] || { echo "mcu_size.sh: poise_tick not found in ${elf}" >&2; exit 1; }
 tick_size=$((16#$(awk '{print $2}' <<<"${tick_line}")))
-update_line="$("${prefix}nm" -S -C --size-sort "${elf}" | grep -E 'LateralSteppingController<float, poise::EdgePair>::update\(' | tail -n 1 || true)"
-[[ -n "${update_line}" ]] || { echo "mcu_size.sh: LateralSteppingController<float, poise::EdgePair>::update not found in ${elf}" >&2; exit 1; }
+update_line="$("${prefix}nm" -S -C --size-sort "${elf}" | grep -E 'LateralSteppingController<float[,>][^(]*>::update\(' | tail -n 1 || true)"
+[[ -n "${update_line}" ]] || { echo "mcu_size.sh: LateralSteppingController<float>::update not found in ${elf}" >&2; exit 1; }
 update_size=$((16#$(awk '{print $2}' <<<"${update_line}")))
 
 # Direct calls and tail calls (b*, bl) to a symbol's start, per function: "caller callee".

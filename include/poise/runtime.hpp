@@ -28,6 +28,9 @@
 #include <poise/model/single_support.hpp>
 #include <poise/control/references.hpp>
 #include <poise/control/phase_machine.hpp>
+#include <poise/control/guard_concepts.hpp>
 #include <poise/control/static_map.hpp>
 #include <poise/control/torque_allocator.hpp>
+#include <poise/control/allocator_concepts.hpp>
+#include <poise/control/stepping_policies.hpp>
 #include <poise/control/lateral_stepping_controller.hpp>

@@ -40,3 +40,12 @@ add_test(NAME headers_refuse_fast_math
     "-DINCLUDES=${PROJECT_SOURCE_DIR}/include;$<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>"
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/fast_math
     -P ${CMAKE_CURRENT_SOURCE_DIR}/check_fast_math.cmake)
+
+# A broken policy plugged into the stepping controller is refused with poise's readable
+# message (stepping_policies.hpp, guard_concepts.hpp, allocator_concepts.hpp).
+add_test(NAME headers_policy_messages
+  COMMAND ${CMAKE_COMMAND}
+    -DCXX=${CMAKE_CXX_COMPILER}
+    "-DINCLUDES=${PROJECT_SOURCE_DIR}/include;$<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>"
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/policy_messages
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/check_policy_messages.cmake)

@@ -28,6 +28,7 @@
 #include <poise/control/phase_machine.hpp>
 #include <poise/control/references.hpp>
 #include <poise/control/static_map.hpp>
+#include <poise/control/stepping_policies.hpp>
 #include <poise/control/torque_allocator.hpp>
 #include <poise/core/duration.hpp>
 #include <poise/core/scalar.hpp>
@@ -59,9 +60,14 @@ enum class SwingMode : std::uint8_t {
 
 /// Every parameter of the stepping controller, with units and defaults. The defaults are
 /// tuned on the Box2D model of the paper's robot (examples/box2d) with x_f = 0.07 m.
-template <typename Scalar>
+template <typename Scalar, typename Policies = DefaultSteppingPolicies<Scalar>>
 struct LateralSteppingConfig {
   using Vec4 = Eigen::Matrix<Scalar, 4, 1>;
+  using ShiftGuard = typename Policies::ShiftGuard;
+  using TouchdownGuard = typename Policies::TouchdownGuard;
+  using SafetyGuard = typename Policies::SafetyGuard;
+  using Inverse = typename Policies::Inverse;
+  using NullSpace = typename Policies::NullSpace;
 
   /// Geometry and masses (see the file comment for what is used where).
   ClosedChainParams<Scalar> model{};
@@ -80,9 +86,12 @@ struct LateralSteppingConfig {
   /// CoP ends over the support ankle; the switch threshold must lie before it).
   Scalar shift_target_inset = Scalar(0.0);
   bool feedforward = true;              ///< level-ground feedforward of phi_d and G (StaticMap)
-  /// Null-space split of eq. (38) in double support (friction use weighted 3x: with 1 the
-  /// trailing foot slid on slopes when the robot was 50 % heavier than modelled).
-  LoadAwareSplit<Scalar> split = make_split();
+  /// Null-space policy of eq. (38) in double support (Policies::NullSpace; the default is the
+  /// load-aware split with friction use weighted 3x: with 1 the trailing foot slid on slopes
+  /// when the robot was 50 % heavier than modelled).
+  NullSpace split = default_null_space<Scalar, NullSpace>();
+  /// Generalized inverse of eq. (38) (Policies::Inverse).
+  Inverse inverse{};
   /// After touchdown: the split keeps at least this load on the newly landed foot [N] by
   /// moving the old support foot's CoP outward (at most landing_cop_fraction * l_f).
   Scalar landing_min_load = Scalar(4.0);
@@ -118,9 +127,9 @@ struct LateralSteppingConfig {
   Scalar swing_ankle_kd = Scalar(0.05);///< [N m s/rad] (keep below 2 I_foot / dt)
 
   // --- everywhere -------------------------------------------------------------------------
-  PhaseMachineConfig<Scalar, CopThresholdGuard<Scalar>, DebouncedTouchdownGuard<Scalar>,
-                     DefaultSafetyGuard<Scalar>>
-      phase{};
+  /// Phase timing and the guards' settings (`phase.shift`, `.touchdown`, `.safety`: each
+  /// guard policy's own Config).
+  PhaseMachineConfig<Scalar, ShiftGuard, TouchdownGuard, SafetyGuard> phase{};
   Scalar blend_time = Scalar(0.2);     ///< [s] torque jumps at switches fade out over this
   Vec4 torque_limit = (Vec4() << Scalar(2), Scalar(8), Scalar(8), Scalar(2)).finished();  ///< [N m] RA, RH, LH, LA
   Scalar safe_kp = Scalar(30);         ///< [N m/rad] joint hold in the safe state
@@ -137,7 +146,8 @@ struct LateralSteppingConfig {
     c.shift_time = Scalar(5);
     c.feedforward = false;
     c.phase.hold_time = Scalar(1);
-    c.phase.shift.threshold = Scalar(0.038);
+    if constexpr (std::is_same<ShiftGuard, CopThresholdGuard<Scalar>>::value)
+      c.phase.shift.threshold = Scalar(0.038);
     c.shift_target_inset = c.model.half_stance - Scalar(0.05);
     c.experiment_ankle = UpHoldDown<Scalar>{Scalar(-0.2), Scalar(3), Scalar(2), Scalar(3)};
     return c;
@@ -154,13 +164,17 @@ struct LateralSteppingConfig {
     r.merge(double_support_law.validate());
     r.merge(single_support_law.validate());
     r.merge(split.validate());
+    r.merge(inverse.validate());
     r.merge(phase.validate());
     r.require(pos(shift_time), "shift_time", "must be finite and > 0");
     r.require(pos(balance_time), "balance_time", "must be finite and > 0");
     r.require(nonneg(shift_target_inset) && shift_target_inset < model.half_stance,
               "shift_target_inset", "must be finite and in [0, x_f)");
-    r.require(phase.shift.threshold < model.half_stance - shift_target_inset,
-              "phase.shift.threshold", "must lie before the shift target (x_f - inset)");
+    if constexpr (std::is_same<ShiftGuard, CopThresholdGuard<Scalar>>::value) {
+      // The shipped guard lifts off when the CoP passes its threshold: it must be reachable.
+      r.require(phase.shift.threshold < model.half_stance - shift_target_inset,
+                "phase.shift.threshold", "must lie before the shift target (x_f - inset)");
+    }
     r.require(nonneg(landing_min_load), "landing_min_load", "must be finite and >= 0");
     r.require(pos(landing_cop_fraction) && !(Scalar(1) < landing_cop_fraction),
               "landing_cop_fraction", "must be in (0, 1]");
@@ -199,10 +213,9 @@ struct LateralSteppingConfig {
     return r;
   }
 
+  /// The default load-aware split (see `split`).
   static LoadAwareSplit<Scalar> make_split() noexcept {
-    LoadAwareSplit<Scalar> s;
-    s.friction_weight = Scalar(3);
-    return s;
+    return default_null_space<Scalar, LoadAwareSplit<Scalar>>();
   }
 
   static IntegralCopLawConfig<Scalar> make_law(Scalar kp, Scalar kd, Scalar kf, Scalar tau_limit,
@@ -256,22 +269,29 @@ struct SteppingCommand {
   Duration elapsed{};                  ///< since construction/reset, exactly (integer ns)
 };
 
-/// The composed stepping controller over a one-sole geometry policy `Foot` (both feet use
-/// it, TwoFeet layout) and the phase machine's guards.
-template <typename Scalar, template <typename> class Foot = EdgePair>
+/// The composed stepping controller over a policy bundle (stepping_policies.hpp): the
+/// one-sole geometry `Policies::Foot` (both feet use it, TwoFeet layout), the phase machine's
+/// guards and the allocator's generalized inverse and null-space policy.
+template <typename Scalar, typename Policies = DefaultSteppingPolicies<Scalar>>
 class LateralSteppingController {
+  static_assert(SteppingPoliciesCheck<Policies, Scalar>::value, "poise: invalid stepping policy bundle");
+  static_assert(SteppingPolicyMembersCheck<Policies, Scalar>::value, "poise: invalid stepping policy");
+
  public:
   template <typename S>
-  using Layout = TwoFeet<S, Foot>;
-  using Config = LateralSteppingConfig<Scalar>;
+  using Foot = typename Policies::template Foot<S>;
+  template <typename S>
+  using Layout = TwoFeet<S, Policies::template Foot>;
+  using Config = LateralSteppingConfig<Scalar, Policies>;
   using Geometry = Layout<Scalar>;
   using Estimator = CopEstimator<Scalar, Layout>;
   using Monitor = SensorMonitor<Scalar, Geometry::points>;
   static constexpr int points = Geometry::points;
   using Measurement = SteppingMeasurement<Scalar, points>;
   using Command = SteppingCommand<Scalar>;
-  using Machine = PhaseMachine<Scalar>;
-  using Allocator = TorqueAllocator<Scalar, MinimumNormInverse, LoadAwareSplit<Scalar>>;
+  using Machine = PhaseMachine<Scalar, typename Policies::ShiftGuard, typename Policies::TouchdownGuard,
+                               typename Policies::SafetyGuard>;
+  using Allocator = TorqueAllocator<Scalar, typename Policies::Inverse, typename Policies::NullSpace>;
   using Vec2 = Eigen::Matrix<Scalar, 2, 1>;
   using Vec4 = Eigen::Matrix<Scalar, 4, 1>;
 
@@ -502,7 +522,7 @@ class LateralSteppingController {
     ac.model = config_.model;
     ac.torque_limit = config_.torque_limit;
     ac.gravity = config_.gravity;
-    allocator_ = Allocator(ac, MinimumNormInverse(), config_.split);
+    allocator_ = Allocator(ac, config_.inverse, config_.split);
     validation_.merge(allocator_.validate());
     ds_law_.set_config(config_.double_support_law);
     ss_law_.set_config(config_.single_support_law);
