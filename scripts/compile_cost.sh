@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
 # Compile cost of poise for a user's translation unit (docs/benchmarks.md, "Compile cost"):
-# compiles benchmarks/compile_cost/tu_poise.cpp (<poise/poise.hpp>) and tu_runtime.cpp
-# (<poise/runtime.hpp>), each instantiating the stepping controller in double and float,
+# compiles benchmarks/compile_cost/tu.cpp once including <poise/poise.hpp> and once
+# <poise/runtime.hpp> (POISE_COMPILE_COST_HEADER), each instantiating the stepping
+# controller in double and float,
 # with the Release flags (-O3 -DNDEBUG, C++17) RUNS times each (default 3), once as written
 # and once with only the header parsed (POISE_COMPILE_COST_INCLUDE_ONLY), and prints a
 # markdown table of the median wall time and peak memory (GNU time's maximum resident set
@@ -19,8 +20,8 @@ if [[ ! -x /usr/bin/time ]]; then
 fi
 work="$(mktemp -d)"
 trap 'rm -rf "${work}"' EXIT
-echo "| translation unit | header | what it compiles | wall time [s] (median of ${runs}) | peak memory [MiB] (median) |"
-echo "|---|---|---|---|---|"
+echo "| header (benchmarks/compile_cost/tu.cpp) | what it compiles | wall time [s] (median of ${runs}) | peak memory [MiB] (median) |"
+echo "|---|---|---|---|"
 for variant in poise:instantiate runtime:instantiate poise:include runtime:include; do
   tu="${variant%%:*}"
   what="${variant#*:}"
@@ -31,7 +32,8 @@ for variant in poise:instantiate runtime:instantiate poise:include runtime:inclu
   for ((i = 0; i < runs; ++i)); do
     /usr/bin/time -f "%e %M" -o "${work}/time.txt" \
       "${cxx}" -std=c++17 -O3 -DNDEBUG -I"${root}/include" -isystem "${eigen}" \
-      "${defines[@]}" -c "${root}/benchmarks/compile_cost/tu_${tu}.cpp" -o "${work}/tu.o"
+      "-DPOISE_COMPILE_COST_HEADER=<poise/${tu}.hpp>" "${defines[@]}" \
+      -c "${root}/benchmarks/compile_cost/tu.cpp" -o "${work}/tu.o"
     read -r t m < "${work}/time.txt"
     times+=("${t}")
     mems+=("${m}")
@@ -43,8 +45,7 @@ for variant in poise:instantiate runtime:instantiate poise:include runtime:inclu
   else
     what="the header + LateralSteppingController<double> and <float>: construction and one update()"
   fi
-  printf '| benchmarks/compile_cost/tu_%s.cpp | `<poise/%s.hpp>` | %s | %s | %.0f |\n' \
-    "${tu}" "${tu}" "${what}" "${t_med}" "$(awk -v k="${m_med}" 'BEGIN { print k / 1024 }')"
+  printf '| `<poise/%s.hpp>` | %s | %s | %.0f |\n' "${tu}" "${what}" "${t_med}" "$(awk -v k="${m_med}" 'BEGIN { print k / 1024 }')"
 done
 echo
 echo "Compiler: $("${cxx}" --version | head -n 1); $(nproc) cores; $(date -u +%Y-%m-%d)."

@@ -23,15 +23,14 @@
 /// frame. Points of foot 0 must come first, then those of foot 1. Positions are run-time
 /// values; N and F are compile-time so that every buffer is fixed-size.
 
+#include <poise/core/type_traits.hpp>
+
 #include <Eigen/Core>
 
 #include <type_traits>
 
 namespace poise {
 namespace detail {
-
-template <typename...>
-using void_t = void;
 
 template <typename G, typename = void>
 struct has_scalar : std::false_type {};

@@ -28,6 +28,7 @@
 /// the policy's bug; the allocator then reports Status::non_finite_input with zero torque.
 
 #include <poise/control/torque_allocator.hpp>
+#include <poise/core/type_traits.hpp>
 #include <poise/core/validation.hpp>
 
 #include <Eigen/Core>
@@ -38,20 +39,17 @@
 namespace poise {
 namespace detail {
 
-template <typename...>
-using alloc_void_t = void;
-
 template <typename P, typename = void>
 struct policy_validates : std::false_type {};
 template <typename P>
-struct policy_validates<P, alloc_void_t<decltype(std::declval<const P&>().validate())>>
+struct policy_validates<P, void_t<decltype(std::declval<const P&>().validate())>>
     : std::is_same<decltype(std::declval<const P&>().validate()), ValidationReport> {};
 
 template <typename P, typename Scalar, typename = void>
 struct has_generalized_inverse : std::false_type {};
 template <typename P, typename Scalar>
 struct has_generalized_inverse<P, Scalar,
-                               alloc_void_t<decltype(std::declval<const P&>().template generalized_inverse<Scalar>(
+                               void_t<decltype(std::declval<const P&>().template generalized_inverse<Scalar>(
                                    std::declval<const Eigen::Matrix<Scalar, 4, 1>&>()))>>
     : std::is_convertible<decltype(std::declval<const P&>().template generalized_inverse<Scalar>(
                               std::declval<const Eigen::Matrix<Scalar, 4, 1>&>())),
@@ -61,7 +59,7 @@ template <typename P, typename Scalar, typename = void>
 struct has_null_space_vector : std::false_type {};
 template <typename P, typename Scalar>
 struct has_null_space_vector<P, Scalar,
-                             alloc_void_t<decltype(std::declval<const P&>().null_space_vector(
+                             void_t<decltype(std::declval<const P&>().null_space_vector(
                                  std::declval<const NullSpaceInput<Scalar>&>()))>>
     : std::is_convertible<decltype(std::declval<const P&>().null_space_vector(
                               std::declval<const NullSpaceInput<Scalar>&>())),

@@ -26,6 +26,7 @@
 /// no allocation.
 
 #include <poise/control/phase_machine.hpp>
+#include <poise/core/type_traits.hpp>
 #include <poise/core/validation.hpp>
 
 #include <type_traits>
@@ -34,30 +35,27 @@
 namespace poise {
 namespace detail {
 
-template <typename...>
-using guard_void_t = void;
-
 template <typename G, typename = void>
 struct guard_has_config : std::false_type {};
 template <typename G>
-struct guard_has_config<G, guard_void_t<typename G::Config>> : std::true_type {};
+struct guard_has_config<G, void_t<typename G::Config>> : std::true_type {};
 
 template <typename G, typename = void>
 struct guard_config_validates : std::false_type {};
 template <typename G>
-struct guard_config_validates<G, guard_void_t<decltype(std::declval<const typename G::Config&>().validate())>>
+struct guard_config_validates<G, void_t<decltype(std::declval<const typename G::Config&>().validate())>>
     : std::is_same<decltype(std::declval<const typename G::Config&>().validate()), ValidationReport> {};
 
 template <typename G, typename = void>
 struct guard_has_reset : std::false_type {};
 template <typename G>
-struct guard_has_reset<G, guard_void_t<decltype(std::declval<G&>().reset())>> : std::true_type {};
+struct guard_has_reset<G, void_t<decltype(std::declval<G&>().reset())>> : std::true_type {};
 
 template <typename G, typename Scalar, typename = void>
 struct guard_has_update : std::false_type {};
 template <typename G, typename Scalar>
 struct guard_has_update<G, Scalar,
-                        guard_void_t<decltype(std::declval<G&>().update(
+                        void_t<decltype(std::declval<G&>().update(
                             std::declval<const GuardInput<Scalar>&>(), std::declval<const typename G::Config&>()))>>
     : std::is_convertible<decltype(std::declval<G&>().update(std::declval<const GuardInput<Scalar>&>(),
                                                              std::declval<const typename G::Config&>())),
@@ -66,7 +64,7 @@ struct guard_has_update<G, Scalar,
 template <typename G, typename = void>
 struct guard_has_first_contact : std::false_type {};
 template <typename G>
-struct guard_has_first_contact<G, guard_void_t<decltype(std::declval<const G&>().first_contact())>>
+struct guard_has_first_contact<G, void_t<decltype(std::declval<const G&>().first_contact())>>
     : std::is_convertible<decltype(std::declval<const G&>().first_contact()), bool> {};
 
 template <typename G, typename Scalar>

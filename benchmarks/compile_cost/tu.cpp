@@ -1,10 +1,13 @@
 // SPDX-License-Identifier: MIT
 // Compile-cost probe (scripts/compile_cost.sh, docs/benchmarks.md "Compile cost"): one
-// translation unit that includes <poise/poise.hpp> and instantiates the stepping controller
-// (construction, one tick), in double and float. tu_poise.cpp and tu_runtime.cpp differ only
-// in the header they include. With POISE_COMPILE_COST_INCLUDE_ONLY defined only the header is
-// parsed (nothing is instantiated).
-#include <poise/poise.hpp>
+// translation unit that includes the header POISE_COMPILE_COST_HEADER (default
+// <poise/poise.hpp>; the script also compiles it with <poise/runtime.hpp>) and instantiates
+// the stepping controller (construction, one tick), in double and float. With
+// POISE_COMPILE_COST_INCLUDE_ONLY defined only the header is parsed (nothing instantiated).
+#ifndef POISE_COMPILE_COST_HEADER
+#define POISE_COMPILE_COST_HEADER <poise/poise.hpp>
+#endif
+#include POISE_COMPILE_COST_HEADER
 
 #include <cstdio>
 
