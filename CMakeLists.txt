@@ -2,7 +2,7 @@
 cmake_minimum_required(VERSION 3.16)
 
 project(poise
-  VERSION 0.1.0
+  VERSION 0.2.0
   DESCRIPTION "Header-only ZMP/CoP feedback balance control for biped robots"
   LANGUAGES CXX)
 

@@ -29,7 +29,7 @@
 /// docs/conventions.md of the repository; docs/theory.md maps each equation of the paper to
 /// the code, and docs/gain_design.md explains how to choose the gains.
 #define POISE_VERSION_MAJOR 0
-#define POISE_VERSION_MINOR 1
+#define POISE_VERSION_MINOR 2
 #define POISE_VERSION_PATCH 0
 
 /// Single integer for `#if` comparisons: major * 10000 + minor * 100 + patch.

@@ -3,7 +3,7 @@
 #   packaging_install           fresh configure of the source tree with POISE_INSTALL only,
 #                               `cmake --install` into a prefix inside this build directory,
 #                               then the consumer/ project finds it with
-#                               find_package(poise 0.1 CONFIG REQUIRED), builds and runs.
+#                               find_package(poise 0.2 CONFIG REQUIRED), builds and runs.
 #   packaging_version_mismatch  the installed poiseConfigVersion.cmake rejects another
 #                               major version (and a newer minor one) and accepts 0.1.
 #   packaging_add_subdirectory  subdir_consumer/ pulls the source tree in with

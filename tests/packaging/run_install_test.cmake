@@ -1,5 +1,5 @@
 # packaging_install: install poise from the source tree into a prefix, then build and run a
-# consumer that finds it with find_package(poise 0.1 CONFIG REQUIRED).
+# consumer that finds it with find_package(poise 0.2 CONFIG REQUIRED).
 include(${CMAKE_CURRENT_LIST_DIR}/common.cmake)
 
 set(work "${POISE_PACKAGING_WORK_DIR}/install")

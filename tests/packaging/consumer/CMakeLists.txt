@@ -2,7 +2,7 @@
 cmake_minimum_required(VERSION 3.16)
 project(poise_consumer LANGUAGES CXX)
 
-find_package(poise 0.1 CONFIG REQUIRED)
+find_package(poise 0.2 CONFIG REQUIRED)
 
 # It must be the copy in the test prefix, not one installed elsewhere on the machine.
 if(DEFINED POISE_EXPECTED_PREFIX)
@@ -16,7 +16,7 @@ endif()
 if(NOT TARGET poise::poise)
   message(FATAL_ERROR "find_package(poise) did not define poise::poise")
 endif()
-if(NOT poise_VERSION VERSION_GREATER_EQUAL 0.1 OR NOT poise_VERSION_MAJOR EQUAL 0)
+if(NOT poise_VERSION VERSION_GREATER_EQUAL 0.2 OR NOT poise_VERSION_MAJOR EQUAL 0)
   message(FATAL_ERROR "unexpected poise version ${poise_VERSION}")
 endif()
 

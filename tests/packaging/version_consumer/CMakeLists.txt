@@ -1,12 +1,12 @@
 # The installed poiseConfigVersion.cmake (SameMinorVersion: while the version is 0.x a minor
 # release may change the API) must reject another major version, a newer minor version and
-# an older minor version of the same major (0.0: SameMajorVersion would accept it), and
-# accept 0.1 (packaging_version_mismatch).
+# an older minor version of the same major (0.1: SameMajorVersion would accept it), and
+# accept 0.2 (packaging_version_mismatch).
 cmake_minimum_required(VERSION 3.16)
 project(poise_version_consumer LANGUAGES NONE)
 
 get_filename_component(expected_dir "${POISE_EXPECTED_PREFIX}" REALPATH)
-foreach(requested 1.0 0.2 0.0)
+foreach(requested 1.0 0.3 0.1)
   find_package(poise ${requested} CONFIG QUIET)
   if(poise_FOUND)
     message(FATAL_ERROR "find_package(poise ${requested}) accepted poise ${poise_VERSION}")
@@ -26,8 +26,8 @@ foreach(requested 1.0 0.2 0.0)
   unset(poise_DIR CACHE)
 endforeach()
 
-find_package(poise 0.1 CONFIG QUIET)
+find_package(poise 0.2 CONFIG QUIET)
 if(NOT poise_FOUND)
-  message(FATAL_ERROR "find_package(poise 0.1) failed")
+  message(FATAL_ERROR "find_package(poise 0.2) failed")
 endif()
-message(STATUS "find_package(poise 0.1): found ${poise_VERSION}")
+message(STATUS "find_package(poise 0.2): found ${poise_VERSION}")
