@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # poise-bench: Google Benchmark microbenchmarks of every component and of the full controller
 # tick, the hand-written and naive baselines (benchmarks/baselines), the worst-case trace mode
 # and the closed-loop simulation speed (see docs/benchmarks.md).

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # poise_program_properties(target output_name): the common settings of the project's example
 # and demo programs: C++17 without extensions, warnings on, and the binary named
 # output_name in ${CMAKE_BINARY_DIR}/examples for every configuration (multi-config

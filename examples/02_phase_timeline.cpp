@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The complete stepping controller on a scripted measurement sequence: prints the phase
 // timeline (every switch, with the reason, the CoP reference and the torques).
 //

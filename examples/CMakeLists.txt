@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Example programs. Each builds one executable into ${CMAKE_BINARY_DIR}/examples, named
 # poise-example-<topic>, and (with POISE_BUILD_TESTS) runs as a CTest test.
 

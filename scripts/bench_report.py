@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: MIT
 """Write docs/benchmarks.md from the measured JSON files (nothing typed in by hand).
 
     scripts/bench_report.py DIR [OUT]

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
 # Deterministic cost of one full controller tick: instructions (Ir) per
 # LateralSteppingController<double>::update, counted by valgrind's callgrind inside
 # poise_bench::counted_tick only (the trace recording and set-up are not counted).

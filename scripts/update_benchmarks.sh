@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
 # Measure everything docs/benchmarks.md reports, in one run, and regenerate it:
 #   scripts/update_benchmarks.sh [BUILD_DIR] [OUT_DIR]
 # BUILD_DIR: a Release tree with poise-bench (default build/release; built if missing).

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Unit and closed-loop tests (doctest from Debian's doctest-dev).
 find_package(doctest REQUIRED)
 

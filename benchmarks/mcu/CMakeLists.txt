@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # poise on a microcontroller: the full lateral stepping controller in float, cross-compiled
 # for a Cortex-M4F. A standalone project (not part of the main build):
 #

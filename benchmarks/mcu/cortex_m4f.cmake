@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # CMake toolchain file: bare-metal Arm Cortex-M4F (hard-float FPv4-SP) with the GNU Arm
 # Embedded toolchain (Debian: gcc-arm-none-eabi, libnewlib-arm-none-eabi,
 # libstdc++-arm-none-eabi-newlib). Used by benchmarks/mcu and scripts/mcu_size.sh:

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Box2D 2.4 simulation of the paper's robot in the frontal plane: static library
 # poise_box2d_sim (alias poise::box2d_sim) linked by the Box2D example, tests and benchmarks.
 # Safe to add more than once (tests/box2d adds it itself when the examples are off).

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Equivalence of the benchmark baselines (benchmarks/baselines: hand-written and naive full
 # tick) with poise::LateralSteppingController<double>::update on the recorded Box2D balance
 # trace and a seeded synthetic sequence: executable poise_baselines_test, CTest

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Tests of the Box2D plant (examples/box2d): executable poise_box2d_tests, CTest box2d_plant.
 if(NOT TARGET doctest::doctest)
   find_package(doctest REQUIRED)

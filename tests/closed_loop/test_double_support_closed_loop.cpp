@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Closed-loop tests of the double-support weight shift (Section III, Fig. 4): the nonlinear
 // 1-DoF model of poise/analysis/double_support_model.hpp, integrated here with RK4, under
 // poise::IntegralCopLaw (law 26: q = phi, error = P_d - P_CoP) sampled at 1 kHz with a

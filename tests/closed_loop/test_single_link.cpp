@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Section II closed loop: the single-link body of eq. (1) on a massless foot, under the
 // constant external force of a slope (eqs. 50-51), balanced by poise::IntegralCopLaw in the
 // force form (eq. 4) and in the CoP form (eq. 17, P from poise::CopEstimator<T, EdgePair>).

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Runs the short fuzz campaign of the fuzz_controller_short test (see CMakeLists.txt):
 # cmake -DFUZZER=... -DCORPUS=... -DSCRATCH=... -DRUNS=... -DMAX_LEN=... -P run_short.cmake
 foreach(var FUZZER CORPUS SCRATCH RUNS MAX_LEN)

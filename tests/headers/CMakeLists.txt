@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Every public header compiles on its own (it includes what it uses): one translation unit
 # per header, each including only that header, twice (to catch a missing include guard).
 file(GLOB_RECURSE POISE_PUBLIC_HEADERS CONFIGURE_DEPENDS

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Checks that the headers refuse -ffast-math / -ffinite-math-only with their #error
 # (include/poise/core/config.hpp), that the same command line without the flag compiles (so a
 # refusal cannot come from a broken command line), and that the documented override

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # mcu_cortex_m4f_build: the full controller in float cross-compiled for a Cortex-M4F
 # (benchmarks/mcu, -Wdouble-promotion -Werror -fno-exceptions -fno-rtti) must build, link,
 # and contain no double-precision code. Runs scripts/mcu_size.sh into a directory of this

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The full stepping controller does not allocate after construction: 10^5 ticks through every
 // phase switch and the bad-input branches (NaN, negative forces, dead sensors, invalid dt,
 // stale frames, an out-of-range posture, stuck / spiking / lost load cells, the safe state),

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Packaging tests: poise is used the two ways a consumer project can use it.
 #
 #   packaging_install           fresh configure of the source tree with POISE_INSTALL only,

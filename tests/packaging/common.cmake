@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Helpers shared by the run_*.cmake packaging scripts (run with `cmake -P`).
 #
 # Inputs (-D before -P, set by CMakeLists.txt):

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # packaging_install: install poise from the source tree into a prefix, then build and run a
 # consumer that finds it with find_package(poise 0.2 CONFIG REQUIRED).
 include(${CMAKE_CURRENT_LIST_DIR}/common.cmake)

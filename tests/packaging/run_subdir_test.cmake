@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # packaging_add_subdirectory: a consumer adds the poise source tree with add_subdirectory(),
 # builds and runs; poise's own tests, examples, benchmarks and install rules stay off.
 include(${CMAKE_CURRENT_LIST_DIR}/common.cmake)

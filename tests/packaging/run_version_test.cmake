@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # packaging_version_mismatch: the installed poiseConfigVersion.cmake (SameMinorVersion)
 # rejects another major version, a newer and an older minor one, and accepts 0.2. Needs the prefix that
 # packaging_install leaves behind (CTest fixture poise_installed).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #define EIGEN_RUNTIME_NO_MALLOC  // must precede every Eigen include of this translation unit
 // TorqueAllocator::update does not touch the heap, for every policy combination and for
 // float and double (pattern of pinocchio's unittest/crba.cpp, test_crba_malloc).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Every component compiles and runs with Eigen's AutoDiffScalar, and the derivatives it
 // yields match hand-derived ones.
 #include <doctest/doctest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // CoP estimator (eqs. 16, 18, 19): hand-computed values for every geometry policy, the
 // rejection rules, and the unloaded fallback.
 #include <doctest/doctest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Unit tests of poise/analysis/double_support_model.hpp: the 1-DoF double-support dynamics
 // (eqs. 39-40), its stationary states, linearization (45)-(48) and the gain design.
 //

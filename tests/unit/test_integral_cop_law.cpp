@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // poise::IntegralCopLaw (eqs. 4, 17, 26): hand-calculated ticks and the integrator rules
 // documented in integral_cop_law.hpp.
 #include <doctest/doctest.h>

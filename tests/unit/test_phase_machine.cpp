@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Phase machine (Sections IV.B, IV.D, V.B): the whole transition table with scripted guard
 // inputs at dt = 1 ms, each default guard at its edges, time keeping, configuration
 // validation, and a user-written guard plugged in as a policy.

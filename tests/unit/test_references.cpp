@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Reference generators (Sections IV.A, IV.C, V.B): cosine blend, smooth ramp, swing-foot lift
 // profile and the up-hold-down trapezoid, against hand-computed values, finite differences
 // and one-sided limits at every segment boundary.

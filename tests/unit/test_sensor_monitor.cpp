@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Per-sensor validation (SensorMonitor + CopEstimator): every fault kind on every geometry
 // policy. The reference is an analytic load distribution with a known CoP (independent of the
 // code): W = 50 N spread over the points with a linear law f_i = W / n + c (x_i - mean x)

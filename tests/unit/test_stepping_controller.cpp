@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The composed stepping controller on the scripted plant (examples/scripted_plant.hpp):
 // configuration validation, the phase cycle, bumpless switches, bad input, the safe state.
 // Closed-loop balance is tested in tests/box2d (Box2D) and tests/closed_loop (RK4 models).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Theorem 1 (Section II): conditions (5)-(7), the cubic of eq. (15) and its poles, checked
 // against the eigenvalues of a closed-loop state matrix built here from eq. (1), law (4)/(17)
 // and eqs. (10)-(12), and against hand calculations.

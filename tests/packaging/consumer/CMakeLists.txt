@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # A downstream project using an installed poise (packaging_install).
 cmake_minimum_required(VERSION 3.16)
 project(poise_consumer LANGUAGES CXX)

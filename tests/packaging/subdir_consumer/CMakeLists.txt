@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # A downstream project embedding the poise source tree (packaging_add_subdirectory).
 cmake_minimum_required(VERSION 3.16)
 project(poise_subdir_consumer LANGUAGES CXX)

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # The installed poiseConfigVersion.cmake (SameMinorVersion: while the version is 0.x a minor
 # release may change the API) must reject another major version, a newer minor version and
 # an older minor version of the same major (0.1: SameMajorVersion would accept it), and
