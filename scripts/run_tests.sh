@@ -2,7 +2,7 @@
 # SPDX-License-Identifier: MIT
 # The test command of README.md (.ci/run runs it, then the main job, then --extended):
 #
-#   scripts/run_tests.sh             the default suite, about 8 minutes on 2 cores from a clean
+#   scripts/run_tests.sh             the default suite, about 9 minutes on 2 cores from a clean
 #                                    clone (build included): the `dev` workflow. Debug build
 #                                    with warnings as errors; unit and closed-loop tests (C++17),
 #                                    every public header compiled alone as C++17 and C++20, the
@@ -18,7 +18,7 @@
 #                                    after the default suite): `ci-release` (Release with
 #                                    warnings as errors, the unit suite also as C++20), `asan`
 #                                    (the suite under AddressSanitizer + UBSan) and `fuzz`
-#                                    (10^6 libFuzzer executions). About 30 minutes here.
+#                                    (10^6 libFuzzer executions). About 40 minutes here.
 #
 # Each workflow builds in build/<preset>. Any failure stops the script with a non-zero status.
 set -euo pipefail
