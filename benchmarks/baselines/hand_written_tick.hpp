@@ -82,6 +82,9 @@ struct HandWrittenParams {
   double weight_warmup = 0;        ///< [s]
   double relearn_time = 0;         ///< [s]
   double hold_time = 0;            ///< [s]
+  std::int64_t weight_warmup_ns = 0;  ///< the three limits above as exact thresholds [ns]
+  std::int64_t relearn_ns = 0;
+  std::int64_t hold_ns = 0;
 
   // Law (26) on phi.
   double kp = 0, kd = 0, kf = 0;  ///< [N m/rad], [N m s/rad], [N m/(m s)]
@@ -120,6 +123,7 @@ struct HandWrittenParams {
   // Controller.
   double torque_limit[4] = {0, 0, 0, 0};  ///< [N m] RA, RH, LH, LA
   double blend_time = 0;                  ///< [s]
+  std::int64_t blend_ns = 0;              ///< blend_time as an exact threshold [ns]
   double safe_kp = 0, safe_kd = 0;        ///< joint hold in the safe state
   double max_dt = 0;                      ///< [s]
   double max_joint_angle = 0;             ///< [rad]
@@ -217,6 +221,9 @@ inline HandWrittenParams make_hand_written_params(const poise::LateralSteppingCo
   p.weight_warmup = c.sensors.weight_warmup;
   p.relearn_time = c.sensors.relearn_time;
   p.hold_time = c.sensors.hold_time;
+  p.weight_warmup_ns = hand_written_detail::threshold_ns(p.weight_warmup);
+  p.relearn_ns = hand_written_detail::threshold_ns(p.relearn_time);
+  p.hold_ns = hand_written_detail::threshold_ns(p.hold_time);
 
   p.kp = c.double_support_law.kp;
   p.kd = c.double_support_law.kd;
@@ -269,6 +276,7 @@ inline HandWrittenParams make_hand_written_params(const poise::LateralSteppingCo
 
   for (int i = 0; i < 4; ++i) p.torque_limit[i] = c.torque_limit(i);
   p.blend_time = c.blend_time;
+  p.blend_ns = hand_written_detail::threshold_ns(p.blend_time);
   p.safe_kp = c.safe_kp;
   p.safe_kd = c.safe_kd;
   p.max_dt = c.max_dt;
@@ -319,7 +327,7 @@ class HandWrittenMonitor {
     const bool dt_ok = dt > 0.0 && std::isfinite(dt);
     const double t_step = dt_ok ? dt : 0.0;
     const std::int64_t step = dt_ok ? hand_written_detail::ns_of(dt) : 0;
-    const bool w_ok = weight_ns_ >= hand_written_detail::threshold_ns(p.weight_warmup) && weight_ > 0.0;
+    const bool w_ok = weight_ns_ >= p.weight_warmup_ns && weight_ > 0.0;
     const double jw = p.jump_fraction * weight_, bw = p.band_fraction * weight_;
     const double jump_th = p.min_jump < jw ? jw : p.min_jump;
     const double band = p.min_band < bw ? bw : p.min_band;
@@ -422,7 +430,7 @@ class HandWrittenMonitor {
       held_ns_ = 0;
     } else {
       held_ns_ += step;
-      const bool hold = !(hand_written_detail::threshold_ns(p.hold_time) < held_ns_);
+      const bool hold = !(p.hold_ns < held_ns_);
       for (int i = 0; i < 4; ++i) {
         if (!(failed_mask & (1u << i))) continue;
         if (hold && ever_accepted_[i]) {
@@ -446,7 +454,7 @@ class HandWrittenMonitor {
     have_prev_ = true;
     const bool warming = !w_ok;
     off_ns_ = (failed == 0 && sum_off) ? off_ns_ + step : 0;
-    const bool learn = warming || !sum_off || hand_written_detail::threshold_ns(p.relearn_time) < off_ns_;
+    const bool learn = warming || !sum_off || p.relearn_ns < off_ns_;
     const bool clean = warming ? ((~usable & 0xFu) | stuck_now) == 0u : failed == 0;
     if (clean && learn && !(sum_raw < p.min_weight) && dt_ok) {
       if (weight_ns_ == 0) {
@@ -611,7 +619,7 @@ class HandWrittenTick {
     }
     if (blending_) {
       const std::int64_t since = time_ns_ - blend_start_ns_;
-      if (since < hand_written_detail::threshold_ns(p_.blend_time)) {
+      if (since < p_.blend_ns) {
         const double w = 1.0 - hand_written_detail::seconds_of(since) / p_.blend_time;
         for (int i = 0; i < 4; ++i) tau[i] = limit(tau[i] + blend_offset_[i] * w, p_.torque_limit[i]);
       } else {

@@ -158,7 +158,7 @@ class NaiveTick {
     }
     if (blending_) {
       const std::int64_t since = time_ns_ - blend_start_ns_;
-      if (since < hand_written_detail::threshold_ns(p_.blend_time)) {
+      if (since < p_.blend_ns) {
         tau += blend_offset_ * (1.0 - hand_written_detail::seconds_of(since) / p_.blend_time);
         clamp_to_limits(tau);
       } else {

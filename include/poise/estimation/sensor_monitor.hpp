@@ -135,10 +135,15 @@ class SensorMonitor {
   static constexpr std::uint32_t all_points =
       Points == 32 ? 0xFFFFFFFFu : ((std::uint32_t{1} << Points) - 1u);
 
-  explicit SensorMonitor(const Config& config = Config()) noexcept : config_(config) { reset(); }
+  explicit SensorMonitor(const Config& config = Config()) noexcept { set_config(config); reset(); }
 
   const Config& config() const noexcept { return config_; }
-  void set_config(const Config& c) noexcept { config_ = c; }
+  void set_config(const Config& c) noexcept {
+    config_ = c;
+    warmup_ = Duration::threshold(c.weight_warmup);  // the limits as Durations, once
+    hold_limit_ = Duration::threshold(c.hold_time);
+    relearn_ = Duration::threshold(c.relearn_time);
+  }
   ValidationReport validate() const noexcept { return config_.validate(); }
 
   /// Forget the history (weight estimate, counters, last values).
@@ -162,7 +167,7 @@ class SensorMonitor {
 
   Scalar weight() const noexcept { return weight_; }
   bool weight_valid() const noexcept {
-    return weight_time_ >= Duration::threshold(config_.weight_warmup) && weight_ > Scalar(0);
+    return weight_time_ >= warmup_ && weight_ > Scalar(0);
   }
 
   /// One tick. `dt` [s] advances the weight filter and the hold timer (non-finite or <= 0:
@@ -297,7 +302,7 @@ class SensorMonitor {
       held_time_ = Duration();
     } else {
       held_time_ += step;
-      const bool hold = !(Duration::threshold(config_.hold_time) < held_time_);
+      const bool hold = !(hold_limit_ < held_time_);
       for (int i = 0; i < Points; ++i) {
         if (!(out.failed_mask & bit(i))) continue;
         if (hold && ever_accepted_[i]) {
@@ -329,7 +334,7 @@ class SensorMonitor {
     // as a real change of the load (the robot's weight or the slope) and learned.
     const bool warming = !w_ok;
     off_time_ = (failed == 0 && sum_off) ? off_time_ + step : Duration();
-    const bool learn = warming || !sum_off || Duration::threshold(config_.relearn_time) < off_time_;
+    const bool learn = warming || !sum_off || relearn_ < off_time_;
     const bool clean = warming ? (out.range_mask | out.stuck_mask | user_failed) == 0u : failed == 0;
     if (clean && learn && !(sum_raw < config_.min_weight) && dt_ok) {
       if (weight_time_.ns() == 0) {
@@ -361,6 +366,9 @@ class SensorMonitor {
   bool jump_[Points];
   bool have_prev_ = false;
   Scalar weight_ = Scalar(0);
+  Duration warmup_{};       ///< config_.weight_warmup as a threshold
+  Duration hold_limit_{};   ///< config_.hold_time as a threshold
+  Duration relearn_{};      ///< config_.relearn_time as a threshold
   Duration weight_time_{};  ///< loaded, consistent time the weight has learned from
   Duration held_time_{};    ///< how long the current hold has lasted
   Duration off_time_{};     ///< how long the sum has been off the weight with no verdict
