@@ -176,30 +176,6 @@ class ScenarioController {
   std::unique_ptr<poise::LateralSteppingController<float>> single_;
 };
 
-poise::LateralSteppingConfig<double> controller_config(const SteppingScenario& sc,
-                                                       SteppingController kind) {
-  poise::LateralSteppingConfig<double> cfg;
-  if (sc.configure) sc.configure(cfg);
-  cfg.model = sc.robot.to_closed_chain_params(false);
-  cfg.model.half_stance = RobotParams().half_stance;  // x_f of the plant is not told
-  if (kind == SteppingController::experiment && sc.experiment_ankle) {
-    const auto& e = *sc.experiment_ankle;
-    cfg.experiment_ankle.amplitude = e[0];
-    cfg.experiment_ankle.up_time = e[1];
-    cfg.experiment_ankle.hold_time = e[2];
-    cfg.experiment_ankle.down_time = e[3];
-  }
-  cfg.single_support_mode = kind == SteppingController::experiment
-                                ? poise::SingleSupportMode::experiment
-                                : poise::SingleSupportMode::cop;
-  if (sc.torque_limit) {
-    for (int i = 0; i < 4; ++i) {
-      cfg.torque_limit(i) = std::min(cfg.torque_limit(i), *sc.torque_limit);
-    }
-  }
-  return cfg;
-}
-
 /// The plant's parameters: the scenario's robot with the torque cap applied.
 RobotParams plant_params(const SteppingScenario& sc) {
   RobotParams r = sc.robot;
@@ -358,7 +334,7 @@ SteppingSummary run_loop(const SteppingScenario& sc, SteppingController kind,
     return out;
   }
 
-  const poise::LateralSteppingConfig<double> cfg = controller_config(sc, kind);
+  const poise::LateralSteppingConfig<double> cfg = controller_config_for<double>(sc, kind);
   std::unique_ptr<ScenarioController> ctl;
   if (replay == nullptr) {
     ctl = std::make_unique<ScenarioController>(sc, kind);
@@ -784,7 +760,7 @@ SteppingSummary run_stepping(const SteppingScenario& scenario) {
       s.seed = scenario.seed;
       s.robot = scenario.robot;
       if (scenario.controller == SteppingController::experiment) {
-        const poise::LateralSteppingConfig<double> cfg = controller_config(scenario, scenario.controller);
+        const poise::LateralSteppingConfig<double> cfg = controller_config_for<double>(scenario, scenario.controller);
         s.experiment_ankle = std::array<double, 4>{cfg.experiment_ankle.amplitude, cfg.experiment_ankle.up_time,
                                                    cfg.experiment_ankle.hold_time, cfg.experiment_ankle.down_time};
       }

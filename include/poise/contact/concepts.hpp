@@ -23,7 +23,6 @@
 /// frame. Points of foot 0 must come first, then those of foot 1. Positions are run-time
 /// values; N and F are compile-time so that every buffer is fixed-size.
 
-#include <poise/core/type_traits.hpp>
 
 #include <Eigen/Core>
 
@@ -35,34 +34,34 @@ namespace detail {
 template <typename G, typename = void>
 struct has_scalar : std::false_type {};
 template <typename G>
-struct has_scalar<G, void_t<typename G::Scalar>> : std::true_type {};
+struct has_scalar<G, std::void_t<typename G::Scalar>> : std::true_type {};
 
 template <typename G, typename = void>
 struct has_points : std::false_type {};
 template <typename G>
-struct has_points<G, void_t<decltype(G::points)>>
+struct has_points<G, std::void_t<decltype(G::points)>>
     : std::is_convertible<decltype(G::points), int> {};
 
 template <typename G, typename = void>
 struct has_feet : std::false_type {};
 template <typename G>
-struct has_feet<G, void_t<decltype(G::feet)>> : std::is_convertible<decltype(G::feet), int> {};
+struct has_feet<G, std::void_t<decltype(G::feet)>> : std::is_convertible<decltype(G::feet), int> {};
 
 template <typename G, typename = void>
 struct has_foot_of : std::false_type {};
 template <typename G>
-struct has_foot_of<G, void_t<decltype(G::foot_of(0))>>
+struct has_foot_of<G, std::void_t<decltype(G::foot_of(0))>>
     : std::is_convertible<decltype(G::foot_of(0)), int> {};
 
 template <typename G, typename = void>
 struct has_position : std::false_type {};
 template <typename G>
-struct has_position<G, void_t<decltype(std::declval<G&>().position)>> : std::true_type {};
+struct has_position<G, std::void_t<decltype(std::declval<G&>().position)>> : std::true_type {};
 
 template <typename G, typename = void>
 struct has_ankle : std::false_type {};
 template <typename G>
-struct has_ankle<G, void_t<decltype(std::declval<G&>().ankle)>> : std::true_type {};
+struct has_ankle<G, std::void_t<decltype(std::declval<G&>().ankle)>> : std::true_type {};
 
 }  // namespace detail
 

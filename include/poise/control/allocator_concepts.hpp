@@ -28,7 +28,6 @@
 /// the policy's bug; the allocator then reports Status::non_finite_input with zero torque.
 
 #include <poise/control/torque_allocator.hpp>
-#include <poise/core/type_traits.hpp>
 #include <poise/core/validation.hpp>
 
 #include <Eigen/Core>
@@ -42,14 +41,14 @@ namespace detail {
 template <typename P, typename = void>
 struct policy_validates : std::false_type {};
 template <typename P>
-struct policy_validates<P, void_t<decltype(std::declval<const P&>().validate())>>
+struct policy_validates<P, std::void_t<decltype(std::declval<const P&>().validate())>>
     : std::is_same<decltype(std::declval<const P&>().validate()), ValidationReport> {};
 
 template <typename P, typename Scalar, typename = void>
 struct has_generalized_inverse : std::false_type {};
 template <typename P, typename Scalar>
 struct has_generalized_inverse<P, Scalar,
-                               void_t<decltype(std::declval<const P&>().template generalized_inverse<Scalar>(
+                               std::void_t<decltype(std::declval<const P&>().template generalized_inverse<Scalar>(
                                    std::declval<const Eigen::Matrix<Scalar, 4, 1>&>()))>>
     : std::is_convertible<decltype(std::declval<const P&>().template generalized_inverse<Scalar>(
                               std::declval<const Eigen::Matrix<Scalar, 4, 1>&>())),
@@ -59,7 +58,7 @@ template <typename P, typename Scalar, typename = void>
 struct has_null_space_vector : std::false_type {};
 template <typename P, typename Scalar>
 struct has_null_space_vector<P, Scalar,
-                             void_t<decltype(std::declval<const P&>().null_space_vector(
+                             std::void_t<decltype(std::declval<const P&>().null_space_vector(
                                  std::declval<const NullSpaceInput<Scalar>&>()))>>
     : std::is_convertible<decltype(std::declval<const P&>().null_space_vector(
                               std::declval<const NullSpaceInput<Scalar>&>())),

@@ -26,7 +26,6 @@
 /// no allocation.
 
 #include <poise/control/phase_machine.hpp>
-#include <poise/core/type_traits.hpp>
 #include <poise/core/validation.hpp>
 
 #include <type_traits>
@@ -38,24 +37,24 @@ namespace detail {
 template <typename G, typename = void>
 struct guard_has_config : std::false_type {};
 template <typename G>
-struct guard_has_config<G, void_t<typename G::Config>> : std::true_type {};
+struct guard_has_config<G, std::void_t<typename G::Config>> : std::true_type {};
 
 template <typename G, typename = void>
 struct guard_config_validates : std::false_type {};
 template <typename G>
-struct guard_config_validates<G, void_t<decltype(std::declval<const typename G::Config&>().validate())>>
+struct guard_config_validates<G, std::void_t<decltype(std::declval<const typename G::Config&>().validate())>>
     : std::is_same<decltype(std::declval<const typename G::Config&>().validate()), ValidationReport> {};
 
 template <typename G, typename = void>
 struct guard_has_reset : std::false_type {};
 template <typename G>
-struct guard_has_reset<G, void_t<decltype(std::declval<G&>().reset())>> : std::true_type {};
+struct guard_has_reset<G, std::void_t<decltype(std::declval<G&>().reset())>> : std::true_type {};
 
 template <typename G, typename Scalar, typename = void>
 struct guard_has_update : std::false_type {};
 template <typename G, typename Scalar>
 struct guard_has_update<G, Scalar,
-                        void_t<decltype(std::declval<G&>().update(
+                        std::void_t<decltype(std::declval<G&>().update(
                             std::declval<const GuardInput<Scalar>&>(), std::declval<const typename G::Config&>()))>>
     : std::is_convertible<decltype(std::declval<G&>().update(std::declval<const GuardInput<Scalar>&>(),
                                                              std::declval<const typename G::Config&>())),
@@ -64,7 +63,7 @@ struct guard_has_update<G, Scalar,
 template <typename G, typename = void>
 struct guard_has_first_contact : std::false_type {};
 template <typename G>
-struct guard_has_first_contact<G, void_t<decltype(std::declval<const G&>().first_contact())>>
+struct guard_has_first_contact<G, std::void_t<decltype(std::declval<const G&>().first_contact())>>
     : std::is_convertible<decltype(std::declval<const G&>().first_contact()), bool> {};
 
 template <typename G, typename Scalar>

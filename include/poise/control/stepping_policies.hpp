@@ -27,7 +27,6 @@
 /// Every policy is checked at compile time with one readable message per missing piece.
 
 #include <poise/contact/concepts.hpp>
-#include <poise/core/type_traits.hpp>
 #include <poise/contact/edge_pair.hpp>
 #include <poise/control/allocator_concepts.hpp>
 #include <poise/control/guard_concepts.hpp>
@@ -55,13 +54,13 @@ namespace detail {
 template <typename P, typename Scalar, typename = void>
 struct bundle_has_foot : std::false_type {};
 template <typename P, typename Scalar>
-struct bundle_has_foot<P, Scalar, void_t<typename P::template Foot<Scalar>>> : std::true_type {};
+struct bundle_has_foot<P, Scalar, std::void_t<typename P::template Foot<Scalar>>> : std::true_type {};
 
 #define POISE_BUNDLE_MEMBER_TRAIT(name)                                                    \
   template <typename P, typename = void>                                                   \
   struct bundle_has_##name : std::false_type {};                                           \
   template <typename P>                                                                    \
-  struct bundle_has_##name<P, void_t<typename P::name>> : std::true_type {};
+  struct bundle_has_##name<P, std::void_t<typename P::name>> : std::true_type {};
 POISE_BUNDLE_MEMBER_TRAIT(ShiftGuard)
 POISE_BUNDLE_MEMBER_TRAIT(TouchdownGuard)
 POISE_BUNDLE_MEMBER_TRAIT(SafetyGuard)
