@@ -34,8 +34,9 @@ if(POISE_BUILD_TESTS)
   # installed (.ci/run installs it).
   find_program(POISE_VALGRIND valgrind)
   if(POISE_VALGRIND)
-    # Passes only if the script exits 0 and prints a non-zero count for both traces (a
-    # PASS_REGULAR_EXPRESSION alone would ignore the exit status and the stepping run).
+    # Passes only if the script exits 0 and prints a non-zero count for both traces and for
+    # the hand-written baseline on the balance trace (a PASS_REGULAR_EXPRESSION alone would
+    # ignore the exit status and the other runs).
     set(POISE_CALLGRIND_CHECK ${CMAKE_CURRENT_BINARY_DIR}/callgrind_check.cmake)
     file(WRITE ${POISE_CALLGRIND_CHECK} [=[
 execute_process(COMMAND "${SCRIPT}" "${BENCH}" "${TICKS}"
@@ -49,6 +50,9 @@ foreach(trace balance stepping)
     message(FATAL_ERROR "callgrind_tick.sh printed no non-zero instruction count for the ${trace} trace")
   endif()
 endforeach()
+if(NOT out MATCHES "(^|\n)balance hand-written: [1-9][0-9]* instructions in ${TICKS} ticks = ")
+  message(FATAL_ERROR "callgrind_tick.sh printed no non-zero instruction count for the hand-written tick")
+endif()
 ]=])
     add_test(NAME bench_callgrind_instructions
       COMMAND ${CMAKE_COMMAND} -DSCRIPT=${PROJECT_SOURCE_DIR}/scripts/callgrind_tick.sh

@@ -19,6 +19,7 @@ import re
 import sys
 
 BUDGET_NS = 1.0e6  # the paper's 1 ms control period
+IR_RATIO_TARGET = 1.1  # instructions per tick (callgrind), library / hand-written (issue 12)
 
 
 COMPILE_COST_TEXT = """A header-only library is paid for in every translation unit that includes it.
@@ -134,6 +135,10 @@ def main():
     if lib and naive:
         ratio = naive[0] / lib[0]
         targets.append(("naive", "naive / library >= 10", f"{ratio:.1f}", ratio >= 10))
+    cg_ratio = cg["balance"].get("ratio_to_hand_written")
+    if cg_ratio is not None:
+        targets.append(("instructions", f"instructions per tick, library / hand-written <= {IR_RATIO_TARGET}",
+                        f"{cg_ratio:.2f}", cg_ratio <= IR_RATIO_TARGET))
     missed = [t for t in targets if not t[3]]
     L.append("| target (Release, this machine, double) | measured | met |")
     L.append("|---|---:|:---:|")
@@ -174,20 +179,31 @@ def main():
     L.append("## Instructions per tick (deterministic)")
     L.append("")
     L.append("`scripts/callgrind_tick.sh`: valgrind's callgrind counts instructions inside")
-    L.append("`poise_bench::counted_tick` only; the same binary and inputs give the same count on any load.")
+    L.append("`poise_bench::counted_tick` only (the library's `update`), and inside")
+    L.append("`poise_bench::counted_hand_written_tick` for the hand-written baseline on the same trace")
+    L.append("values; the same binary and inputs give the same count on any load. The stepping trace has")
+    L.append("no hand-written figure: the baseline implements the balance configuration only.")
     L.append("")
-    L.append("| trace | ticks | instructions | per tick |")
-    L.append("|---|---:|---:|---:|")
+    L.append("| trace | ticks | library: instructions | library: per tick | hand-written: per tick | library / hand-written |")
+    L.append("|---|---:|---:|---:|---:|---:|")
     for k in ("balance", "stepping"):
         c = cg[k]
-        L.append(f"| {k} | {c['ticks']:,} | {c['instructions']:,} | {c['per_tick']:,.0f} |")
+        hw = c.get("hand_written")
+        r = c.get("ratio_to_hand_written")
+        hw_cell = f"{hw['per_tick']:,.0f}" if hw else "-"
+        r_cell = f"{r:.2f}" if r is not None else "-"
+        L.append(f"| {k} | {c['ticks']:,} | {c['instructions']:,} | {c['per_tick']:,.0f} | {hw_cell} | {r_cell} |")
     L.append("")
+    if cg["balance"].get("checksums_equal") is False:
+        L.append("**The library's and the hand-written tick's torque checksums differed in this run**: the")
+        L.append("baseline no longer computes the library's tick, so the ratio above compares different work.")
+        L.append("")
     L.append(f"({cg.get('tool', 'valgrind')})")
     L.append("")
     top = cg["balance"].get("top", [])
     if top:
-        L.append("Largest self costs on the balance trace (instructions per tick; inlined code counts in the")
-        L.append("function it was inlined into):")
+        L.append("Largest self costs of the library's tick on the balance trace (instructions per tick; inlined")
+        L.append("code counts in the function it was inlined into):")
         L.append("")
         L.append("| function | instructions per tick |")
         L.append("|---|---:|")
@@ -206,6 +222,10 @@ def main():
             share = top[0]["per_tick"] / bal["per_tick"] * 100
             L.append(f"Profile of the balance trace ({bal['per_tick']:,.0f} instructions per tick): the largest self cost,")
             L.append(f"`{top[0]['function']}`, is {share:.0f} % of the tick.")
+            bal_hw = bal.get("hand_written")
+            if bal_hw and bal_hw.get("per_tick"):
+                L.append(f"The hand-written tick executes {bal_hw['per_tick']:,.0f} instructions per tick on the same inputs: the")
+                L.append(f"library executes {bal['per_tick'] - bal_hw['per_tick']:,.0f} more per tick.")
             libm = [t for t in top if re.match(r"^_*(sin|cos|sincos|tan|asin|acos|atan2?|exp|log|pow|sqrt|hypot)f?(_|$)",
                                              t["function"])]
             if libm:
@@ -214,7 +234,7 @@ def main():
                 L.append(f"The libm functions among the largest self costs ({names}) take {libm_per_tick:,.0f}")
                 L.append(f"instructions per tick ({libm_per_tick / bal['per_tick'] * 100:.0f} %); the trigonometry of eqs. (33)-(36)")
                 L.append("and of the sideways-force model is common to all three implementations.")
-        if missed_keys & {"median", "hand"}:
+        if missed_keys & {"median", "hand", "instructions"}:
             L.append("The library's tick does work the hand-written one skips: every update fills the full")
             L.append("`SteppingCommand` (status bits of every component, CoP, reference, phi, tau_phi, loads, swing")
             L.append("diagnostics) and the allocator's output (J, G, p, per-foot CoP, sideways forces, achieved")

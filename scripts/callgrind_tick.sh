@@ -2,14 +2,20 @@
 # SPDX-License-Identifier: MIT
 # Deterministic cost of one full controller tick: instructions (Ir) per
 # LateralSteppingController<double>::update, counted by valgrind's callgrind inside
-# poise_bench::counted_tick only (the trace recording and set-up are not counted).
+# poise_bench::counted_tick only (the trace recording and set-up are not counted), and the
+# same for the hand-written baseline (benchmarks/baselines/hand_written_tick.hpp) inside
+# poise_bench::counted_hand_written_tick, on the same trace values.
 #
 #   scripts/callgrind_tick.sh [POISE_BENCH] [TICKS] [--json FILE]
 #
 # POISE_BENCH defaults to build/release/benchmarks/poise-bench, TICKS to 20000. Prints, for
-# the balance trace (FullTick's inputs) and the stepping trace (every phase), the total
-# instructions and instructions per tick. Same binary + same inputs = same count, whatever
-# else the machine is doing.
+# the balance trace (FullTick's inputs) and the stepping trace (every phase), the library's
+# total instructions and instructions per tick; for the balance trace also the hand-written
+# tick's and the ratio library / hand-written. The stepping trace has no hand-written figure:
+# the baseline implements the balance configuration only (phase.steps = 0, no stepping
+# phases). Same binary + same inputs = same count, whatever else the machine is doing.
+# The two implementations' torque checksums are compared (they must agree: tests/baselines);
+# a mismatch is reported on stderr and in the JSON ("checksums_equal": false).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 bench="${1:-${root}/build/release/benchmarks/poise-bench}"
@@ -20,15 +26,18 @@ command -v valgrind >/dev/null || { echo "callgrind_tick.sh: valgrind not found 
 [ -x "${bench}" ] || { echo "callgrind_tick.sh: ${bench} is not an executable (build the release preset)" >&2; exit 2; }
 work="$(mktemp -d)"
 trap 'rm -rf "${work}"' EXIT
-results=()
-for trace in balance stepping; do
-  out="${work}/callgrind.${trace}.out"
-  valgrind --tool=callgrind --callgrind-out-file="${out}" \
-    --toggle-collect='poise_bench::counted_tick*' \
-    "${bench}" --count-ticks "${ticks}" --trace "${trace}" >"${work}/${trace}.log" 2>&1
+
+# count TRACE IMPL PATTERN: runs poise-bench under callgrind, collecting inside PATTERN only;
+# sets total, per, top (JSON list of the largest self costs) and checksum.
+count() {
+  local trace="$1" impl="$2" pattern="$3"
+  local out="${work}/callgrind.${trace}.${impl}.out" log="${work}/${trace}.${impl}.log"
+  valgrind --tool=callgrind --callgrind-out-file="${out}" --toggle-collect="${pattern}" \
+    "${bench}" --count-ticks "${ticks}" --trace "${trace}" --impl "${impl}" >"${log}" 2>&1 ||
+    { cat "${log}" >&2; echo "callgrind_tick.sh: poise-bench failed (${trace}, ${impl})" >&2; exit 1; }
   total="$(grep -E '^(summary|totals):' "${out}" | head -1 | awk '{print $2}')"
   per="$(awk -v t="${total}" -v n="${ticks}" 'BEGIN { printf "%.1f", t / n }')"
-  echo "${trace}: ${total} instructions in ${ticks} ticks = ${per} per tick"
+  checksum="$(sed -n 's/.*"checksum": \([^}]*\)}.*/\1/p' "${log}" | tail -1)"
   # Where the instructions go: the functions with the largest self cost (inlined code counts
   # in the function it was inlined into).
   top="$(callgrind_annotate --threshold=95 "${out}" 2>/dev/null | /usr/bin/env python3 -c '
@@ -45,7 +54,32 @@ for line in sys.stdin:
     rows.append({"function": fn.replace("poise::", "")[:110], "per_tick": round(ir / n, 1)})
 print(json.dumps(rows[:10]))
 ' "${ticks}")"
-  results+=("\"${trace}\": {\"instructions\": ${total}, \"ticks\": ${ticks}, \"per_tick\": ${per}, \"top\": ${top:-[]}}")
+  top="${top:-[]}"
+}
+
+results=()
+for trace in balance stepping; do
+  count "${trace}" library 'poise_bench::counted_tick*'
+  lib_total="${total}" lib_per="${per}" lib_top="${top}" lib_sum="${checksum}"
+  echo "${trace}: ${lib_total} instructions in ${ticks} ticks = ${lib_per} per tick"
+  if [ "${trace}" = balance ]; then
+    count "${trace}" hand-written 'poise_bench::counted_hand_written_tick*'
+    ratio="$(awk -v a="${lib_total}" -v b="${total}" 'BEGIN { printf "%.3f", a / b }')"
+    same=true
+    if [ -z "${lib_sum}" ] || [ "${lib_sum}" != "${checksum}" ]; then
+      same=false
+      echo "callgrind_tick.sh: warning: the torque checksums differ (library ${lib_sum}, hand-written" \
+        "${checksum}): the baseline no longer computes the library's tick (see tests/baselines)" >&2
+    fi
+    echo "${trace} hand-written: ${total} instructions in ${ticks} ticks = ${per} per tick"
+    echo "${trace} ratio library / hand-written: ${ratio}"
+    hw="{\"instructions\": ${total}, \"ticks\": ${ticks}, \"per_tick\": ${per}, \"top\": ${top}}"
+    extra="\"hand_written\": ${hw}, \"ratio_to_hand_written\": ${ratio}, \"checksums_equal\": ${same}"
+  else
+    echo "${trace} hand-written: not measured (the baseline implements the balance configuration only)"
+    extra="\"hand_written\": null, \"ratio_to_hand_written\": null"
+  fi
+  results+=("\"${trace}\": {\"instructions\": ${lib_total}, \"ticks\": ${ticks}, \"per_tick\": ${lib_per}, \"top\": ${lib_top}, ${extra}}")
 done
 if [ -n "${json}" ]; then
   vg="$(valgrind --version)"

@@ -10,9 +10,14 @@
 ///   poise-bench --sim-speed [--seconds S] [--json FILE]
 ///       closed-loop Box2D stepping (flat and 0.2 rad, S simulated seconds each, default 60):
 ///       simulated seconds per wall-clock second.
-///   poise-bench --count-ticks N [--trace balance|stepping]
+///   poise-bench --count-ticks N [--trace balance|stepping] [--impl library|hand-written]
 ///       N controller updates through one non-inlined function, poise_bench::counted_tick
 ///       (scripts/callgrind_tick.sh counts its instructions under valgrind --tool=callgrind).
+///       --impl hand-written runs the hand-written baseline (benchmarks/baselines) instead,
+///       through poise_bench::counted_hand_written_tick, on the same trace values (balance
+///       trace only: the baseline implements the balance configuration, not stepping). Both
+///       print the sum of the first joint's torques as checksum: equal on the balance trace.
+#include "baselines/hand_written_tick.hpp"
 #include "bench_inputs.hpp"
 
 #include <poise/poise.hpp>
@@ -38,6 +43,13 @@ __attribute__((noinline)) void counted_tick(poise::LateralSteppingController<dou
                                             poise::SteppingCommand<double>& out) noexcept {
   out = controller.update(m);
 }
+
+/// One tick of the hand-written baseline, likewise not inlined (its own callgrind anchor; the
+/// name does not match the library's pattern poise_bench::counted_tick*).
+__attribute__((noinline)) void counted_hand_written_tick(HandWrittenTick& tick, const TickInput& in,
+                                                         double tau[4]) noexcept {
+  tick.update(in, tau);
+}
 }  // namespace poise_bench
 
 namespace {
@@ -50,6 +62,7 @@ struct Options {
   double seconds = 60.0;
   std::string json;
   std::string trace = "balance";
+  std::string impl = "library";
 };
 
 double percentile(std::vector<double>& v, double q) {
@@ -181,18 +194,38 @@ int count_ticks(const Options& o) {
   const bool stepping = o.trace == "stepping";
   const auto trace = stepping ? poise_bench::record_stepping_trace(std::min<long long>(o.ticks, 60000))
                               : poise_bench::balance_trace();
-  poise::LateralSteppingController<double> controller(stepping ? poise::LateralSteppingConfig<double>()
-                                                               : poise_bench::balance_config());
-  poise::SteppingCommand<double> cmd;
   double sink = 0;
-  for (long long k = 0; k < o.ticks; ++k) {
-    const std::size_t i = static_cast<std::size_t>(k) % trace.size();
-    if (i == 0) controller.reset();
-    poise_bench::counted_tick(controller, trace[i], cmd);
-    sink += cmd.tau(0);
+  if (o.impl == "hand-written") {
+    // The same measurements as plain arrays (what FullTick_HandWritten feeds it), converted
+    // before the counted loop; the parameters come from the same balance configuration.
+    const std::vector<poise_bench::TickInput> inputs = poise_bench::to_tick_inputs(trace);
+    const poise_bench::HandWrittenParams params = poise_bench::make_hand_written_params(poise_bench::balance_config());
+    if (!params.valid) {
+      std::fprintf(stderr, "poise-bench: the hand-written baseline rejects the balance configuration\n");
+      return 1;
+    }
+    poise_bench::HandWrittenTick tick(params);
+    double tau[4] = {0.0, 0.0, 0.0, 0.0};
+    for (long long k = 0; k < o.ticks; ++k) {
+      const std::size_t i = static_cast<std::size_t>(k) % inputs.size();
+      if (i == 0) tick.reset();
+      poise_bench::counted_hand_written_tick(tick, inputs[i], tau);
+      sink += tau[0];
+    }
+  } else {
+    poise::LateralSteppingController<double> controller(stepping ? poise::LateralSteppingConfig<double>()
+                                                                 : poise_bench::balance_config());
+    poise::SteppingCommand<double> cmd;
+    for (long long k = 0; k < o.ticks; ++k) {
+      const std::size_t i = static_cast<std::size_t>(k) % trace.size();
+      if (i == 0) controller.reset();
+      poise_bench::counted_tick(controller, trace[i], cmd);
+      sink += cmd.tau(0);
+    }
   }
-  std::printf("{\"mode\": \"count_ticks\", \"trace\": \"%s\", \"ticks\": %lld, \"checksum\": %.9g}\n",
-              o.trace.c_str(), o.ticks, sink);
+  std::printf("{\"mode\": \"count_ticks\", \"trace\": \"%s\", \"impl\": \"%s\", \"ticks\": %lld, "
+              "\"checksum\": %.17g}\n",
+              o.trace.c_str(), o.impl.c_str(), o.ticks, sink);
   return 0;
 }
 
@@ -222,12 +255,23 @@ bool parse(int& argc, char** argv, Options& o) {
       o.json = value("--json");
     } else if (a == "--trace") {
       o.trace = value("--trace");
+    } else if (a == "--impl") {
+      o.impl = value("--impl");
     } else {
       rest.push_back(argv[i]);
     }
   }
-  if (o.ticks <= 0 || !(o.seconds > 0) || (o.trace != "balance" && o.trace != "stepping")) {
-    std::fprintf(stderr, "poise-bench: --ticks and --seconds must be > 0, --trace balance|stepping\n");
+  if (o.ticks <= 0 || !(o.seconds > 0) || (o.trace != "balance" && o.trace != "stepping") ||
+      (o.impl != "library" && o.impl != "hand-written")) {
+    std::fprintf(stderr,
+                 "poise-bench: --ticks and --seconds must be > 0, --trace balance|stepping, "
+                 "--impl library|hand-written\n");
+    return false;
+  }
+  if (o.impl == "hand-written" && o.trace != "balance") {
+    std::fprintf(stderr,
+                 "poise-bench: --impl hand-written needs --trace balance (the baseline implements the "
+                 "balance configuration only, no stepping phases)\n");
     return false;
   }
   argc = static_cast<int>(rest.size());
