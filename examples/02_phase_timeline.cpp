@@ -30,7 +30,7 @@ const char* reason(poise::Transition t) {
 int main() {
   // Configuration: defaults (units in lateral_stepping_controller.hpp), 4 steps.
   poise::LateralSteppingConfig<double> config;
-  config.phase.steps = 4;
+  config.phases.steps = 4;
   poise::LateralSteppingController<double> controller(config);
   if (!controller.valid()) {
     std::printf("invalid configuration:\n%s", controller.validation().to_string().c_str());

@@ -24,7 +24,7 @@ class ScriptedPlant {
 
   explicit ScriptedPlant(const poise::LateralSteppingConfig<Scalar>& config,
                          double swing_time = 1.2, double total_weight = 49.05)
-      : chain_(config.model), x_f_(double(config.model.half_stance)), swing_time_(swing_time),
+      : chain_(config.robot.chain), x_f_(double(config.robot.chain.half_stance)), swing_time_(swing_time),
         weight_(total_weight) {}
 
   /// The measurement for this tick, given the previous command.

@@ -199,44 +199,44 @@ inline HandWrittenParams make_hand_written_params(const poise::LateralSteppingCo
   HandWrittenParams p;
   const poise::LateralSteppingController<double> lib(c);
   // The landing split is inactive as long as since_touchdown (1e9 s after reset) exceeds its window.
-  p.valid = lib.valid() && c.phase.steps == 0 && c.landing_active_time + c.landing_fade_time < 1e9;
+  p.valid = lib.valid() && c.phases.steps == 0 && c.double_support.landing.active_time + c.double_support.landing.fade_time < 1e9;
   for (int i = 0; i < 4; ++i) p.point_x[i] = lib.estimator().geometry().position(i);
-  p.min_force = c.cop.min_force;
-  p.negative_tolerance = c.cop.negative_tolerance;
-  p.max_force = c.cop.max_force;
+  p.min_force = c.sensing.cop.min_force;
+  p.negative_tolerance = c.sensing.cop.negative_tolerance;
+  p.max_force = c.sensing.cop.max_force;
 
-  p.monitor_enabled = c.sensors.enabled;
-  p.monitor_negative_limit = c.sensors.negative_limit;
-  p.monitor_max_force = c.sensors.max_force;
-  p.stuck_ticks = c.sensors.stuck_ticks;
-  p.stuck_tolerance = c.sensors.stuck_tolerance;
-  p.change_tolerance = c.sensors.change_tolerance;
-  p.zero_band = c.sensors.zero_band;
-  p.jump_fraction = c.sensors.jump_fraction;
-  p.min_jump = c.sensors.min_jump;
-  p.band_fraction = c.sensors.band_fraction;
-  p.min_band = c.sensors.min_band;
-  p.min_weight = c.sensors.min_weight;
-  p.weight_time_constant = c.sensors.weight_time_constant;
-  p.weight_warmup = c.sensors.weight_warmup;
-  p.relearn_time = c.sensors.relearn_time;
-  p.hold_time = c.sensors.hold_time;
+  p.monitor_enabled = c.sensing.sensors.enabled;
+  p.monitor_negative_limit = c.sensing.sensors.negative_limit;
+  p.monitor_max_force = c.sensing.sensors.max_force;
+  p.stuck_ticks = c.sensing.sensors.stuck_ticks;
+  p.stuck_tolerance = c.sensing.sensors.stuck_tolerance;
+  p.change_tolerance = c.sensing.sensors.change_tolerance;
+  p.zero_band = c.sensing.sensors.zero_band;
+  p.jump_fraction = c.sensing.sensors.jump_fraction;
+  p.min_jump = c.sensing.sensors.min_jump;
+  p.band_fraction = c.sensing.sensors.band_fraction;
+  p.min_band = c.sensing.sensors.min_band;
+  p.min_weight = c.sensing.sensors.min_weight;
+  p.weight_time_constant = c.sensing.sensors.weight_time_constant;
+  p.weight_warmup = c.sensing.sensors.weight_warmup;
+  p.relearn_time = c.sensing.sensors.relearn_time;
+  p.hold_time = c.sensing.sensors.hold_time;
   p.weight_warmup_ns = hand_written_detail::threshold_ns(p.weight_warmup);
   p.relearn_ns = hand_written_detail::threshold_ns(p.relearn_time);
   p.hold_ns = hand_written_detail::threshold_ns(p.hold_time);
 
-  p.kp = c.double_support_law.kp;
-  p.kd = c.double_support_law.kd;
-  p.kf = c.double_support_law.kf;
-  p.law_tau_limit = c.double_support_law.tau_limit;
-  p.integral_limit = c.double_support_law.integral_limit;
-  p.law_max_dt = c.double_support_law.max_dt;
+  p.kp = c.double_support.law.kp;
+  p.kd = c.double_support.law.kd;
+  p.kf = c.double_support.law.kf;
+  p.law_tau_limit = c.double_support.law.tau_limit;
+  p.integral_limit = c.double_support.law.integral_limit;
+  p.law_max_dt = c.double_support.law.max_dt;
 
-  p.balance_time = c.balance_time;
-  p.feedforward = c.feedforward && lib.static_map().valid();
+  p.balance_time = c.double_support.balance_time;
+  p.feedforward = c.double_support.feedforward && lib.static_map().valid();
   if (p.feedforward) {
-    const poise::ClosedChain<double> chain(c.model);
-    if (!hand_written_detail::build_static_table(chain, c.gravity, p)) {
+    const poise::ClosedChain<double> chain(c.robot.chain);
+    if (!hand_written_detail::build_static_table(chain, c.robot.gravity, p)) {
       p.valid = false;
     } else {
       // Probe the copy against the controller's own map (bit-identical expected).
@@ -257,35 +257,35 @@ inline HandWrittenParams make_hand_written_params(const poise::LateralSteppingCo
     }
   }
 
-  p.leg_length = c.model.leg_length;
-  p.two_half_hip_width = 2.0 * c.model.half_hip_width;
-  p.singular_threshold = poise::ClosedChain<double>(c.model).singular_threshold();
-  p.half_foot_width = c.model.half_foot_width;
+  p.leg_length = c.robot.chain.leg_length;
+  p.two_half_hip_width = 2.0 * c.robot.chain.half_hip_width;
+  p.singular_threshold = poise::ClosedChain<double>(c.robot.chain).singular_threshold();
+  p.half_foot_width = c.robot.chain.half_foot_width;
 
-  const auto fm = poise::SidewaysForceModel<double>::from_chain(c.model, c.gravity, true);
+  const auto fm = poise::SidewaysForceModel<double>::from_chain(c.robot.chain, c.robot.gravity, true);
   p.leg_weight_lever = fm.leg_weight * (fm.leg_length - fm.leg_com);
   p.foot_weight = fm.foot_weight;
   p.min_cos = fm.min_cos;
 
-  p.ankle_weight = c.split.ankle_weight;
-  p.hip_term = c.split.hip_weight / (c.split.torque_scale * c.split.torque_scale);
-  p.friction_weight = c.split.friction_weight;
-  p.friction_coefficient = c.split.friction_coefficient;
-  p.load_epsilon = c.split.load_epsilon;
-  p.ankle_limit_fraction = c.split.ankle_limit_fraction;
+  p.ankle_weight = c.double_support.split.ankle_weight;
+  p.hip_term = c.double_support.split.hip_weight / (c.double_support.split.torque_scale * c.double_support.split.torque_scale);
+  p.friction_weight = c.double_support.split.friction_weight;
+  p.friction_coefficient = c.double_support.split.friction_coefficient;
+  p.load_epsilon = c.double_support.split.load_epsilon;
+  p.ankle_limit_fraction = c.double_support.split.ankle_limit_fraction;
 
-  for (int i = 0; i < 4; ++i) p.torque_limit[i] = c.torque_limit(i);
-  p.blend_time = c.blend_time;
+  for (int i = 0; i < 4; ++i) p.torque_limit[i] = c.limits.torque(i);
+  p.blend_time = c.limits.blend_time;
   p.blend_ns = hand_written_detail::threshold_ns(p.blend_time);
-  p.safe_kp = c.safe_kp;
-  p.safe_kd = c.safe_kd;
-  p.max_dt = c.max_dt;
-  p.max_joint_angle = c.max_joint_angle;
+  p.safe_kp = c.limits.safe_kp;
+  p.safe_kd = c.limits.safe_kd;
+  p.max_dt = c.sensing.max_dt;
+  p.max_joint_angle = c.sensing.max_joint_angle;
 
-  p.invalid_ticks = c.phase.safety.invalid_ticks;
-  p.min_total_load = c.phase.safety.min_total_load;
-  p.airborne_ticks = c.phase.safety.airborne_ticks;
-  p.phi_limit = c.phase.safety.phi_limit;
+  p.invalid_ticks = c.phases.safety.invalid_ticks;
+  p.min_total_load = c.phases.safety.min_total_load;
+  p.airborne_ticks = c.phases.safety.airborne_ticks;
+  p.phi_limit = c.phases.safety.phi_limit;
   return p;
 }
 

@@ -89,7 +89,7 @@ void bm_integral_cop_law(benchmark::State& state) {
     in[k].dt = trace[k].dt;
   }
   poise::LateralSteppingConfig<S> cfg;
-  poise::IntegralCopLaw<S> law(cfg.double_support_law);
+  poise::IntegralCopLaw<S> law(cfg.double_support.law);
   std::size_t k = 0;
   for (auto _ : state) {
     auto out = law.update(in[k]);
@@ -155,7 +155,7 @@ void bm_allocator_zero_null_space(benchmark::State& state) {
 }
 template <typename S>
 void bm_allocator_load_aware(benchmark::State& state) {
-  bm_allocator<S>(state, poise::LateralSteppingConfig<S>::make_split());
+  bm_allocator<S>(state, poise::default_null_space<S, poise::LoadAwareSplit<S>>());
 }
 
 // --- Phase state machine ----------------------------------------------------------------

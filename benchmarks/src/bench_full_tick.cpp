@@ -22,7 +22,7 @@ void bm_full_tick(benchmark::State& state, bool stepping) {
   const auto trace = poise_bench::cast_trace<S>(stepping ? poise_bench::stepping_trace()
                                                          : poise_bench::balance_trace());
   poise::LateralSteppingConfig<S> config;
-  if (!stepping) config.phase.steps = 0;
+  if (!stepping) config.phases.steps = 0;
   poise::LateralSteppingController<S> controller(config);
   if (!controller.valid()) {
     state.SkipWithError("invalid configuration");

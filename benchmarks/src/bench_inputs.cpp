@@ -10,7 +10,7 @@ namespace poise_bench {
 
 poise::LateralSteppingConfig<double> balance_config() {
   poise::LateralSteppingConfig<double> c;
-  c.phase.steps = 0;
+  c.phases.steps = 0;
   return c;
 }
 
@@ -39,7 +39,7 @@ const std::vector<Measurement>& balance_trace() {
     sc.seed = 1;
     sc.force_noise = 0.3;
     sc.post_fall_time = 0.0;
-    sc.configure = [](poise::LateralSteppingConfig<double>& c) { c.phase.steps = 0; };
+    sc.configure = [](poise::LateralSteppingConfig<double>& c) { c.phases.steps = 0; };
     return record(sc);
   }();
   return trace;

@@ -30,7 +30,14 @@
 #include <poise/control/phase_machine.hpp>
 #include <poise/control/guard_concepts.hpp>
 #include <poise/control/static_map.hpp>
+#include <poise/control/sideways_force_model.hpp>
+#include <poise/control/generalized_inverse.hpp>
+#include <poise/control/null_space.hpp>
+#include <poise/control/landing_protection.hpp>
 #include <poise/control/torque_allocator.hpp>
 #include <poise/control/allocator_concepts.hpp>
 #include <poise/control/stepping_policies.hpp>
+#include <poise/control/stepping_settings.hpp>
+#include <poise/control/stepping_model.hpp>
+#include <poise/control/stepping_phases.hpp>
 #include <poise/control/lateral_stepping_controller.hpp>

@@ -142,7 +142,7 @@ void report(const std::string& name, const Replay& r) {
 /// Builds ticks around closed-chain postures with a chosen load and CoP.
 class Synth {
  public:
-  explicit Synth(std::uint64_t seed) : rng_(seed), chain_(poise_bench::balance_config().model) {}
+  explicit Synth(std::uint64_t seed) : rng_(seed), chain_(poise_bench::balance_config().robot.chain) {}
 
   double uniform(double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng_); }
   bool chance(double p) { return uniform(0.0, 1.0) < p; }
@@ -313,7 +313,7 @@ TEST_CASE("baselines: the configuration is a valid balance one and the feedforwa
   CHECK(params.table_check_error == 0.0);
   // A stepping configuration is outside the baselines: they refuse it (zero torque).
   poise::LateralSteppingConfig<double> stepping = config;
-  stepping.phase.steps = -1;
+  stepping.phases.steps = -1;
   CHECK_FALSE(poise_bench::make_hand_written_params(stepping).valid);
 }
 
@@ -357,8 +357,8 @@ TEST_CASE("baselines: same torques as the library on the recorded balance trace 
         CHECK(r.law_clamped > 100);   // the integral reached its limit
         CHECK(r.law_saturated > 100); // the law's output reached its limit
         CHECK(r.saturated > 100);     // joint torque limits
-        CHECK(r.integral_max >= config.double_support_law.integral_limit);
-        CHECK(r.integral_min <= -config.double_support_law.integral_limit);
+        CHECK(r.integral_max >= config.double_support.law.integral_limit);
+        CHECK(r.integral_min <= -config.double_support.law.integral_limit);
       }
       if (g.name == "faults") {
         CHECK(r.invalid > 20);

@@ -159,7 +159,7 @@ TEST_SUITE("stepping_robustness") {
       SteppingScenario sc;
       sc.slope = SlopeSchedule::constant(alpha);
       sc.duration = 60.0;
-      sc.configure = [](poise::LateralSteppingConfig<double>& c) { c.swing_mode = poise::SwingMode::joint_space; };
+      sc.configure = [](poise::LateralSteppingConfig<double>& c) { c.single_support.swing.mode = poise::SwingMode::joint_space; };
       const SteppingSummary s = run_stepping(sc);
       REQUIRE_MESSAGE(s.error.empty(), s.error);
       report("joint-space swing, alpha " + std::to_string(alpha), s);

@@ -327,11 +327,11 @@ TEST_SUITE("stepping_runner") {
     REQUIRE_MESSAGE(p.options, p.error);
     REQUIRE(p.options->scenario.experiment_ankle);
     const auto& e = *p.options->scenario.experiment_ankle;
-    CHECK(e[0] == cfg.experiment_ankle.amplitude);
-    CHECK(e[1] == cfg.experiment_ankle.up_time);
-    CHECK(e[2] == cfg.experiment_ankle.hold_time);
-    CHECK(e[3] == cfg.experiment_ankle.down_time);
-    const auto paper = poise::LateralSteppingConfig<double>::paper().experiment_ankle;
+    CHECK(e[0] == cfg.single_support.experiment.ankle.amplitude);
+    CHECK(e[1] == cfg.single_support.experiment.ankle.up_time);
+    CHECK(e[2] == cfg.single_support.experiment.ankle.hold_time);
+    CHECK(e[3] == cfg.single_support.experiment.ankle.down_time);
+    const auto paper = poise::LateralSteppingConfig<double>::paper().single_support.experiment.ankle;
     CHECK(poise_sim::paper_experiment_ankle_text() == "-0.2:3:2:3");
     CHECK(paper.amplitude == -0.2);
     const std::string usage = poise_sim::stepping_cli_usage("x");

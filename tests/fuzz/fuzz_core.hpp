@@ -132,88 +132,88 @@ constexpr int field_count = 92;
 template <typename T>
 T* scalar_field(poise::LateralSteppingConfig<T>& c, int index, const char*& name) noexcept {
   switch (index) {
-    case 0: name = "model.body_mass"; return &c.model.body_mass;
-    case 1: name = "model.leg_mass"; return &c.model.leg_mass;
-    case 2: name = "model.foot_mass"; return &c.model.foot_mass;
-    case 3: name = "model.leg_length"; return &c.model.leg_length;
-    case 4: name = "model.leg_com"; return &c.model.leg_com;
-    case 5: name = "model.half_hip_width"; return &c.model.half_hip_width;
-    case 6: name = "model.half_foot_width"; return &c.model.half_foot_width;
-    case 7: name = "model.half_stance"; return &c.model.half_stance;
-    case 8: name = "gravity"; return &c.gravity;
-    case 9: name = "cop.min_force"; return &c.cop.min_force;
-    case 10: name = "cop.min_foot_force"; return &c.cop.min_foot_force;
-    case 11: name = "cop.negative_tolerance"; return &c.cop.negative_tolerance;
-    case 12: name = "cop.max_force"; return &c.cop.max_force;
-    case 13: name = "law.kp"; return &c.double_support_law.kp;
-    case 14: name = "law.kd"; return &c.double_support_law.kd;
-    case 15: name = "law.kf"; return &c.double_support_law.kf;
-    case 16: name = "law.tau_limit"; return &c.double_support_law.tau_limit;
-    case 17: name = "law.integral_limit"; return &c.double_support_law.integral_limit;
-    case 18: name = "law.max_dt"; return &c.double_support_law.max_dt;
-    case 19: name = "law.kp"; return &c.single_support_law.kp;
-    case 20: name = "law.kd"; return &c.single_support_law.kd;
-    case 21: name = "law.kf"; return &c.single_support_law.kf;
-    case 22: name = "law.tau_limit"; return &c.single_support_law.tau_limit;
-    case 23: name = "law.integral_limit"; return &c.single_support_law.integral_limit;
-    case 24: name = "law.max_dt"; return &c.single_support_law.max_dt;
-    case 25: name = "shift_time"; return &c.shift_time;
-    case 26: name = "balance_time"; return &c.balance_time;
-    case 27: name = "shift_target_inset"; return &c.shift_target_inset;
-    case 28: name = "split.ankle_weight"; return &c.split.ankle_weight;
-    case 29: name = "split.hip_weight"; return &c.split.hip_weight;
-    case 30: name = "split.friction_weight"; return &c.split.friction_weight;
-    case 31: name = "split.torque_scale"; return &c.split.torque_scale;
-    case 32: name = "split.friction_coefficient"; return &c.split.friction_coefficient;
-    case 33: name = "split.load_epsilon"; return &c.split.load_epsilon;
-    case 34: name = "split.ankle_limit_fraction"; return &c.split.ankle_limit_fraction;
-    case 35: name = "landing_min_load"; return &c.landing_min_load;
-    case 36: name = "landing_cop_fraction"; return &c.landing_cop_fraction;
-    case 37: name = "landing_active_time"; return &c.landing_active_time;
-    case 38: name = "landing_fade_time"; return &c.landing_fade_time;
-    case 39: name = "support_cop_target"; return &c.support_cop_target;
-    case 40: name = "ankle_load_fraction"; return &c.ankle_load_fraction;
-    case 41: name = "experiment_ankle"; return &c.experiment_ankle.amplitude;
-    case 42: name = "experiment_ankle"; return &c.experiment_ankle.up_time;
-    case 43: name = "experiment_ankle"; return &c.experiment_ankle.hold_time;
-    case 44: name = "experiment_ankle"; return &c.experiment_ankle.down_time;
-    case 45: name = "experiment_kp"; return &c.experiment_kp;
-    case 46: name = "experiment_kd"; return &c.experiment_kd;
-    case 47: name = "lift"; return &c.lift.height;
-    case 48: name = "lift"; return &c.lift.rise_time;
-    case 49: name = "lift"; return &c.lift.hold_time;
-    case 50: name = "lift"; return &c.lift.lower_time;
-    case 51: name = "lift"; return &c.lift.touch_height;
-    case 52: name = "lift"; return &c.lift.landing_speed;
-    case 53: name = "lift"; return &c.lift.floor_height;
-    case 54: name = "hip_extension"; return &c.hip_extension.amplitude;
-    case 55: name = "hip_extension"; return &c.hip_extension.up_time;
-    case 56: name = "hip_extension"; return &c.hip_extension.hold_time;
-    case 57: name = "hip_extension"; return &c.hip_extension.down_time;
-    case 58: name = "swing_width_gain"; return &c.swing_width_gain;
-    case 59: name = "hip_kp"; return &c.hip_kp;
-    case 60: name = "hip_kd"; return &c.hip_kd;
-    case 61: name = "swing_ankle_kp"; return &c.swing_ankle_kp;
-    case 62: name = "swing_ankle_kd"; return &c.swing_ankle_kd;
-    case 63: name = "phase.start_time"; return &c.phase.start_time;
-    case 64: name = "phase.hold_time"; return &c.phase.hold_time;
-    case 65: name = "phase.single_support_timeout"; return &c.phase.single_support_timeout;
-    case 66: name = "shift_guard.threshold"; return &c.phase.shift.threshold;
-    case 67: name = "shift_guard.hysteresis"; return &c.phase.shift.hysteresis;
-    case 68: name = "shift_guard.min_dwell"; return &c.phase.shift.min_dwell;
-    case 69: name = "touchdown_guard.force_threshold"; return &c.phase.touchdown.force_threshold;
-    case 70: name = "touchdown_guard.min_time"; return &c.phase.touchdown.min_time;
-    case 71: name = "safety_guard.min_total_load"; return &c.phase.safety.min_total_load;
-    case 72: name = "safety_guard.phi_limit"; return &c.phase.safety.phi_limit;
-    case 73: name = "blend_time"; return &c.blend_time;
-    case 74: name = "torque_limit"; return &c.torque_limit.coeffRef(0);
-    case 75: name = "torque_limit"; return &c.torque_limit.coeffRef(1);
-    case 76: name = "torque_limit"; return &c.torque_limit.coeffRef(2);
-    case 77: name = "torque_limit"; return &c.torque_limit.coeffRef(3);
-    case 78: name = "safe_kp"; return &c.safe_kp;
-    case 79: name = "safe_kd"; return &c.safe_kd;
-    case 80: name = "max_dt"; return &c.max_dt;
-    case 81: name = "max_joint_angle"; return &c.max_joint_angle;
+    case 0: name = "model.body_mass"; return &c.robot.chain.body_mass;
+    case 1: name = "model.leg_mass"; return &c.robot.chain.leg_mass;
+    case 2: name = "model.foot_mass"; return &c.robot.chain.foot_mass;
+    case 3: name = "model.leg_length"; return &c.robot.chain.leg_length;
+    case 4: name = "model.leg_com"; return &c.robot.chain.leg_com;
+    case 5: name = "model.half_hip_width"; return &c.robot.chain.half_hip_width;
+    case 6: name = "model.half_foot_width"; return &c.robot.chain.half_foot_width;
+    case 7: name = "model.half_stance"; return &c.robot.chain.half_stance;
+    case 8: name = "gravity"; return &c.robot.gravity;
+    case 9: name = "cop.min_force"; return &c.sensing.cop.min_force;
+    case 10: name = "cop.min_foot_force"; return &c.sensing.cop.min_foot_force;
+    case 11: name = "cop.negative_tolerance"; return &c.sensing.cop.negative_tolerance;
+    case 12: name = "cop.max_force"; return &c.sensing.cop.max_force;
+    case 13: name = "law.kp"; return &c.double_support.law.kp;
+    case 14: name = "law.kd"; return &c.double_support.law.kd;
+    case 15: name = "law.kf"; return &c.double_support.law.kf;
+    case 16: name = "law.tau_limit"; return &c.double_support.law.tau_limit;
+    case 17: name = "law.integral_limit"; return &c.double_support.law.integral_limit;
+    case 18: name = "law.max_dt"; return &c.double_support.law.max_dt;
+    case 19: name = "law.kp"; return &c.single_support.law.kp;
+    case 20: name = "law.kd"; return &c.single_support.law.kd;
+    case 21: name = "law.kf"; return &c.single_support.law.kf;
+    case 22: name = "law.tau_limit"; return &c.single_support.law.tau_limit;
+    case 23: name = "law.integral_limit"; return &c.single_support.law.integral_limit;
+    case 24: name = "law.max_dt"; return &c.single_support.law.max_dt;
+    case 25: name = "shift_time"; return &c.double_support.shift_time;
+    case 26: name = "balance_time"; return &c.double_support.balance_time;
+    case 27: name = "shift_target_inset"; return &c.double_support.shift_target_inset;
+    case 28: name = "split.ankle_weight"; return &c.double_support.split.ankle_weight;
+    case 29: name = "split.hip_weight"; return &c.double_support.split.hip_weight;
+    case 30: name = "split.friction_weight"; return &c.double_support.split.friction_weight;
+    case 31: name = "split.torque_scale"; return &c.double_support.split.torque_scale;
+    case 32: name = "split.friction_coefficient"; return &c.double_support.split.friction_coefficient;
+    case 33: name = "split.load_epsilon"; return &c.double_support.split.load_epsilon;
+    case 34: name = "split.ankle_limit_fraction"; return &c.double_support.split.ankle_limit_fraction;
+    case 35: name = "landing_min_load"; return &c.double_support.landing.min_load;
+    case 36: name = "landing_cop_fraction"; return &c.double_support.landing.cop_fraction;
+    case 37: name = "landing_active_time"; return &c.double_support.landing.active_time;
+    case 38: name = "landing_fade_time"; return &c.double_support.landing.fade_time;
+    case 39: name = "support_cop_target"; return &c.single_support.support_cop_target;
+    case 40: name = "ankle_load_fraction"; return &c.single_support.ankle_load_fraction;
+    case 41: name = "experiment_ankle"; return &c.single_support.experiment.ankle.amplitude;
+    case 42: name = "experiment_ankle"; return &c.single_support.experiment.ankle.up_time;
+    case 43: name = "experiment_ankle"; return &c.single_support.experiment.ankle.hold_time;
+    case 44: name = "experiment_ankle"; return &c.single_support.experiment.ankle.down_time;
+    case 45: name = "experiment_kp"; return &c.single_support.experiment.kp;
+    case 46: name = "experiment_kd"; return &c.single_support.experiment.kd;
+    case 47: name = "lift"; return &c.single_support.swing.lift.height;
+    case 48: name = "lift"; return &c.single_support.swing.lift.rise_time;
+    case 49: name = "lift"; return &c.single_support.swing.lift.hold_time;
+    case 50: name = "lift"; return &c.single_support.swing.lift.lower_time;
+    case 51: name = "lift"; return &c.single_support.swing.lift.touch_height;
+    case 52: name = "lift"; return &c.single_support.swing.lift.landing_speed;
+    case 53: name = "lift"; return &c.single_support.swing.lift.floor_height;
+    case 54: name = "hip_extension"; return &c.single_support.swing.hip_extension.amplitude;
+    case 55: name = "hip_extension"; return &c.single_support.swing.hip_extension.up_time;
+    case 56: name = "hip_extension"; return &c.single_support.swing.hip_extension.hold_time;
+    case 57: name = "hip_extension"; return &c.single_support.swing.hip_extension.down_time;
+    case 58: name = "swing_width_gain"; return &c.single_support.swing.width_gain;
+    case 59: name = "hip_kp"; return &c.single_support.swing.hip_kp;
+    case 60: name = "hip_kd"; return &c.single_support.swing.hip_kd;
+    case 61: name = "swing_ankle_kp"; return &c.single_support.swing.ankle_kp;
+    case 62: name = "swing_ankle_kd"; return &c.single_support.swing.ankle_kd;
+    case 63: name = "phase.start_time"; return &c.phases.start_time;
+    case 64: name = "phase.hold_time"; return &c.phases.hold_time;
+    case 65: name = "phase.single_support_timeout"; return &c.phases.single_support_timeout;
+    case 66: name = "shift_guard.threshold"; return &c.phases.shift.threshold;
+    case 67: name = "shift_guard.hysteresis"; return &c.phases.shift.hysteresis;
+    case 68: name = "shift_guard.min_dwell"; return &c.phases.shift.min_dwell;
+    case 69: name = "touchdown_guard.force_threshold"; return &c.phases.touchdown.force_threshold;
+    case 70: name = "touchdown_guard.min_time"; return &c.phases.touchdown.min_time;
+    case 71: name = "safety_guard.min_total_load"; return &c.phases.safety.min_total_load;
+    case 72: name = "safety_guard.phi_limit"; return &c.phases.safety.phi_limit;
+    case 73: name = "blend_time"; return &c.limits.blend_time;
+    case 74: name = "torque_limit"; return &c.limits.torque.coeffRef(0);
+    case 75: name = "torque_limit"; return &c.limits.torque.coeffRef(1);
+    case 76: name = "torque_limit"; return &c.limits.torque.coeffRef(2);
+    case 77: name = "torque_limit"; return &c.limits.torque.coeffRef(3);
+    case 78: name = "safe_kp"; return &c.limits.safe_kp;
+    case 79: name = "safe_kd"; return &c.limits.safe_kd;
+    case 80: name = "max_dt"; return &c.sensing.max_dt;
+    case 81: name = "max_joint_angle"; return &c.sensing.max_joint_angle;
     default: name = ""; return nullptr;
   }
 }
@@ -244,22 +244,22 @@ void perturb(poise::LateralSteppingConfig<T>& c, unsigned selector, unsigned val
                                -1000, 4, 7, 20, 100};
   const int iv = ints[value_class % 16u];
   switch (index) {
-    case 82: c.phase.shift.debounce_ticks = iv; break;
-    case 83: c.phase.touchdown.ticks = iv; break;
-    case 84: c.phase.safety.invalid_ticks = iv; break;
-    case 85: c.phase.safety.airborne_ticks = iv; break;
-    case 86: c.phase.steps = iv; break;
-    case 87: c.feedforward = (value_class & 1u) != 0u; break;
+    case 82: c.phases.shift.debounce_ticks = iv; break;
+    case 83: c.phases.touchdown.ticks = iv; break;
+    case 84: c.phases.safety.invalid_ticks = iv; break;
+    case 85: c.phases.safety.airborne_ticks = iv; break;
+    case 86: c.phases.steps = iv; break;
+    case 87: c.double_support.feedforward = (value_class & 1u) != 0u; break;
     case 88:
-      c.single_support_mode = (value_class & 1u) != 0u ? poise::SingleSupportMode::experiment
+      c.single_support.mode = (value_class & 1u) != 0u ? poise::SingleSupportMode::experiment
                                                        : poise::SingleSupportMode::cop;
       break;
     case 89:
-      c.swing_mode = (value_class & 1u) != 0u ? poise::SwingMode::joint_space
+      c.single_support.swing.mode = (value_class & 1u) != 0u ? poise::SwingMode::joint_space
                                               : poise::SwingMode::task_space;
       break;
-    case 90: c.hip_gravity_compensation = (value_class & 1u) != 0u; break;
-    default: c.phase.first_support = (value_class & 1u) != 0u ? poise::Side::right : poise::Side::left; break;
+    case 90: c.single_support.swing.hip_gravity_compensation = (value_class & 1u) != 0u; break;
+    default: c.phases.first_support = (value_class & 1u) != 0u ? poise::Side::right : poise::Side::left; break;
   }
 }
 
@@ -271,27 +271,27 @@ poise::LateralSteppingConfig<T> base_config(unsigned which) noexcept {
   switch (which % 4u) {
     case 1: c = Config::paper(); break;
     case 2:
-      c.single_support_mode = poise::SingleSupportMode::experiment;
-      c.swing_mode = poise::SwingMode::joint_space;
+      c.single_support.mode = poise::SingleSupportMode::experiment;
+      c.single_support.swing.mode = poise::SwingMode::joint_space;
       break;
     case 3:  // fast stepping: every phase within a few ticks of a plausible input
-      c.phase.start_time = T(0.01);
-      c.phase.hold_time = T(0.01);
-      c.phase.single_support_timeout = T(0.5);
-      c.phase.shift.min_dwell = T(0);
-      c.phase.shift.debounce_ticks = 1;
-      c.phase.touchdown.min_time = T(0.01);
-      c.phase.touchdown.ticks = 1;
-      c.phase.safety.invalid_ticks = 3;
-      c.phase.safety.airborne_ticks = 3;
-      c.shift_time = T(0.02);
-      c.balance_time = T(0.02);
-      c.blend_time = T(0.01);
-      c.landing_active_time = T(0.02);
-      c.landing_fade_time = T(0.02);
-      c.lift.rise_time = T(0.02);
-      c.lift.hold_time = T(0.01);
-      c.lift.lower_time = T(0.02);
+      c.phases.start_time = T(0.01);
+      c.phases.hold_time = T(0.01);
+      c.phases.single_support_timeout = T(0.5);
+      c.phases.shift.min_dwell = T(0);
+      c.phases.shift.debounce_ticks = 1;
+      c.phases.touchdown.min_time = T(0.01);
+      c.phases.touchdown.ticks = 1;
+      c.phases.safety.invalid_ticks = 3;
+      c.phases.safety.airborne_ticks = 3;
+      c.double_support.shift_time = T(0.02);
+      c.double_support.balance_time = T(0.02);
+      c.limits.blend_time = T(0.01);
+      c.double_support.landing.active_time = T(0.02);
+      c.double_support.landing.fade_time = T(0.02);
+      c.single_support.swing.lift.rise_time = T(0.02);
+      c.single_support.swing.lift.hold_time = T(0.01);
+      c.single_support.swing.lift.lower_time = T(0.02);
       break;
     default: break;
   }
@@ -431,14 +431,14 @@ void check_controller(Sink& sink, const poise::LateralSteppingController<T>& ctl
   POISE_FUZZ_EXPECT(sink, is_finite(cmd.time));
   bool saturated_somewhere = false;
   for (int i = 0; i < 4; ++i) {
-    POISE_FUZZ_EXPECT(sink, !(cfg.torque_limit(i) < abs_of(cmd.tau(i))));
-    if (abs_of(cmd.tau(i)) == cfg.torque_limit(i)) saturated_somewhere = true;
+    POISE_FUZZ_EXPECT(sink, !(cfg.limits.torque(i) < abs_of(cmd.tau(i))));
+    if (abs_of(cmd.tau(i)) == cfg.limits.torque(i)) saturated_somewhere = true;
   }
   if (has(cmd.status, Status::torque_saturated)) POISE_FUZZ_EXPECT(sink, saturated_somewhere);
   // Status bits for the bad input.
   bool theta_ok = all_finite(m.theta) && all_finite(m.theta_dot);
-  for (int i = 0; theta_ok && i < 4; ++i) theta_ok = !(cfg.max_joint_angle < abs_of(m.theta(i)));
-  const bool dt_ok = is_finite(m.dt) && m.dt > T(0) && !(cfg.max_dt < m.dt);
+  for (int i = 0; theta_ok && i < 4; ++i) theta_ok = !(cfg.sensing.max_joint_angle < abs_of(m.theta(i)));
+  const bool dt_ok = is_finite(m.dt) && m.dt > T(0) && !(cfg.sensing.max_dt < m.dt);
   if (!theta_ok) POISE_FUZZ_EXPECT(sink, has(cmd.status, Status::non_finite_input));
   POISE_FUZZ_EXPECT(sink, has(cmd.status, Status::invalid_dt) == !dt_ok);
   POISE_FUZZ_EXPECT(sink, has(cmd.status, Status::stale_input) == m.stale);
@@ -462,7 +462,7 @@ void check_controller(Sink& sink, const poise::LateralSteppingController<T>& ctl
     POISE_FUZZ_EXPECT(sink, cmd.elapsed == (dt_ok ? prev.elapsed + poise::Duration::from_seconds(m.dt) : prev.elapsed));
   POISE_FUZZ_EXPECT(sink, cmd.time == cmd.elapsed.template seconds<T>());
   POISE_FUZZ_EXPECT(sink, cmd.steps_completed >= 0);
-  if (cfg.phase.steps >= 0) POISE_FUZZ_EXPECT(sink, cmd.steps_completed <= cfg.phase.steps);
+  if (cfg.phases.steps >= 0) POISE_FUZZ_EXPECT(sink, cmd.steps_completed <= cfg.phases.steps);
 }
 
 /// A controller with its previous command.
@@ -499,7 +499,7 @@ void warm_up(Sink& sink, ControllerRun<T>& run, unsigned start) {
     for (int k = 0; k < 200 && c.phase_machine().phase() != Phase::safe; ++k) run.step(sink, m);
     return;
   }
-  const double dt = std::fmin(0.05, double(c.config().max_dt));
+  const double dt = std::fmin(0.05, double(c.config().sensing.max_dt));
   poise_examples::ScriptedPlant<T> plant(c.config(), 0.25);
   int shifts = 0, singles = 0;
   Phase last = Phase::safe;
@@ -531,12 +531,12 @@ class ComponentRun {
 
   explicit ComponentRun(const Config& c)
       : config_(c),
-        estimator_(poise::make_double_support_edges(c.model.half_stance, c.model.half_foot_width), c.cop),
-        law_(c.double_support_law),
-        allocator_(allocator_config(c), poise::MinimumNormInverse(), c.split),
-        chain_(c.model),
-        kin_(c.model),
-        machine_(c.phase) {}
+        estimator_(poise::make_double_support_edges(c.robot.chain.half_stance, c.robot.chain.half_foot_width), c.sensing.cop),
+        law_(c.double_support.law),
+        allocator_(allocator_config(c), poise::MinimumNormInverse(), c.double_support.split),
+        chain_(c.robot.chain),
+        kin_(c.robot.chain),
+        machine_(c.phases) {}
 
   template <typename Sink>
   void step(Sink& sink, const typename FrameDecoder<T>::Measurement& m) {
@@ -554,7 +554,7 @@ class ComponentRun {
     POISE_FUZZ_EXPECT(sink, has(est.status, Status::non_finite_input) == force_bad);
     const bool estimator_ok = estimator_.validate().ok();
     if (estimator_ok) {
-      const T reach = abs_of(config_.model.half_stance) + abs_of(config_.model.half_foot_width);
+      const T reach = abs_of(config_.robot.chain.half_stance) + abs_of(config_.robot.chain.half_foot_width);
       POISE_FUZZ_EXPECT(sink, !(T(reach * T(1.0001)) < abs_of(est.cop)));
       POISE_FUZZ_EXPECT(sink, !(est.total_force < T(0)));
       POISE_FUZZ_EXPECT(sink, est.loaded == !has(est.status, Status::unloaded));
@@ -622,10 +622,10 @@ class ComponentRun {
     // max_joint_angle; sums of angles near the float range overflow, which is not a fault).
     bool kin_range = all_finite(m.theta);
     for (int i = 0; kin_range && i < 4; ++i) kin_range = abs_of(m.theta(i)) < T(1e6);
-    if (kin_range && config_.model.validate().ok()) {
+    if (kin_range && config_.robot.chain.validate().ok()) {
       const auto q = poise::to_support(m.theta, (m.valid_mask & 1u) != 0u);
       Eigen::Matrix<T, 2, 1> target;
-      target << T(2) * config_.model.half_stance + m.theta_dot(0) * T(0.01), m.theta_dot(1) * T(0.01);
+      target << T(2) * config_.robot.chain.half_stance + m.theta_dot(0) * T(0.01), m.theta_dot(1) * T(0.01);
       T hs = T(0), hw = T(0);
       kin_.swing_ik(q.support_ankle, target, hs, hw);
       if (all_finite(target)) POISE_FUZZ_EXPECT(sink, is_finite(hs) && is_finite(hw));
@@ -663,9 +663,9 @@ class ComponentRun {
   static constexpr int right_hip_index = 1;
   static typename Allocator::Config allocator_config(const Config& c) {
     typename Allocator::Config ac;
-    ac.model = c.model;
-    ac.torque_limit = c.torque_limit;
-    ac.gravity = c.gravity;
+    ac.model = c.robot.chain;
+    ac.torque_limit = c.limits.torque;
+    ac.gravity = c.robot.gravity;
     return ac;
   }
 
@@ -735,7 +735,7 @@ void run_input(const std::uint8_t* data, std::size_t size, Sink& sink, Prototype
   }
   // Tabulating the static map is the costly part of a construction: with several perturbed
   // fields (a large key space) the feedforward is switched off.
-  if ((extra & 4u) != 0u || n >= 2u) config.feedforward = false;
+  if ((extra & 4u) != 0u || n >= 2u) config.double_support.feedforward = false;
   const unsigned start = n == 0u ? (header >> 5) & 7u : 0u;
 
   // Every scalar field set to a non-finite value is named by validate().
@@ -755,7 +755,7 @@ void run_input(const std::uint8_t* data, std::size_t size, Sink& sink, Prototype
     }
     return;
   }
-  const bool cacheable = config.feedforward || start != 0u;
+  const bool cacheable = config.double_support.feedforward || start != 0u;
   std::unique_ptr<ControllerRun<T>> run;
   if (cacheable && cache != nullptr) {
     run.reset(new ControllerRun<T>(cache->get(sink, key, config, start)));

@@ -98,7 +98,7 @@ void run(const char* name) {
   poise_examples::ScriptedPlant<T> plant(cfg);
   typename poise::LateralSteppingController<T>::Command cmd;
   const T nan = std::numeric_limits<T>::quiet_NaN();
-  const poise::ClosedChain<T> chain(cfg.model);
+  const poise::ClosedChain<T> chain(cfg.robot.chain);
   double mapper_sum = 0.0;
   int switches = 0;
   bool saw[7] = {false, false, false, false, false, false, false};

@@ -860,10 +860,10 @@ TEST_CASE_TEMPLATE("invariant: controller, plausible stepping with fault episode
   run_controller<T>(Config(), 0x5eed0009u, 3000, 0.02, true);
   run_controller<T>(Config::paper(), 0x5eed000au, 2500, 0.03, true);
   Config e;
-  e.single_support_mode = poise::SingleSupportMode::experiment;
-  e.swing_mode = poise::SwingMode::joint_space;
-  e.feedforward = false;
-  e.blend_time = T(0);
+  e.single_support.mode = poise::SingleSupportMode::experiment;
+  e.single_support.swing.mode = poise::SwingMode::joint_space;
+  e.double_support.feedforward = false;
+  e.limits.blend_time = T(0);
   run_controller<T>(e, 0x5eed000bu, 2500, 0.02, true);
   run_controller<T>(poise_fuzz::base_config<T>(3), 0x5eed000cu, 2500, 0.01, true);
 }
@@ -875,21 +875,21 @@ TEST_CASE_TEMPLATE("invariant: controller, random valid configurations (gains, l
   for (int trial = 0; trial < 12; ++trial) {
     Config c = poise_fuzz::base_config<T>(static_cast<unsigned>(trial % 4));
     const auto scale = [&](T& v) { v = T(double(v) * std::pow(10.0, src.uniform(-2.0, 2.0))); };
-    scale(c.double_support_law.kp);
-    scale(c.double_support_law.kd);
-    scale(c.double_support_law.kf);
-    scale(c.single_support_law.kp);
-    scale(c.single_support_law.kf);
-    scale(c.hip_kp);
-    scale(c.hip_kd);
-    scale(c.safe_kp);
-    scale(c.safe_kd);
-    for (int i = 0; i < 4; ++i) c.torque_limit(i) = src.chance(0.2) ? T(1e30) : T(src.uniform(0.5, 20.0));
-    c.blend_time = src.chance(0.3) ? T(0) : T(src.uniform(0.0, 0.5));
-    c.feedforward = src.chance(0.5);
-    c.model.body_mass = T(src.uniform(0.5, 10.0));
-    c.model.leg_mass = T(src.uniform(0.0, 3.0));
-    c.hip_gravity_compensation = src.chance(0.5);
+    scale(c.double_support.law.kp);
+    scale(c.double_support.law.kd);
+    scale(c.double_support.law.kf);
+    scale(c.single_support.law.kp);
+    scale(c.single_support.law.kf);
+    scale(c.single_support.swing.hip_kp);
+    scale(c.single_support.swing.hip_kd);
+    scale(c.limits.safe_kp);
+    scale(c.limits.safe_kd);
+    for (int i = 0; i < 4; ++i) c.limits.torque(i) = src.chance(0.2) ? T(1e30) : T(src.uniform(0.5, 20.0));
+    c.limits.blend_time = src.chance(0.3) ? T(0) : T(src.uniform(0.0, 0.5));
+    c.double_support.feedforward = src.chance(0.5);
+    c.robot.chain.body_mass = T(src.uniform(0.5, 10.0));
+    c.robot.chain.leg_mass = T(src.uniform(0.0, 3.0));
+    c.single_support.swing.hip_gravity_compensation = src.chance(0.5);
     if (!c.validate().ok()) continue;
     poise::LateralSteppingController<T> probe(c);
     if (!probe.valid()) continue;  // e.g. no static map for this model
@@ -931,26 +931,26 @@ TEST_CASE_TEMPLATE("invariant: controller, invalid configurations: named, zero t
   for (const Bad& b : bad) {
     Config c;
     switch (b.which) {
-      case 0: c.double_support_law.kd = T(-5); break;
-      case 1: c.model.leg_length = T(0); break;
-      case 2: c.torque_limit(1) = T(-2); break;
-      case 3: c.shift_time = T(0); break;
-      case 4: c.max_dt = T(-1); break;
-      case 5: c.gravity = nan_v<T>(); break;
-      case 6: c.cop.min_force = T(-1); break;
-      case 7: c.split.hip_weight = T(0); break;
-      case 8: c.safe_kp = T(-30); break;
-      case 9: c.blend_time = nan_v<T>(); break;
-      case 10: c.phase.touchdown.ticks = 0; break;
-      case 11: c.phase.start_time = inf_v<T>(); break;
-      case 12: c.max_joint_angle = T(0); break;
-      case 13: c.lift.rise_time = T(0); break;
-      case 14: c.single_support_law.tau_limit = T(0); break;
-      case 15: c.landing_cop_fraction = T(2); break;
-      case 16: c.support_cop_target = T(1); break;
-      case 17: c.model.half_stance = nan_v<T>(); break;
-      case 18: c.phase.shift.debounce_ticks = -1; break;
-      default: c.hip_kd = T(-1); break;
+      case 0: c.double_support.law.kd = T(-5); break;
+      case 1: c.robot.chain.leg_length = T(0); break;
+      case 2: c.limits.torque(1) = T(-2); break;
+      case 3: c.double_support.shift_time = T(0); break;
+      case 4: c.sensing.max_dt = T(-1); break;
+      case 5: c.robot.gravity = nan_v<T>(); break;
+      case 6: c.sensing.cop.min_force = T(-1); break;
+      case 7: c.double_support.split.hip_weight = T(0); break;
+      case 8: c.limits.safe_kp = T(-30); break;
+      case 9: c.limits.blend_time = nan_v<T>(); break;
+      case 10: c.phases.touchdown.ticks = 0; break;
+      case 11: c.phases.start_time = inf_v<T>(); break;
+      case 12: c.sensing.max_joint_angle = T(0); break;
+      case 13: c.single_support.swing.lift.rise_time = T(0); break;
+      case 14: c.single_support.law.tau_limit = T(0); break;
+      case 15: c.double_support.landing.cop_fraction = T(2); break;
+      case 16: c.single_support.support_cop_target = T(1); break;
+      case 17: c.robot.chain.half_stance = nan_v<T>(); break;
+      case 18: c.phases.shift.debounce_ticks = -1; break;
+      default: c.single_support.swing.hip_kd = T(-1); break;
     }
     CHECK_MESSAGE(c.validate().mentions(b.field), b.field);
     Ctl ctl(c);
@@ -1002,7 +1002,7 @@ TEST_CASE_TEMPLATE("regression: huge finite joint rates at the switch to single 
   // offset (internal_state_finite() false for the rest of the run) and into tau_phi.
   using Ctl = poise::LateralSteppingController<T>;
   auto c = poise_fuzz::base_config<T>(3);  // fast stepping: debounce 1, no dwell
-  c.hip_kd = T(50);
+  c.single_support.swing.hip_kd = T(50);
   Ctl ctl(c);
   REQUIRE(ctl.valid());
   typename Ctl::Measurement m;
@@ -1026,13 +1026,13 @@ TEST_CASE_TEMPLATE("regression: huge finite joint rates at the switch to single 
   CHECK(poise::all_finite(cmd.tau));
   CHECK(poise::is_finite(cmd.tau_phi));
   CHECK(ctl.internal_state_finite());
-  for (int i = 0; i < 4; ++i) CHECK(!(c.torque_limit(i) < abs_v(cmd.tau(i))));
+  for (int i = 0; i < 4; ++i) CHECK(!(c.limits.torque(i) < abs_v(cmd.tau(i))));
   // And the blend that follows stays finite and within the limits.
   for (int k = 0; k < 5; ++k) {
     cmd = ctl.update(standing(0.085));
     CHECK(poise::all_finite(cmd.tau));
     CHECK(ctl.internal_state_finite());
-    for (int i = 0; i < 4; ++i) CHECK(!(c.torque_limit(i) < abs_v(cmd.tau(i))));
+    for (int i = 0; i < 4; ++i) CHECK(!(c.limits.torque(i) < abs_v(cmd.tau(i))));
   }
 }
 
@@ -1073,7 +1073,7 @@ TEST_CASE_TEMPLATE("regression: a phase entered on the very first or on a bad ti
   using Ctl = poise::LateralSteppingController<T>;
   {
     typename Ctl::Config c;
-    c.phase.start_time = T(0);
+    c.phases.start_time = T(0);
     Ctl ctl(c);
     poise_examples::ScriptedPlant<T> plant(c);
     typename Ctl::Command cmd = ctl.update(plant.measure(typename Ctl::Command{}, 0.01));
@@ -1113,7 +1113,7 @@ TEST_CASE_TEMPLATE("regression: torque_saturated means an output torque is at it
   // (not only beyond) its limit: the bit is reported when the allocator already clamped it.
   using Ctl = poise::LateralSteppingController<T>;
   typename Ctl::Config c;
-  c.torque_limit.setConstant(T(0.01));
+  c.limits.torque.setConstant(T(0.01));
   Ctl ctl(c);
   REQUIRE(ctl.valid());
   typename Ctl::Measurement m;
@@ -1124,7 +1124,7 @@ TEST_CASE_TEMPLATE("regression: torque_saturated means an output torque is at it
   CHECK(has(cmd.allocator_status, Status::torque_saturated));
   CHECK(has(cmd.status, Status::torque_saturated));
   bool at_limit = false;
-  for (int i = 0; i < 4; ++i) at_limit = at_limit || abs_v(cmd.tau(i)) == c.torque_limit(i);
+  for (int i = 0; i < 4; ++i) at_limit = at_limit || abs_v(cmd.tau(i)) == c.limits.torque(i);
   CHECK(at_limit);
 }
 
@@ -1203,13 +1203,13 @@ TEST_CASE_TEMPLATE("regression: models out of [1e-6, 1e3] m or above 1e6 kg are 
   // foot pose and the Jacobian Inf/NaN) or zeroed the singular threshold (denormal l_B: J =
   // 2 / 0). validate() now bounds lengths and masses.
   poise::LateralSteppingConfig<T> c;
-  c.model.leg_length = std::numeric_limits<T>::max();
+  c.robot.chain.leg_length = std::numeric_limits<T>::max();
   CHECK(c.validate().mentions("model.leg_length"));
   c = poise::LateralSteppingConfig<T>();
-  c.model.half_hip_width = std::numeric_limits<T>::denorm_min();
+  c.robot.chain.half_hip_width = std::numeric_limits<T>::denorm_min();
   CHECK(c.validate().mentions("model.half_hip_width"));
   c = poise::LateralSteppingConfig<T>();
-  c.model.body_mass = T(1e7);
+  c.robot.chain.body_mass = T(1e7);
   CHECK(c.validate().mentions("model.body_mass"));
   CHECK(poise::LateralSteppingConfig<T>().validate().ok());
   // The bounds themselves are accepted.
@@ -1269,10 +1269,10 @@ TEST_CASE_TEMPLATE("regression: a static map with an overflowing gravity table i
   // feedforward then fed NaN into tau_phi and the allocator returned zero torque with
   // tau_phi = NaN in the command. Now the map is not built and the controller is invalid.
   poise::LateralSteppingConfig<T> c;
-  c.gravity = std::numeric_limits<T>::max();
+  c.robot.gravity = std::numeric_limits<T>::max();
   REQUIRE(c.validate().ok());
   poise::StaticMap<T> map;
-  CHECK_FALSE(map.build(poise::ClosedChain<T>(c.model), c.gravity));
+  CHECK_FALSE(map.build(poise::ClosedChain<T>(c.robot.chain), c.robot.gravity));
   poise::LateralSteppingController<T> ctl(c);
   CHECK_FALSE(ctl.valid());
   CHECK(ctl.validation().mentions("feedforward"));
@@ -1282,7 +1282,7 @@ TEST_CASE_TEMPLATE("regression: a static map with an overflowing gravity table i
   CHECK(cmd.tau.isZero(0));
   CHECK(has(cmd.status, Status::invalid_config));
   // Without the feedforward the same gravity runs, finite.
-  c.feedforward = false;
+  c.double_support.feedforward = false;
   poise::LateralSteppingController<T> plain(c);
   REQUIRE(plain.valid());
   m.theta = poise::ClosedChain<T>().inverse(T(0)).theta;

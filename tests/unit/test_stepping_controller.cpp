@@ -15,11 +15,11 @@ using poise::Phase;
 TEST_CASE_TEMPLATE("controller: validate() names every bad field and an invalid config is safe", T, float, double) {
   poise::LateralSteppingConfig<T> c;
   CHECK(c.validate().ok());
-  c.double_support_law.kd = T(-1);
-  c.shift_time = T(0);
-  c.torque_limit(2) = std::numeric_limits<T>::quiet_NaN();
-  c.model.leg_length = T(0);
-  c.phase.touchdown.ticks = 0;
+  c.double_support.law.kd = T(-1);
+  c.double_support.shift_time = T(0);
+  c.limits.torque(2) = std::numeric_limits<T>::quiet_NaN();
+  c.robot.chain.leg_length = T(0);
+  c.phases.touchdown.ticks = 0;
   const auto r = c.validate();
   CHECK(r.mentions("law.kd"));
   CHECK(r.mentions("shift_time"));
@@ -37,13 +37,13 @@ TEST_CASE_TEMPLATE("controller: validate() names every bad field and an invalid 
   CHECK(cmd.tau.isZero());
   // The switch threshold must lie before the CoP target.
   poise::LateralSteppingConfig<T> d;
-  d.phase.shift.threshold = T(0.08);
+  d.phases.shift.threshold = T(0.08);
   CHECK(d.validate().mentions("phase.shift.threshold"));
 }
 
 TEST_CASE_TEMPLATE("controller: the scripted cycle visits every phase, alternates feet, and stops after N steps", T, float, double) {
   poise::LateralSteppingConfig<T> c;
-  c.phase.steps = 3;
+  c.phases.steps = 3;
   poise::LateralSteppingController<T> ctl(c);
   REQUIRE(ctl.valid());
   poise_examples::ScriptedPlant<T> plant(c);
@@ -71,8 +71,8 @@ TEST_CASE_TEMPLATE("controller: bumpless switches (no torque jump at any transit
   // check is not vacuous.
   for (int variant = 0; variant < 2; ++variant) {
     poise::LateralSteppingConfig<T> c;
-    c.phase.steps = 4;
-    if (variant == 1) c.blend_time = T(0);
+    c.phases.steps = 4;
+    if (variant == 1) c.limits.blend_time = T(0);
     poise::LateralSteppingController<T> ctl(c);
     poise_examples::ScriptedPlant<T> plant(c);
     typename poise::LateralSteppingController<T>::Command cmd, prev;
@@ -151,7 +151,7 @@ TEST_CASE_TEMPLATE("controller: torque limits hold whatever the input", T, float
     cmd = ctl.update(m);
     for (int i = 0; i < 4; ++i) {
       REQUIRE(std::isfinite(double(cmd.tau(i))));
-      REQUIRE(std::fabs(double(cmd.tau(i))) <= double(c.torque_limit(i)) * (1 + 1e-6));
+      REQUIRE(std::fabs(double(cmd.tau(i))) <= double(c.limits.torque(i)) * (1 + 1e-6));
     }
   }
 }

@@ -78,15 +78,15 @@ TEST_CASE_TEMPLATE("user policies: a timed shift guard and a squeezing null spac
                    double) {
   using Controller = poise::LateralSteppingController<T, UserPolicies<T>>;
   typename Controller::Config config;
-  config.phase.shift.after = T(1.2);
-  config.split.squeeze = T(0.3);
+  config.phases.shift.after = T(1.2);
+  config.double_support.split.squeeze = T(0.3);
   Controller controller(config);
   REQUIRE_MESSAGE(controller.valid(), controller.validation().to_string());
 
   poise::LateralSteppingConfig<T> plant_config;  // the same robot for the scripted plant
-  plant_config.model = config.model;
+  plant_config.robot.chain = config.robot.chain;
   poise_examples::ScriptedPlant<T> plant(plant_config);
-  const poise::ClosedChain<T> chain(config.model);
+  const poise::ClosedChain<T> chain(config.robot.chain);
   poise::SteppingCommand<T> cmd;
   long lift_off_tick = -1, shift_tick = -1;
   double worst_virtual_work = 0.0;
@@ -118,9 +118,9 @@ TEST_CASE("user policies: the squeeze reaches the hips through the null space") 
   // (I - G J^T) p with G = J / (J^T J) (MinimumNormInverse, eq. 38), computed here by hand.
   using Controller = poise::LateralSteppingController<double, UserPolicies<double>>;
   typename Controller::Config with, without;
-  with.split.squeeze = 0.3;
-  without.split.squeeze = 0.0;
-  with.feedforward = without.feedforward = false;
+  with.double_support.split.squeeze = 0.3;
+  without.double_support.split.squeeze = 0.0;
+  with.double_support.feedforward = without.double_support.feedforward = false;
   Controller a(with), b(without);
   poise::LateralSteppingConfig<double> plant_config;
   poise_examples::ScriptedPlant<double> plant(plant_config);
@@ -132,7 +132,7 @@ TEST_CASE("user policies: the squeeze reaches the hips through the null space") 
     cb = b.update(m);
   }
   REQUIRE(ca.phase == poise::Phase::balance);
-  const Eigen::Vector4d j = poise::ClosedChain<double>(with.model).jacobian(m.theta).j;
+  const Eigen::Vector4d j = poise::ClosedChain<double>(with.robot.chain).jacobian(m.theta).j;
   const Eigen::Vector4d g = j / j.squaredNorm();
   Eigen::Vector4d p;
   p << 0.0, 0.3, -0.3, 0.0;

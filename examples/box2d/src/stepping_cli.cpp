@@ -226,11 +226,11 @@ bool CliArgument::looks_like_option(const char* arg) noexcept {
 }
 
 std::string default_experiment_ankle_text() {
-  return profile_text(poise::LateralSteppingConfig<double>{}.experiment_ankle);
+  return profile_text(poise::LateralSteppingConfig<double>{}.single_support.experiment.ankle);
 }
 
 std::string paper_experiment_ankle_text() {
-  return profile_text(poise::LateralSteppingConfig<double>::paper().experiment_ankle);
+  return profile_text(poise::LateralSteppingConfig<double>::paper().single_support.experiment.ankle);
 }
 
 std::string stepping_figure_name(const SteppingCliOptions& options) {

@@ -95,26 +95,26 @@ poise::LateralSteppingConfig<T> controller_config_for(const SteppingScenario& sc
   poise::LateralSteppingConfig<T> cfg;
   apply_configure(sc, cfg);
   const poise::ClosedChainParams<double> model = sc.robot.to_closed_chain_params(false);
-  cfg.model.body_mass = T(model.body_mass);
-  cfg.model.leg_mass = T(model.leg_mass);
-  cfg.model.foot_mass = T(model.foot_mass);
-  cfg.model.leg_length = T(model.leg_length);
-  cfg.model.leg_com = T(model.leg_com);
-  cfg.model.half_hip_width = T(model.half_hip_width);
-  cfg.model.half_foot_width = T(model.half_foot_width);
-  cfg.model.half_stance = T(RobotParams().half_stance);  // x_f of the plant is not told
+  cfg.robot.chain.body_mass = T(model.body_mass);
+  cfg.robot.chain.leg_mass = T(model.leg_mass);
+  cfg.robot.chain.foot_mass = T(model.foot_mass);
+  cfg.robot.chain.leg_length = T(model.leg_length);
+  cfg.robot.chain.leg_com = T(model.leg_com);
+  cfg.robot.chain.half_hip_width = T(model.half_hip_width);
+  cfg.robot.chain.half_foot_width = T(model.half_foot_width);
+  cfg.robot.chain.half_stance = T(RobotParams().half_stance);  // x_f of the plant is not told
   if (kind == SteppingController::experiment && sc.experiment_ankle) {
     const auto& e = *sc.experiment_ankle;
-    cfg.experiment_ankle.amplitude = T(e[0]);
-    cfg.experiment_ankle.up_time = T(e[1]);
-    cfg.experiment_ankle.hold_time = T(e[2]);
-    cfg.experiment_ankle.down_time = T(e[3]);
+    cfg.single_support.experiment.ankle.amplitude = T(e[0]);
+    cfg.single_support.experiment.ankle.up_time = T(e[1]);
+    cfg.single_support.experiment.ankle.hold_time = T(e[2]);
+    cfg.single_support.experiment.ankle.down_time = T(e[3]);
   }
-  cfg.single_support_mode = kind == SteppingController::experiment
+  cfg.single_support.mode = kind == SteppingController::experiment
                                 ? poise::SingleSupportMode::experiment
                                 : poise::SingleSupportMode::cop;
   if (sc.torque_limit) {
-    for (int i = 0; i < 4; ++i) cfg.torque_limit(i) = std::min(cfg.torque_limit(i), T(*sc.torque_limit));
+    for (int i = 0; i < 4; ++i) cfg.limits.torque(i) = std::min(cfg.limits.torque(i), T(*sc.torque_limit));
   }
   return cfg;
 }
@@ -345,8 +345,8 @@ SteppingSummary run_loop(const SteppingScenario& sc, SteppingController kind,
   }
   // The CoP as the controller's sensors see it (nominal geometry), for replay's log.
   const Controller::Estimator estimator(
-      Controller::Geometry(cfg.model.half_stance, poise::EdgePair<double>(cfg.model.half_foot_width)),
-      cfg.cop);
+      Controller::Geometry(cfg.robot.chain.half_stance, poise::EdgePair<double>(cfg.robot.chain.half_foot_width)),
+      cfg.sensing.cop);
 
   CsvWriter csv;
   if (!sc.csv_path.empty() && !csv.open(sc.csv_path, out.error)) return out;
@@ -761,8 +761,8 @@ SteppingSummary run_stepping(const SteppingScenario& scenario) {
       s.robot = scenario.robot;
       if (scenario.controller == SteppingController::experiment) {
         const poise::LateralSteppingConfig<double> cfg = controller_config_for<double>(scenario, scenario.controller);
-        s.experiment_ankle = std::array<double, 4>{cfg.experiment_ankle.amplitude, cfg.experiment_ankle.up_time,
-                                                   cfg.experiment_ankle.hold_time, cfg.experiment_ankle.down_time};
+        s.experiment_ankle = std::array<double, 4>{cfg.single_support.experiment.ankle.amplitude, cfg.single_support.experiment.ankle.up_time,
+                                                   cfg.single_support.experiment.ankle.hold_time, cfg.single_support.experiment.ankle.down_time};
       }
     };
     if (!errors.empty()) {

@@ -54,6 +54,18 @@ struct IntegralCopLawConfig {
     r.require(is_finite(max_dt) && max_dt > Scalar(0), "law.max_dt", "must be finite and > 0");
     return r;
   }
+
+  /// Gains and limits set by name, chainable (C++17 has no designated initialisers):
+  /// `IntegralCopLawConfig<double>().with_kp(40).with_kd(5).with_kf(600)`.
+  IntegralCopLawConfig with_kp(Scalar v) const noexcept { auto c = *this; c.kp = v; return c; }
+  IntegralCopLawConfig with_kd(Scalar v) const noexcept { auto c = *this; c.kd = v; return c; }
+  IntegralCopLawConfig with_kf(Scalar v) const noexcept { auto c = *this; c.kf = v; return c; }
+  IntegralCopLawConfig with_tau_limit(Scalar v) const noexcept { auto c = *this; c.tau_limit = v; return c; }
+  IntegralCopLawConfig with_integral_limit(Scalar v) const noexcept {
+    auto c = *this;
+    c.integral_limit = v;
+    return c;
+  }
 };
 
 /// One tick of input to the law.

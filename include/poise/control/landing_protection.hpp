@@ -1,0 +1,115 @@
+// SPDX-License-Identifier: MIT
+#pragma once
+
+/// @file landing_protection.hpp
+/// Landing protection: a null-space vector of eq. (38) for the ticks right after a
+/// touchdown, blended by TorqueAllocator with the configured null-space policy.
+///
+/// Each foot's CoP sits at its ankle, except that if the newly landed foot would carry less
+/// than `min_load`, the old support foot's CoP moves outward (up to `cop_fraction * l_f`)
+/// until it does; the ankle torques follow from those loads (massless foot,
+/// docs/conventions.md: c_R = -tau_RA / V_R, c_L = tau_LA / V_L); the hips supply the rest of
+/// tau_phi (J^T tau = tau_phi, eq. 37) with their remaining freedom keeping each foot's
+/// sideways force proportional to its load (SidewaysForceModel). The result tau* is
+/// returned as p = tau*, so eq. (38) gives tau* for any generalized inverse. In Box2D the
+/// newly landed foot unloaded and the robot fell back onto it on slopes without this.
+
+#include <poise/control/null_space.hpp>
+#include <poise/control/sideways_force_model.hpp>
+#include <poise/core/scalar.hpp>
+#include <poise/core/validation.hpp>
+#include <poise/model/closed_chain.hpp>
+
+#include <Eigen/Core>
+
+namespace poise {
+
+/// What the landing protection needs beyond NullSpaceInput, for one tick.
+template <typename Scalar>
+struct LandingRequest {
+  /// [-] in [0, 1]: 1 full protection, 0 none (the allocator then skips it).
+  Scalar weight = Scalar(0);
+  int new_foot = 1;                ///< the newly landed foot: 0 right, 1 left
+  Scalar cop = Scalar(0);          ///< [m] measured total CoP, +x toward the left foot
+  Scalar total_load = Scalar(0);   ///< [N] measured total normal force
+};
+
+/// Settings and the computation (stateless, const noexcept).
+template <typename Scalar>
+struct LandingProtection {
+  Scalar min_load = Scalar(4.0);      ///< [N] kept on the newly landed foot, >= 0
+  Scalar cop_fraction = Scalar(0.8);  ///< [-] old foot's CoP at most this * l_f outward, (0, 1]
+  Scalar half_stance = Scalar(0.07);  ///< x_f [m]
+  Scalar half_foot_width = Scalar(0.02);  ///< l_f [m]
+
+  /// tau* into p; false (p untouched) when the total load is below 2 min_load, the hips
+  /// cannot realise the split (near-singular 2x2 system) or the result is not finite.
+  bool null_space_vector(const NullSpaceInput<Scalar>& in, const SidewaysForceModel<Scalar>& model,
+                         const LandingRequest<Scalar>& rq, Eigen::Matrix<Scalar, 4, 1>& p) const noexcept {
+    using Vec4 = Eigen::Matrix<Scalar, 4, 1>;
+    const Vec4& j = in.jacobian;
+    const int n = rq.new_foot;  // new foot
+    const int o = 1 - n;        // old support foot
+    const Scalar total = rq.total_load;
+    if (!(total > min_load * Scalar(2))) return false;
+    const Scalar x_f = half_stance;
+    const Scalar xo = o == 0 ? Scalar(-x_f) : x_f;  // ankle coordinates
+    const Scalar xn = n == 0 ? Scalar(-x_f) : x_f;
+    // Loads with both foot CoPs at their ankles: V_n = total (P - x_o) / (x_n - x_o).
+    const Scalar pc = rq.cop;
+    Scalar vn = total * (pc - xo) / (xn - xo);
+    Scalar c_o = Scalar(0);  // old foot's CoP offset from its ankle, +x
+    if (vn < min_load) {
+      vn = min_load;
+      const Scalar vo = total - vn;
+      // Moment balance: vo (xo + c_o) + vn xn = total P.
+      c_o = (total * pc - vn * xn) / vo - xo;
+      const Scalar cmax = cop_fraction * half_foot_width;
+      c_o = clamp_abs(c_o, cmax);
+    }
+    const Scalar vo = total - vn;
+    // Ankle torques from the foot CoPs: c_R = -tau_RA / V_R, c_L = tau_LA / V_L.
+    Vec4 t = Vec4::Zero();
+    if (o == 0) t(right_ankle) = -c_o * vo; else t(left_ankle) = c_o * vo;
+    // Hips: J_RH tau_RH + J_LH tau_LH = tau_phi - J_A . tau_A (eq. 37), and H_R / V_R = H_L / V_L.
+    Eigen::Matrix<Scalar, 2, 1> load;
+    load(o) = vo;
+    load(n) = vn;
+    const SidewaysForceMap<Scalar> fm = model.map(in.theta, load);
+    const Scalar rhs1 = in.tau_phi - j(right_ankle) * t(right_ankle) - j(left_ankle) * t(left_ankle);
+    // H_k = g_k . tau + off_k; condition V_L H_R - V_R H_L = 0.
+    const Scalar vr = load(0), vl = load(1);
+    Eigen::Matrix<Scalar, 2, 2> a;
+    Eigen::Matrix<Scalar, 2, 1> b;
+    a(0, 0) = j(right_hip);
+    a(0, 1) = j(left_hip);
+    a(1, 0) = vl * fm.gain(0, right_hip) - vr * fm.gain(1, right_hip);
+    a(1, 1) = vl * fm.gain(0, left_hip) - vr * fm.gain(1, left_hip);
+    b(0) = rhs1;
+    b(1) = -(vl * (fm.gain(0, right_ankle) * t(right_ankle) + fm.gain(0, left_ankle) * t(left_ankle) + fm.offset(0)) -
+             vr * (fm.gain(1, right_ankle) * t(right_ankle) + fm.gain(1, left_ankle) * t(left_ankle) + fm.offset(1)));
+    const Scalar det = a(0, 0) * a(1, 1) - a(0, 1) * a(1, 0);
+    const Scalar scale = a.cwiseAbs().sum();
+    if (!(scale > Scalar(0))) return false;
+    const Scalar rel = (det < Scalar(0) ? Scalar(-det) : det) / (scale * scale);
+    if (!(rel > Scalar(1e-9))) return false;
+    t(right_hip) = (b(0) * a(1, 1) - a(0, 1) * b(1)) / det;
+    t(left_hip) = (a(0, 0) * b(1) - a(1, 0) * b(0)) / det;
+    if (!all_finite(t)) return false;
+    p = t;
+    return true;
+  }
+
+  ValidationReport validate() const noexcept {
+    ValidationReport r;
+    r.require(is_finite(min_load) && !(min_load < Scalar(0)), "landing.min_load", "must be finite and >= 0");
+    r.require(is_finite(cop_fraction) && cop_fraction > Scalar(0) && !(Scalar(1) < cop_fraction),
+              "landing.cop_fraction", "must be in (0, 1]");
+    r.require(is_finite(half_stance) && half_stance > Scalar(0), "landing.half_stance", "must be finite and > 0");
+    r.require(is_finite(half_foot_width) && half_foot_width > Scalar(0), "landing.half_foot_width",
+              "must be finite and > 0");
+    return r;
+  }
+};
+
+}  // namespace poise

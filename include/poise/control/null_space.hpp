@@ -1,0 +1,299 @@
+// SPDX-License-Identifier: MIT
+#pragma once
+
+/// @file null_space.hpp
+/// Null-space policies of eq. (38): the vector p in tau = G tau_phi + (I - G J^T) p. A
+/// policy returns p = tau* for a split tau* with J^T tau* = tau_phi, so that eq. (38) gives
+/// tau* for any G (allocator_concepts.hpp gives the contract a user policy must meet).
+
+#include <poise/core/scalar.hpp>
+#include <poise/core/status.hpp>
+#include <poise/core/validation.hpp>
+#include <poise/control/sideways_force_model.hpp>
+
+#include <Eigen/Core>
+
+#include <array>
+
+namespace poise {
+
+/// What a null-space policy may use. Every value is finite (checked by the allocator).
+template <typename Scalar>
+struct NullSpaceInput {
+  Eigen::Matrix<Scalar, 4, 1> theta = Eigen::Matrix<Scalar, 4, 1>::Zero();     ///< [rad] RA, RH, LH, LA
+  Eigen::Matrix<Scalar, 4, 1> jacobian = Eigen::Matrix<Scalar, 4, 1>::Zero();  ///< J [rad/rad] (eq. 33)
+  Scalar tau_phi = Scalar(0);                                                  ///< [N m]
+  Eigen::Matrix<Scalar, 2, 1> foot_load = Eigen::Matrix<Scalar, 2, 1>::Zero(); ///< V [N] right, left, >= 0
+  Scalar half_foot_width = Scalar(0.02);                                       ///< l_f [m]
+  /// H(tau) model of the allocator (never null when TorqueAllocator calls the policy; a
+  /// policy called by hand with nullptr uses the default model). Not copied: the model is
+  /// immutable configuration.
+  const SidewaysForceModel<Scalar>* force_model = nullptr;
+  /// force_model.map(theta, foot_load), filled by TorqueAllocator (so a policy need not
+  /// recompute it); `force_map_valid == false` when the caller did not fill it.
+  SidewaysForceMap<Scalar> force_map{};
+  bool force_map_valid = false;
+};
+
+/// What a null-space policy returns.
+template <typename Scalar>
+struct NullSpaceResult {
+  Eigen::Matrix<Scalar, 4, 1> p = Eigen::Matrix<Scalar, 4, 1>::Zero();  ///< [N m] p of eq. (38)
+  std::array<bool, 2> ankle_limited{};  ///< ankle torque clamped to its load limit (right, left)
+  bool ankle_limit_missed = false;      ///< a limit was exceeded but the hips could not take over
+  Status status = Status::ok;
+};
+
+/// p = 0: the paper's choice (eq. 38 with the plain generalized inverse).
+struct ZeroNullSpace {
+  template <typename Scalar>
+  static NullSpaceResult<Scalar> null_space_vector(const NullSpaceInput<Scalar>& /*in*/) noexcept {
+    return NullSpaceResult<Scalar>();
+  }
+  static ValidationReport validate() noexcept { return ValidationReport(); }
+};
+
+/// Load-aware least-squares split (docs/theory.md, "Null space p": with the paper's p = 0 the
+/// unloading foot rolls over beyond a CoP of about 0.05 m). Minimises, under the virtual-work
+/// constraint J^T tau = tau_phi (eq. 37),
+///
+///   w_a sum_feet (tau_A / (l_f (V + eps)))^2 + w_h (tau_RH^2 + tau_LH^2) / tau_s^2
+///     + w_f sum_feet (H / (mu (V + eps)))^2
+///
+/// with H affine in tau (SidewaysForceModel), i.e. each ankle's torque relative to what its
+/// foot can carry, the hip effort and each foot's friction use. The quadratic is solved in
+/// closed form by a fixed-size 5x5 KKT system [Q J; J^T 0] [tau; nu] = [-q; tau_phi]
+/// (Schur complement with a 4x4 LDL^T factorisation of Q, allocation-free; rows and
+/// columns equilibrated). Then, when an ankle torque
+/// exceeds ankle_limit_fraction * l_f * V of its foot, it is clamped to that limit and the
+/// system is re-solved with that ankle fixed, so the hips carry the rest and J^T tau =
+/// tau_phi stays exact (at most two passes; an ankle is not clamped when the remaining
+/// joints cannot produce tau_phi: ankle_limit_missed). Returns p = tau*.
+///
+/// Fallback: in the singular band of ClosedChain::jacobian (detected by J_RA - J_LA != 2) or
+/// for a numerically singular KKT system it returns p = 0 with Status::singular (eq. 38 then
+/// gives the bounded G tau_phi).
+template <typename Scalar>
+struct LoadAwareSplit {
+  Scalar ankle_weight = Scalar(1);       ///< w_ankle [-] weight of the ankle-use terms, > 0
+  Scalar hip_weight = Scalar(1);         ///< w_hip [-] weight of the hip-effort term, > 0
+  Scalar friction_weight = Scalar(1);    ///< w_friction [-] weight of the friction-use terms, >= 0
+  Scalar torque_scale = Scalar(1);       ///< tau_scale [N m] normalises the hip torques, > 0
+  Scalar friction_coefficient = Scalar(1);  ///< mu [-] assumed Coulomb coefficient (cost only), > 0
+  /// eps [N] added to each load in both denominators (l_f (V + eps), mu (V + eps)) so that an
+  /// unloaded foot gets a large but finite weight, > 0.
+  Scalar load_epsilon = Scalar(0.5);
+  /// [-] ankle torques are limited to this fraction of l_f V (the foot's capacity), in (0, 1].
+  Scalar ankle_limit_fraction = Scalar(0.8);
+
+  ValidationReport validate() const noexcept {
+    ValidationReport r;
+    auto positive = [](const Scalar& v) { return is_finite(v) && v > Scalar(0); };
+    auto non_negative = [](const Scalar& v) { return is_finite(v) && !(v < Scalar(0)); };
+    r.require(positive(ankle_weight), "split.ankle_weight", "must be finite and > 0");
+    r.require(positive(hip_weight), "split.hip_weight", "must be finite and > 0");
+    r.require(non_negative(friction_weight), "split.friction_weight", "must be finite and >= 0");
+    r.require(positive(torque_scale), "split.torque_scale", "must be finite and > 0");
+    r.require(positive(friction_coefficient), "split.friction_coefficient",
+              "must be finite and > 0");
+    r.require(positive(load_epsilon), "split.load_epsilon", "must be finite and > 0");
+    r.require(positive(ankle_limit_fraction) && !(Scalar(1) < ankle_limit_fraction),
+              "split.ankle_limit_fraction", "must be finite and in (0, 1]");
+    return r;
+  }
+
+  NullSpaceResult<Scalar> null_space_vector(const NullSpaceInput<Scalar>& in) const noexcept {
+    using std::abs;
+    using Vec4 = Eigen::Matrix<Scalar, 4, 1>;
+    NullSpaceResult<Scalar> out;
+
+    // Equilibrate the constraint row: Jn = J / max|J_i|, tau_phi_n = tau_phi / max|J_i|.
+    Scalar j_scale = Scalar(0);
+    for (int i = 0; i < 4; ++i) {
+      const Scalar a = abs(in.jacobian(i));
+      if (j_scale < a) j_scale = a;
+    }
+    // Outside ClosedChain's singular band J_RA - J_LA = 2 exactly (eq. 33); inside it J is a
+    // bounded stand-in and a split would need unbounded torques: fall back to p = 0.
+    const Scalar band = abs(in.jacobian(right_ankle) - in.jacobian(left_ankle) - Scalar(2));
+    if (!(Scalar(1e-12) < j_scale) || !(band < Scalar(1e-3))) {
+      out.status = Status::singular;
+      return out;
+    }
+    const Vec4 jn = in.jacobian / j_scale;
+    const Scalar tau_phi_n = in.tau_phi / j_scale;
+
+    // Cost tau^T Q tau + 2 q^T tau.
+    SidewaysForceMap<Scalar> own{};  // only when the caller did not fill the map
+    if (!in.force_map_valid)
+      own = (in.force_model ? *in.force_model : SidewaysForceModel<Scalar>()).map(in.theta, in.foot_load);
+    const SidewaysForceMap<Scalar>& h = in.force_map_valid ? in.force_map : own;
+    out.status |= h.status;
+    Eigen::Matrix<Scalar, 4, 4> qm = Eigen::Matrix<Scalar, 4, 4>::Zero();
+    Vec4 qv = Vec4::Zero();
+    const int ankle[2] = {right_ankle, left_ankle};
+    const Scalar hip_term = hip_weight / (torque_scale * torque_scale);
+    qm(right_hip, right_hip) = hip_term;
+    qm(left_hip, left_hip) = hip_term;
+    for (int k = 0; k < 2; ++k) {
+      const Scalar load = in.foot_load(k) + load_epsilon;
+      const Scalar cap = in.half_foot_width * load;        // l_f (V + eps) [N m]
+      const Scalar fric = friction_coefficient * load;      // mu (V + eps) [N]
+      qm(ankle[k], ankle[k]) += ankle_weight / (cap * cap);
+      const Scalar wf = friction_weight / (fric * fric);
+      const Vec4 g = h.gain.row(k).transpose();
+      qm.noalias() += wf * (g * g.transpose());
+      qv += (wf * h.offset(k)) * g;
+    }
+    Scalar q_scale = Scalar(0);
+    for (int i = 0; i < 4; ++i) {
+      if (q_scale < qm(i, i)) q_scale = qm(i, i);
+    }
+    qm /= q_scale;  // a positive factor: same minimiser
+    qv /= q_scale;
+
+    // The KKT system [Q J; J^T 0] [tau; nu] = [-q; tau_phi] is passed as its blocks.
+    const Vec4 rhs_tau = -qv;
+
+    Vec4 limit;
+    limit.setZero();
+    for (int k = 0; k < 2; ++k) {
+      const Scalar v = in.foot_load(k) < Scalar(0) ? Scalar(0) : in.foot_load(k);
+      limit(ankle[k]) = ankle_limit_fraction * in.half_foot_width * v;  // |tau_A| <= f l_f V
+    }
+
+    bool fixed[4] = {false, false, false, false};
+    Vec4 fixed_value = Vec4::Zero();
+    Vec4 tau;
+    if (!solve(qm, rhs_tau, jn, tau_phi_n, fixed, fixed_value, tau)) {
+      out.status |= Status::singular;
+      return out;
+    }
+    for (int pass = 0; pass < 2; ++pass) {
+      bool want[4] = {fixed[0], fixed[1], fixed[2], fixed[3]};
+      Vec4 want_value = fixed_value;
+      bool any = false;
+      for (int k = 0; k < 2; ++k) {
+        const int i = ankle[k];
+        if (!want[i] && limit(i) < abs(tau(i))) {
+          want[i] = true;
+          want_value(i) = tau(i) < Scalar(0) ? Scalar(-limit(i)) : limit(i);
+          any = true;
+        }
+      }
+      if (!any) break;
+      // The free joints must still be able to produce tau_phi.
+      Scalar free_j = Scalar(0);
+      for (int i = 0; i < 4; ++i) {
+        if (!want[i] && free_j < abs(jn(i))) free_j = abs(jn(i));
+      }
+      if (!(Scalar(1e-3) < free_j)) {
+        // Keep only the ankle whose violation is larger, if that one alone is feasible.
+        out.ankle_limit_missed = true;
+        int keep = -1;
+        Scalar worst = Scalar(0);
+        for (int k = 0; k < 2; ++k) {
+          const int i = ankle[k];
+          if (want[i] && !fixed[i]) {
+            const Scalar excess = abs(tau(i)) - limit(i);
+            if (keep < 0 || worst < excess) {
+              keep = i;
+              worst = excess;
+            }
+          }
+        }
+        for (int k = 0; k < 2; ++k) {
+          const int i = ankle[k];
+          if (!fixed[i] && i != keep) want[i] = false;
+        }
+        free_j = Scalar(0);
+        for (int i = 0; i < 4; ++i) {
+          if (!want[i] && free_j < abs(jn(i))) free_j = abs(jn(i));
+        }
+        if (!(Scalar(1e-3) < free_j)) break;  // nothing feasible to clamp
+      }
+      Vec4 next;
+      if (!solve(qm, rhs_tau, jn, tau_phi_n, want, want_value, next)) {
+        out.ankle_limit_missed = true;
+        break;
+      }
+      for (int i = 0; i < 4; ++i) fixed[i] = want[i];
+      fixed_value = want_value;
+      tau = next;
+    }
+    out.ankle_limited[0] = fixed[right_ankle];
+    out.ankle_limited[1] = fixed[left_ankle];
+    out.p = tau;  // p = tau*: eq. (38) then returns tau* for any generalized inverse
+    return out;
+  }
+
+ private:
+  /// Solve the KKT system [Q J; J^T 0] [tau; nu] = [-q; tau_phi] with the marked joints fixed
+  /// to the given values. Q is symmetric positive definite (positive ankle and hip weights plus
+  /// the friction terms' rank-two part), so with the fixed rows and columns replaced by the
+  /// identity it stays so and the system is solved through its Schur complement:
+  ///   a = Q~^-1 b~,  c = Q~^-1 J~,  nu = (J~ . a - tau_phi~) / (J~ . c),  tau = a - nu c
+  /// with one 4x4 LDL^T factorisation (instead of a 5x5 LU with pivoting; same solution).
+  /// False when the free joints cannot produce tau_phi or the result is not finite.
+  static bool solve(const Eigen::Matrix<Scalar, 4, 4>& q_in, const Eigen::Matrix<Scalar, 4, 1>& b_in,
+                    const Eigen::Matrix<Scalar, 4, 1>& j_in, const Scalar& t_in,
+                    const bool (&fixed)[4], const Eigen::Matrix<Scalar, 4, 1>& value,
+                    Eigen::Matrix<Scalar, 4, 1>& tau) noexcept {
+    using std::abs;
+    Eigen::Matrix<Scalar, 4, 4> q = q_in;
+    Eigen::Matrix<Scalar, 4, 1> b = b_in;
+    Eigen::Matrix<Scalar, 4, 1> j = j_in;
+    Scalar t = t_in;
+    for (int i = 0; i < 4; ++i) {
+      if (!fixed[i]) continue;
+      b -= q.col(i) * value(i);
+      t -= j(i) * value(i);
+      q.row(i).setZero();
+      q.col(i).setZero();
+      q(i, i) = Scalar(1);
+      b(i) = Scalar(0);
+      j(i) = Scalar(0);
+    }
+    // LDL^T of the 4x4 SPD matrix, written out (two right-hand sides: b and J).
+    Scalar l[4][4] = {};
+    Scalar d[4];
+    for (int c0 = 0; c0 < 4; ++c0) {
+      Scalar dj = q(c0, c0);
+      for (int k = 0; k < c0; ++k) dj -= l[c0][k] * l[c0][k] * d[k];
+      if (!(Scalar(0) < dj)) return false;  // not positive definite (NaN included)
+      d[c0] = dj;
+      for (int r = c0 + 1; r < 4; ++r) {
+        Scalar v = q(r, c0);
+        for (int k = 0; k < c0; ++k) v -= l[r][k] * l[c0][k] * d[k];
+        l[r][c0] = v / dj;
+      }
+    }
+    Eigen::Matrix<Scalar, 4, 1> a = b;
+    Eigen::Matrix<Scalar, 4, 1> c = j;
+    for (int r = 1; r < 4; ++r)
+      for (int k = 0; k < r; ++k) {
+        a(r) -= l[r][k] * a(k);
+        c(r) -= l[r][k] * c(k);
+      }
+    for (int r = 0; r < 4; ++r) {
+      a(r) /= d[r];
+      c(r) /= d[r];
+    }
+    for (int r = 2; r >= 0; --r)
+      for (int k = r + 1; k < 4; ++k) {
+        a(r) -= l[k][r] * a(k);
+        c(r) -= l[k][r] * c(k);
+      }
+    const Scalar den = j.dot(c);  // J~^T Q~^-1 J~ > 0 unless no free joint moves phi
+    if (!(Scalar(1e-12) < abs(den))) return false;
+    const Scalar nu = (j.dot(a) - t) / den;
+    Eigen::Matrix<Scalar, 4, 1> x = a - nu * c;
+    for (int i = 0; i < 4; ++i)
+      if (fixed[i]) x(i) = value(i);
+    if (!all_finite(x)) return false;
+    tau = x;
+    return true;
+  }
+};
+
+}  // namespace poise

@@ -1,0 +1,82 @@
+// SPDX-License-Identifier: MIT
+#pragma once
+
+/// @file stepping_phases.hpp
+/// The mutable state of each phase behaviour of the stepping controller, one type each,
+/// held in one `std::variant` (SteppingPhaseState). Each type holds only what its phase
+/// needs; the controller's `enter` and `torque` functions are overloaded on these types.
+///
+/// | type | phases | state |
+/// |---|---|---|
+/// | StartupState | before the first good tick | none |
+/// | BalanceShiftState | balance, shift_to_left, shift_to_right | CoP reference ramp P_d(t), landing protection |
+/// | TouchdownState | touchdown_hold | the same, started from the last sample before contact |
+/// | StepState | single_left, single_right | start posture, swing-foot start and integral, touchdown sample |
+/// | SafeState | safe | held posture |
+
+#include <poise/control/phase_machine.hpp>
+#include <poise/control/references.hpp>
+#include <poise/core/duration.hpp>
+#include <poise/model/single_support.hpp>
+
+#include <Eigen/Core>
+
+#include <variant>
+
+namespace poise {
+
+/// Before the first good tick: nothing to control yet.
+struct StartupState {};
+
+/// Landing protection after a touchdown (control/landing_protection.hpp): which foot landed
+/// and when; carried through the double-support phases that follow the touchdown.
+struct LandingState {
+  bool active = false;       ///< a touchdown happened (the protection may still be on)
+  Duration at{};             ///< controller time of that touchdown
+  Side side = Side::left;    ///< the newly landed foot
+};
+
+/// Double support: law (26) tracks the CoP reference P_d(t) (Section IV.A).
+template <typename Scalar>
+struct DoubleSupportState {
+  SmoothRamp<Scalar> ramp{};  ///< P_d(t) [m], t from `t0`
+  Duration t0{};              ///< controller time when this phase's control began
+  LandingState landing{};
+  /// [m] the reference this phase ends on (the next double-support phase starts there).
+  Scalar reference_end() const noexcept { return ramp.value(ramp.duration); }
+};
+
+/// Balance and shifts: the reference ramps to the midpoint or toward the support foot.
+template <typename Scalar>
+struct BalanceShiftState : DoubleSupportState<Scalar> {};
+
+/// Touchdown hand-over: the reference held at the CoP of the last sample before contact.
+template <typename Scalar>
+struct TouchdownState : DoubleSupportState<Scalar> {};
+
+/// Single support: law (17) on the support ankle, the swing leg along its profile.
+template <typename Scalar>
+struct StepState {
+  Duration t0{};                     ///< controller time when the step's control began
+  SupportJoints<Scalar> q0{};        ///< posture at lift-off (support frame)
+  Eigen::Matrix<Scalar, 2, 1> swing_start = Eigen::Matrix<Scalar, 2, 1>::Zero();  ///< [m] swing ankle at lift-off
+  Scalar swing_integral = Scalar(0); ///< [m] integral on the swing foot's sideways error
+  /// The last sample before contact (torques and CoP of the tick before the touchdown
+  /// guard's first contact tick): the touchdown hand-over starts from it.
+  Eigen::Matrix<Scalar, 4, 1> contact_tau = Eigen::Matrix<Scalar, 4, 1>::Zero();
+  Scalar contact_cop = Scalar(0);
+  bool contact_valid = false;
+};
+
+/// Safe hold: a joint PD on the posture captured on entry.
+template <typename Scalar>
+struct SafeState {
+  Eigen::Matrix<Scalar, 4, 1> posture = Eigen::Matrix<Scalar, 4, 1>::Zero();  ///< [rad]
+};
+
+/// The state of the current phase behaviour.
+template <typename Scalar>
+using SteppingPhaseState =
+    std::variant<StartupState, BalanceShiftState<Scalar>, TouchdownState<Scalar>, StepState<Scalar>, SafeState<Scalar>>;
+
+}  // namespace poise

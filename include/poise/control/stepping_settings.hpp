@@ -1,0 +1,303 @@
+// SPDX-License-Identifier: MIT
+#pragma once
+
+/// @file stepping_settings.hpp
+/// The settings of the stepping controller, grouped by concern. Each group validates itself
+/// (`validate()`; groups that depend on the robot take it as an argument) and every
+/// threshold is defined once:
+///
+/// | group | what | used by |
+/// |---|---|---|
+/// | `robot` | lengths and masses of the closed chain, gravity | every stage (kinematics, statics) |
+/// | `sensing` | CoP estimator, per-sensor monitor, input limits | the sense stage |
+/// | `double_support` | law (26), CoP reference, feedforward, allocator policies, landing protection | balance, shift, touchdown hold |
+/// | `single_support` | law (17) or the experiment variant, swing leg | the step |
+/// | `phases` | phase timing and each guard policy's settings | the phase machine |
+/// | `limits` | joint torque limits, the bumpless blend, the safe hold | the last stage |
+///
+/// Units and signs: docs/conventions.md. The defaults are tuned on the Box2D model of the
+/// paper's robot (examples/box2d) with x_f = 0.07 m.
+
+#include <poise/control/integral_cop_law.hpp>
+#include <poise/control/phase_machine.hpp>
+#include <poise/control/references.hpp>
+#include <poise/control/stepping_policies.hpp>
+#include <poise/core/scalar.hpp>
+#include <poise/core/validation.hpp>
+#include <poise/estimation/cop_estimator.hpp>
+#include <poise/estimation/sensor_monitor.hpp>
+#include <poise/model/closed_chain.hpp>
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <type_traits>
+
+namespace poise {
+
+/// How the support ankle is controlled in single support.
+enum class SingleSupportMode : std::uint8_t {
+  cop = 0,         ///< law (17) on the support foot's own CoP (the paper's method)
+  experiment = 1,  ///< position control of the support ankle (Section V.B: the robot's variant)
+};
+
+/// How the swing leg is driven in single support.
+enum class SwingMode : std::uint8_t {
+  task_space = 0,   ///< swing ankle held sideways and lifted along a height profile (IK + PD)
+  joint_space = 1,  ///< the paper: support hip extends and flexes back, legs kept parallel
+};
+
+namespace detail {
+template <typename Scalar>
+bool positive(const Scalar& v) noexcept {
+  return is_finite(v) && v > Scalar(0);
+}
+template <typename Scalar>
+bool non_negative(const Scalar& v) noexcept {
+  return is_finite(v) && !(v < Scalar(0));
+}
+template <typename Scalar>
+bool valid_profile(const UpHoldDown<Scalar>& p) noexcept {
+  return is_finite(p.amplitude) && positive(p.up_time) && non_negative(p.hold_time) && positive(p.down_time);
+}
+}  // namespace detail
+
+/// The robot: what the controller knows of the plant (docs/conventions.md for the frames).
+template <typename Scalar>
+struct RobotSettings {
+  /// L, l, l_B, l_f, x_f [m] and M, m, m_f [kg]. The masses are used only by the optional
+  /// model-based terms (hip gravity compensation, sideways-force estimate, feedforward).
+  ClosedChainParams<Scalar> chain{};
+  Scalar gravity = Scalar(9.81);  ///< [m/s^2] used by the same optional terms
+
+  ValidationReport validate() const noexcept {
+    ValidationReport r = chain.validate();
+    r.require(detail::positive(gravity), "robot.gravity", "must be finite and > 0");
+    return r;
+  }
+};
+
+/// Sensing: the CoP of eqs. (18)-(19), the per-sensor checks before it, the input limits.
+template <typename Scalar>
+struct SensingSettings {
+  /// Eqs. (18)-(19): minimum total and per-foot force, negative tolerance, range.
+  /// `cop.min_foot_force` is also the allocator's "foot unloaded" threshold.
+  CopEstimatorConfig<Scalar> cop{};
+  /// Per-sensor validation before the CoP (stuck, spike, range; one missing point rebuilt
+  /// from the weight estimate; hold, then sensor_lost -> safe state). See sensor_monitor.hpp.
+  SensorMonitorConfig<Scalar> sensors{};
+  Scalar max_dt = Scalar(0.05);          ///< [s] larger time steps are rejected
+  Scalar max_joint_angle = Scalar(6.3);  ///< [rad] |theta| beyond this is invalid input
+
+  ValidationReport validate() const noexcept {
+    ValidationReport r = cop.validate();
+    r.merge(sensors.validate());
+    r.require(detail::positive(max_dt), "sensing.max_dt", "must be finite and > 0");
+    r.require(detail::positive(max_joint_angle), "sensing.max_joint_angle", "must be finite and > 0");
+    return r;
+  }
+};
+
+/// After a touchdown the newly landed foot keeps at least `min_load` by moving the old
+/// support foot's CoP outward (at most `cop_fraction * l_f`): full protection for
+/// `active_time`, then faded out linearly over `fade_time` (control/landing_protection.hpp).
+template <typename Scalar>
+struct LandingSettings {
+  Scalar min_load = Scalar(4.0);      ///< [N] >= 0
+  Scalar cop_fraction = Scalar(0.8);  ///< [-] in (0, 1]
+  Scalar active_time = Scalar(1.5);   ///< [s] >= 0
+  Scalar fade_time = Scalar(1.5);     ///< [s] >= 0
+
+  ValidationReport validate() const noexcept {
+    ValidationReport r;
+    r.require(detail::non_negative(min_load), "double_support.landing.min_load", "must be finite and >= 0");
+    r.require(detail::positive(cop_fraction) && !(Scalar(1) < cop_fraction), "double_support.landing.cop_fraction",
+              "must be in (0, 1]");
+    r.require(detail::non_negative(active_time), "double_support.landing.active_time", "must be finite and >= 0");
+    r.require(detail::non_negative(fade_time), "double_support.landing.fade_time", "must be finite and >= 0");
+    return r;
+  }
+};
+
+/// Double support (balance, shifts, touchdown hold): law (26) on phi and eq. (38).
+template <typename Scalar, typename Inverse, typename NullSpace>
+struct DoubleSupportSettings {
+  /// Law (26) on phi: K_p [N m/rad], K_d [N m s/rad], K_f [N m/(m s)], limits [N m].
+  IntegralCopLawConfig<Scalar> law =
+      IntegralCopLawConfig<Scalar>().with_kp(Scalar(40)).with_kd(Scalar(5)).with_kf(Scalar(600))
+          .with_tau_limit(Scalar(12)).with_integral_limit(Scalar(12));
+  Scalar shift_time = Scalar(3.0);    ///< [s] CoP reference ramp toward the support foot, > 0
+  Scalar balance_time = Scalar(1.0);  ///< [s] ramp to the midpoint in the balance phase, > 0
+  /// [m] CoP target of a shift, measured from the support ankle toward the midpoint (0: the
+  /// CoP ends over the support ankle; the shift guard's threshold must lie before it).
+  Scalar shift_target_inset = Scalar(0.0);
+  bool feedforward = true;  ///< level-ground feedforward of phi_d and G (StaticMap)
+  /// Generalized inverse of eq. (38) (Policies::Inverse).
+  Inverse inverse{};
+  /// Null-space policy of eq. (38) (Policies::NullSpace; the default is the load-aware split
+  /// with friction use weighted 3x: with 1 the trailing foot slid on slopes when the robot
+  /// was 50 % heavier than modelled).
+  NullSpace split = default_null_space<Scalar, NullSpace>();
+  LandingSettings<Scalar> landing{};
+
+  ValidationReport validate(const RobotSettings<Scalar>& robot) const noexcept {
+    ValidationReport r = law.validate();
+    r.merge(inverse.validate());
+    r.merge(split.validate());
+    r.merge(landing.validate());
+    r.require(detail::positive(shift_time), "double_support.shift_time", "must be finite and > 0");
+    r.require(detail::positive(balance_time), "double_support.balance_time", "must be finite and > 0");
+    r.require(detail::non_negative(shift_target_inset) && shift_target_inset < robot.chain.half_stance,
+              "double_support.shift_target_inset", "must be finite and in [0, x_f)");
+    return r;
+  }
+  /// [m] how far from the midpoint a shift drives the CoP reference: x_f - inset.
+  Scalar shift_target(const RobotSettings<Scalar>& robot) const noexcept {
+    return robot.chain.half_stance - shift_target_inset;
+  }
+};
+
+/// The experiment variant of Section V.B: the support ankle position-controlled.
+template <typename Scalar>
+struct ExperimentSettings {
+  /// Support-ankle angle offset profile [rad], inward positive (negative = tilt the support
+  /// leg outward, toward the support foot). The paper's robot used -0.2 rad over 3 s, held
+  /// 2 s, back over 3 s (`LateralSteppingConfig::paper()`); the default is scaled to the
+  /// simulated robot's 2 s single support (with the paper's 8 s profile the support leg is
+  /// still tilted outward at touchdown and the robot falls).
+  UpHoldDown<Scalar> ankle{Scalar(-0.05), Scalar(0.6), Scalar(0.5), Scalar(0.6)};
+  Scalar kp = Scalar(100);  ///< [N m/rad] >= 0
+  Scalar kd = Scalar(2);    ///< [N m s/rad] >= 0
+};
+
+/// The swing leg in single support.
+template <typename Scalar>
+struct SwingSettings {
+  SwingMode mode = SwingMode::task_space;
+  LiftProfile<Scalar> lift{};  ///< swing-foot height profile (task space)
+  /// Joint-space variant: support-hip extension profile [rad] (paper: 0.9 rad, 5 s, 5 s on
+  /// the real robot; smaller for the simulated one).
+  UpHoldDown<Scalar> hip_extension{Scalar(0.12), Scalar(0.6), Scalar(0.5), Scalar(0.6)};
+  Scalar width_gain = Scalar(2.0);  ///< [1/s] integral on the swing foot's sideways error
+  Scalar hip_kp = Scalar(200);      ///< [N m/rad] hip PD
+  Scalar hip_kd = Scalar(5);        ///< [N m s/rad]
+  bool hip_gravity_compensation = true;  ///< the paper's "nonlinear compensation" of the hips
+  Scalar ankle_kp = Scalar(2);      ///< [N m/rad] keeps the swing sole parallel
+  Scalar ankle_kd = Scalar(0.05);   ///< [N m s/rad] (keep below 2 I_foot / dt)
+};
+
+/// Single support: law (17) on the support ankle (or the experiment variant) and the swing.
+template <typename Scalar>
+struct SingleSupportSettings {
+  SingleSupportMode mode = SingleSupportMode::cop;
+  /// Law (17) on the support ankle, CoP form (e = p_d - p, p positive inward [m]).
+  IntegralCopLawConfig<Scalar> law =
+      IntegralCopLawConfig<Scalar>().with_kp(Scalar(100)).with_kd(Scalar(2)).with_kf(Scalar(300))
+          .with_tau_limit(Scalar(2)).with_integral_limit(Scalar(2));
+  Scalar support_cop_target = Scalar(0);     ///< p_d [m] inward of the support ankle, |p_d| <= l_f
+  Scalar ankle_load_fraction = Scalar(0.8);  ///< support-ankle torque <= fraction * l_f * load, (0, 1]
+  ExperimentSettings<Scalar> experiment{};
+  SwingSettings<Scalar> swing{};
+
+  ValidationReport validate(const RobotSettings<Scalar>& robot) const noexcept {
+    using detail::non_negative;
+    using detail::positive;
+    ValidationReport r = law.validate();
+    const Scalar a = support_cop_target < Scalar(0) ? Scalar(-support_cop_target) : support_cop_target;
+    r.require(is_finite(support_cop_target) && !(robot.chain.half_foot_width < a),
+              "single_support.support_cop_target", "must be finite and within the sole (|p_d| <= l_f)");
+    r.require(positive(ankle_load_fraction) && !(Scalar(1) < ankle_load_fraction),
+              "single_support.ankle_load_fraction", "must be in (0, 1]");
+    r.require(detail::valid_profile(experiment.ankle), "single_support.experiment.ankle",
+              "amplitude finite, times > 0 (hold >= 0)");
+    r.require(non_negative(experiment.kp), "single_support.experiment.kp", "must be finite and >= 0");
+    r.require(non_negative(experiment.kd), "single_support.experiment.kd", "must be finite and >= 0");
+    const LiftProfile<Scalar>& l = swing.lift;
+    r.require(non_negative(l.height) && positive(l.rise_time) && non_negative(l.hold_time) &&
+                  positive(l.lower_time) && positive(l.landing_speed) && is_finite(l.touch_height) &&
+                  is_finite(l.floor_height) && !(l.touch_height < l.floor_height),
+              "single_support.swing.lift", "heights finite (touch >= floor), times > 0 (hold >= 0), speed > 0");
+    r.require(detail::valid_profile(swing.hip_extension), "single_support.swing.hip_extension",
+              "amplitude finite, times > 0 (hold >= 0)");
+    r.require(non_negative(swing.width_gain), "single_support.swing.width_gain", "must be finite and >= 0");
+    r.require(non_negative(swing.hip_kp), "single_support.swing.hip_kp", "must be finite and >= 0");
+    r.require(non_negative(swing.hip_kd), "single_support.swing.hip_kd", "must be finite and >= 0");
+    r.require(non_negative(swing.ankle_kp), "single_support.swing.ankle_kp", "must be finite and >= 0");
+    r.require(non_negative(swing.ankle_kd), "single_support.swing.ankle_kd", "must be finite and >= 0");
+    return r;
+  }
+};
+
+/// Limits and the safe hold: applied by the last stage of the tick.
+template <typename Scalar>
+struct LimitSettings {
+  /// [N m] per-joint torque limits RA, RH, LH, LA, > 0: the one clamp of the tick.
+  Eigen::Matrix<Scalar, 4, 1> torque =
+      (Eigen::Matrix<Scalar, 4, 1>() << Scalar(2), Scalar(8), Scalar(8), Scalar(2)).finished();
+  Scalar blend_time = Scalar(0.2);  ///< [s] torque jumps at switches fade out over this, >= 0
+  Scalar safe_kp = Scalar(30);      ///< [N m/rad] joint hold in the safe state, >= 0
+  Scalar safe_kd = Scalar(1);       ///< [N m s/rad] >= 0
+
+  ValidationReport validate() const noexcept {
+    ValidationReport r;
+    bool lim = true;
+    for (int i = 0; i < 4; ++i) lim = lim && detail::positive(torque(i));
+    r.require(lim, "limits.torque", "must be finite and > 0");
+    r.require(detail::non_negative(blend_time), "limits.blend_time", "must be finite and >= 0");
+    r.require(detail::non_negative(safe_kp), "limits.safe_kp", "must be finite and >= 0");
+    r.require(detail::non_negative(safe_kd), "limits.safe_kd", "must be finite and >= 0");
+    return r;
+  }
+};
+
+/// Every setting of the stepping controller over a policy bundle (stepping_policies.hpp).
+template <typename Scalar, typename Policies = DefaultSteppingPolicies<Scalar>>
+struct LateralSteppingConfig {
+  using ShiftGuard = typename Policies::ShiftGuard;
+  using TouchdownGuard = typename Policies::TouchdownGuard;
+  using SafetyGuard = typename Policies::SafetyGuard;
+  using Inverse = typename Policies::Inverse;
+  using NullSpace = typename Policies::NullSpace;
+
+  RobotSettings<Scalar> robot{};
+  SensingSettings<Scalar> sensing{};
+  DoubleSupportSettings<Scalar, Inverse, NullSpace> double_support{};
+  SingleSupportSettings<Scalar> single_support{};
+  /// Phase timing and the guards' settings (`phases.shift`, `.touchdown`, `.safety`: each
+  /// guard policy's own Config).
+  PhaseMachineConfig<Scalar, ShiftGuard, TouchdownGuard, SafetyGuard> phases{};
+  LimitSettings<Scalar> limits{};
+
+  /// The paper's settings where it gives them (gains of (26) = (5, 10, 100), 5 s shift to
+  /// 50 mm, switch at 38 mm, 1 s touchdown hold), no feedforward; p = 0 is not selectable
+  /// here (the split is kept: with p = 0 the simulated robot cannot shift its weight).
+  static LateralSteppingConfig paper() noexcept {
+    LateralSteppingConfig c;
+    c.double_support.law = c.double_support.law.with_kp(Scalar(10)).with_kd(Scalar(5)).with_kf(Scalar(100));
+    c.double_support.shift_time = Scalar(5);
+    c.double_support.feedforward = false;
+    c.phases.hold_time = Scalar(1);
+    if constexpr (std::is_same<ShiftGuard, CopThresholdGuard<Scalar>>::value) c.phases.shift.threshold = Scalar(0.038);
+    c.double_support.shift_target_inset = c.robot.chain.half_stance - Scalar(0.05);
+    c.single_support.experiment.ankle = UpHoldDown<Scalar>{Scalar(-0.2), Scalar(3), Scalar(2), Scalar(3)};
+    return c;
+  }
+
+  /// Every group's own checks, then the checks across groups. Reports every invalid field.
+  ValidationReport validate() const noexcept {
+    ValidationReport r = robot.validate();
+    r.merge(sensing.validate());
+    r.merge(double_support.validate(robot));
+    r.merge(single_support.validate(robot));
+    r.merge(phases.validate());
+    r.merge(limits.validate());
+    if constexpr (std::is_same<ShiftGuard, CopThresholdGuard<Scalar>>::value) {
+      // The shipped guard lifts off when the CoP passes its threshold: it must be reachable.
+      r.require(phases.shift.threshold < double_support.shift_target(robot), "phases.shift.threshold",
+                "must lie before the shift target (x_f - inset)");
+    }
+    return r;
+  }
+};
+
+}  // namespace poise
