@@ -3,10 +3,15 @@
 
 /// @file poise.hpp
 /// Umbrella header: every public component of poise. The runtime part
-/// (`<poise/runtime.hpp>`, what a 1 kHz loop needs) plus the offline analysis and gain design
-/// (Theorem 1, the double-support dynamics, LQ and pole-placement gains). A controller's
+/// (`<poise/runtime.hpp>`, what a 1 kHz loop needs) plus the double-support dynamics
+/// (`model/double_support_dynamics.hpp`) and the offline analysis and gain design (Theorem 1;
+/// law 26's closed loop, its stability, LQ and pole-placement gains). A controller's
 /// translation unit that needs no analysis can include `<poise/runtime.hpp>` alone.
 
 #include <poise/runtime.hpp>
+#include <poise/model/double_support_dynamics.hpp>
 #include <poise/analysis/theorem1.hpp>
-#include <poise/analysis/double_support_model.hpp>
+#include <poise/analysis/closed_loop.hpp>
+#include <poise/analysis/stability.hpp>
+#include <poise/analysis/gain_design.hpp>
+#include <poise/analysis/double_support_model.hpp>  // compatibility header (includes the above)

@@ -5,12 +5,13 @@
 /// The runtime header: what a 1 kHz control loop needs, and nothing more. Every component of
 /// the tick (contact geometries, CoP estimator, sensor monitor, integral-CoP law, closed-chain
 /// model, single-support kinematics, references, phase machine, static map, torque allocator)
-/// and the composed `LateralSteppingController`. It leaves out the offline analysis and gain
-/// design (`poise/analysis/`: Theorem 1, the double-support dynamics, `design_lq`,
-/// `design_pole_placement`) and with them Eigen's eigenvalue solvers, which cost compile time
-/// and memory that a controller's translation unit does not need (figures in
-/// docs/benchmarks.md, "Compile cost"). `<poise/poise.hpp>` includes this header and the
-/// analysis headers.
+/// and the composed `LateralSteppingController`. It leaves out the double-support dynamics
+/// (`poise/model/double_support_dynamics.hpp`, a plant model for analysis and simulation that
+/// the tick does not use) and the offline analysis and gain design (`poise/analysis/`:
+/// Theorem 1, law 26's stability, `design_lq`, `design_pole_placement`) and with them Eigen's
+/// eigenvalue solvers, which cost compile time and memory that a controller's translation
+/// unit does not need (figures in docs/benchmarks.md, "Compile cost"). `<poise/poise.hpp>`
+/// includes this header, the double-support dynamics and the analysis headers.
 
 #include <poise/version.hpp>
 #include <poise/core/config.hpp>

@@ -21,9 +21,10 @@
 /// - `poise/estimation/`: the CoP estimator and the per-sensor monitor;
 /// - `poise/control/`: the integral-CoP law, references, phase machine, static map, torque
 ///   allocator and the composed LateralSteppingController;
-/// - `poise/model/`: the closed-chain and single-support kinematics;
-/// - `poise/analysis/`: Theorem 1 and the double-support model with LQ and pole-placement
-///   gain design (offline).
+/// - `poise/model/`: the closed-chain and single-support kinematics and the double-support
+///   dynamics (eqs. 39-40, its stationary states and linearization);
+/// - `poise/analysis/`: Theorem 1 and, over the double-support dynamics, the closed loop of
+///   law (26), its stability and the LQ and pole-placement gain design (offline).
 ///
 /// `<poise/poise.hpp>` includes all of them. Frames, signs and units are fixed in
 /// docs/conventions.md of the repository; docs/theory.md maps each equation of the paper to

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // Closed-loop tests of the double-support weight shift (Section III, Fig. 4): the nonlinear
-// 1-DoF model of poise/analysis/double_support_model.hpp, integrated here with RK4, under
+// 1-DoF model of poise/model/double_support_dynamics.hpp, integrated here with RK4, under
 // poise::IntegralCopLaw (law 26: q = phi, error = P_d - P_CoP) sampled at 1 kHz with a
 // zero-order hold.
 //
@@ -17,7 +17,10 @@
 // posture measured at the start; the integral absorbs K_p (phi - phi_d) at the end).
 #include <doctest/doctest.h>
 
-#include <poise/analysis/double_support_model.hpp>
+#include <poise/analysis/closed_loop.hpp>
+#include <poise/analysis/gain_design.hpp>
+#include <poise/analysis/stability.hpp>
+#include <poise/model/double_support_dynamics.hpp>
 #include <poise/control/integral_cop_law.hpp>
 
 #include <algorithm>

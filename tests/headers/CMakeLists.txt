@@ -33,6 +33,16 @@ add_test(NAME headers_runtime_is_light
     "-DINCLUDES=${PROJECT_SOURCE_DIR}/include;$<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>"
     -P ${CMAKE_CURRENT_SOURCE_DIR}/check_runtime_header.cmake)
 
+# The layers of docs/architecture.md: the model and the layers below it include nothing from
+# control/ or analysis/, and only analysis/ uses Eigen's eigenvalue solvers.
+add_test(NAME headers_layers
+  COMMAND ${CMAKE_COMMAND}
+    -DCXX=${CMAKE_CXX_COMPILER}
+    "-DINCLUDES=${PROJECT_SOURCE_DIR}/include;$<TARGET_PROPERTY:Eigen3::Eigen,INTERFACE_INCLUDE_DIRECTORIES>"
+    -DPOISE_INCLUDE=${PROJECT_SOURCE_DIR}/include
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/layers
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/check_layers.cmake)
+
 # -ffast-math would delete the NaN/Inf guards: the headers must refuse it (docs/robustness.md,
 # "The invariant").
 add_test(NAME headers_refuse_fast_math

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
-// Unit tests of poise/analysis/double_support_model.hpp: the 1-DoF double-support dynamics
-// (eqs. 39-40), its stationary states, linearization (45)-(48) and the gain design.
+// Unit tests of the 1-DoF double-support dynamics (eqs. 39-40), its stationary states and
+// linearization (45)-(48) (poise/model/double_support_dynamics.hpp), and of law (26) around
+// it: the closed loop, its stability and the gain design (poise/analysis/closed_loop.hpp,
+// stability.hpp, gain_design.hpp).
 //
 // References are built independently in this file: link positions from ClosedChain::hips
 // (eq. 31) along ClosedChain::inverse, energies and their finite differences, the virtual
@@ -9,7 +11,10 @@
 // eigenvalues of matrices assembled here. All references are computed in double.
 #include <doctest/doctest.h>
 
-#include <poise/analysis/double_support_model.hpp>
+#include <poise/analysis/closed_loop.hpp>
+#include <poise/analysis/gain_design.hpp>
+#include <poise/analysis/stability.hpp>
+#include <poise/model/double_support_dynamics.hpp>
 #include <poise/core/autodiff.hpp>
 
 #include <Eigen/Eigenvalues>
@@ -325,7 +330,7 @@ TEST_CASE_TEMPLATE("double support model: stationary states (eqs. 42-44)", T, fl
         CHECK(std::abs(double(model.acceleration(s.phi, T(0), s.tau_phi))) < 100 * tol_of<T>());
         // The stationary integral: with it, law (26) outputs G at rest (eq. 42).
         const DoubleSupportGains<T> g{};
-        const auto integral = DoubleSupportModel<T>::stationary_integral(s, g, T(0));
+        const auto integral = poise::stationary_integral(s, g, T(0));
         const double tau_law = -double(g.kp) * double(s.phi) + double(g.kf) * double(integral.tau_f);
         CHECK(tau_law == doctest::Approx(double(s.tau_phi)).epsilon(1e-4).scale(1.0));
       }
@@ -438,10 +443,10 @@ TEST_CASE("double support model: nonlinear closed loop (42)-(44) and its lineari
     const double phi_d = 0.05;
     for (auto sign : {CopIntegralSign::law_26, CopIntegralSign::printed_eq41}) {
       // At the stationary integral (eq. 42 at rest) every derivative vanishes: P_CoP = P_d.
-      const auto si = DoubleSupportModel<double>::stationary_integral(s, g, phi_d);
+      const auto si = poise::stationary_integral(s, g, phi_d);
       CHECK(g.kf * si.tau_f == doctest::Approx(s.tau_phi - g.kp * (phi_d - s.phi)));
       const Vec3d x0(s.phi, 0.0, si.tau_f);
-      CHECK(model.closed_loop_derivative(x0, 0.03, g, phi_d, sign).norm() < 1e-12);
+      CHECK(poise::closed_loop_derivative(model, x0, 0.03, g, phi_d, sign).norm() < 1e-12);
       // Its Jacobian by central differences equals the closed-loop matrix (in x = (phi,
       // phidot, tau_f) for law 26; the printed tau_f is minus ours, so conjugate by diag(1,1,-1)).
       Mat3d jac;
@@ -449,8 +454,8 @@ TEST_CASE("double support model: nonlinear closed loop (42)-(44) and its lineari
       for (int j = 0; j < 3; ++j) {
         Vec3d e = Vec3d::Zero();
         e(j) = h;
-        jac.col(j) = (model.closed_loop_derivative(x0 + e, 0.03, g, phi_d, sign) -
-                      model.closed_loop_derivative(x0 - e, 0.03, g, phi_d, sign)) / (2 * h);
+        jac.col(j) = (poise::closed_loop_derivative(model, x0 + e, 0.03, g, phi_d, sign) -
+                      poise::closed_loop_derivative(model, x0 - e, 0.03, g, phi_d, sign)) / (2 * h);
       }
       const double sigma = sign == CopIntegralSign::law_26 ? 1.0 : -1.0;
       const Mat3d t = Vec3d(1.0, 1.0, sigma).asDiagonal();
