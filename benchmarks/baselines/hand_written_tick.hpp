@@ -26,14 +26,14 @@
 ///     eq. (38) (KKT system, equilibrated, solved as the library does through its Schur
 ///     complement with an L D L^T factorisation of Q, and the same ankle-limit active set);
 ///     the landing split is never active without a touchdown;
-///  8. per-joint torque limits, bumpless blend after a switch, limits again.
+///  8. bumpless blend after a switch, then the one per-joint torque limit.
 /// Every step that carries state (time, ramp, integral, blend, guard counters, the monitor's
 /// weight filter) uses the library's floating-point operations in the library's order, so
 /// the state is bit-identical to the library's (the stateless split, too, up to the order of
 /// a few sums).
 ///
 /// Matched library version: the controller with the SensorMonitor stage (config field
-/// `sensors`, enabled by default), the phase torque limited before the blend, phi and its
+/// `sensing.sensors`, enabled by default), one torque limit after the blend, phi and its
 /// rate halved before the difference, the split solved by its Schur complement (4x4
 /// L D L^T), and the entry action of a switch made on an invalid tick run on the next valid
 /// one. tests/baselines (CTest baselines_equivalence) fails when the library moves on.
@@ -610,8 +610,10 @@ class HandWrittenTick {
       balance(in, cop, loaded && sensors_ok, foot_load, phi, phi_dot, tau);
     }
 
-    // ---- limits (before the blend: its offset is state), bumpless blend, limits again
-    for (int i = 0; i < 4; ++i) tau[i] = limit(tau[i], p_.torque_limit[i]);
+    // ---- bumpless blend (a non-finite phase torque is zeroed first: the offset is state),
+    // then the one torque limit
+    for (int i = 0; i < 4; ++i)
+      if (!std::isfinite(tau[i])) tau[i] = 0.0;
     if ((entered_safe || pending) && have_last_) {
       for (int i = 0; i < 4; ++i) blend_offset_[i] = last_tau_[i] - tau[i];
       blend_start_ns_ = time_ns_;
@@ -621,11 +623,12 @@ class HandWrittenTick {
       const std::int64_t since = time_ns_ - blend_start_ns_;
       if (since < p_.blend_ns) {
         const double w = 1.0 - hand_written_detail::seconds_of(since) / p_.blend_time;
-        for (int i = 0; i < 4; ++i) tau[i] = limit(tau[i] + blend_offset_[i] * w, p_.torque_limit[i]);
+        for (int i = 0; i < 4; ++i) tau[i] = tau[i] + blend_offset_[i] * w;
       } else {
         blending_ = false;
       }
     }
+    for (int i = 0; i < 4; ++i) tau[i] = limit(tau[i], p_.torque_limit[i]);
     for (int i = 0; i < 4; ++i) {
       last_tau_[i] = tau[i];
       tau_out[i] = tau[i];

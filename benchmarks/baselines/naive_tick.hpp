@@ -150,7 +150,8 @@ class NaiveTick {
       tau = balance(theta, cop, loaded && sensors_ok, foot_load, phi, phi_dot, in.dt);
     }
 
-    clamp_to_limits(tau);  // before the blend: its offset is state
+    for (int i = 0; i < 4; ++i)  // a non-finite torque must not reach the blend offset (state)
+      if (!std::isfinite(tau(i))) tau(i) = 0.0;
     if ((entered_safe || pending) && have_last_) {
       blend_offset_ = last_tau_ - tau;
       blend_start_ns_ = time_ns_;
@@ -160,11 +161,11 @@ class NaiveTick {
       const std::int64_t since = time_ns_ - blend_start_ns_;
       if (since < p_.blend_ns) {
         tau += blend_offset_ * (1.0 - hand_written_detail::seconds_of(since) / p_.blend_time);
-        clamp_to_limits(tau);
       } else {
         blending_ = false;
       }
     }
+    clamp_to_limits(tau);  // the one torque limit, after the blend
     last_tau_ = tau;
     have_last_ = true;
     for (int i = 0; i < 4; ++i) tau_out[i] = tau(i);

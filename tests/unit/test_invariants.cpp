@@ -919,12 +919,12 @@ TEST_CASE_TEMPLATE("invariant: controller, invalid configurations: named, zero t
     const char* field;
     int which;
   };
-  const Bad bad[] = {{"law.kd", 0},          {"model.leg_length", 1}, {"torque_limit", 2},     {"shift_time", 3},
-                     {"max_dt", 4},          {"gravity", 5},          {"cop.min_force", 6},    {"split.hip_weight", 7},
-                     {"safe_kp", 8},         {"blend_time", 9},       {"touchdown_guard.ticks", 10},
-                     {"phase.start_time", 11}, {"max_joint_angle", 12}, {"lift", 13},          {"law.tau_limit", 14},
-                     {"landing_cop_fraction", 15}, {"support_cop_target", 16}, {"model.half_stance", 17},
-                     {"shift_guard.debounce_ticks", 18}, {"hip_kd", 19}};
+  const Bad bad[] = {{"law.kd", 0},          {"model.leg_length", 1}, {"limits.torque", 2},     {"double_support.shift_time", 3},
+                     {"sensing.max_dt", 4},          {"robot.gravity", 5},          {"cop.min_force", 6},    {"split.hip_weight", 7},
+                     {"limits.safe_kp", 8},         {"limits.blend_time", 9},       {"touchdown_guard.ticks", 10},
+                     {"phase.start_time", 11}, {"sensing.max_joint_angle", 12}, {"single_support.swing.lift", 13},          {"law.tau_limit", 14},
+                     {"double_support.landing.cop_fraction", 15}, {"single_support.support_cop_target", 16}, {"model.half_stance", 17},
+                     {"shift_guard.debounce_ticks", 18}, {"single_support.swing.hip_kd", 19}};
   Source src(0x5eed000eu);
   Checker chk;
   chk.seed = 0x5eed000eu;
@@ -1109,8 +1109,8 @@ TEST_CASE_TEMPLATE("regression: a phase entered on the very first or on a bad ti
 }
 
 TEST_CASE_TEMPLATE("regression: torque_saturated means an output torque is at its limit", T, float, double) {
-  // The phase torque is now limited before the blend, so the final limit flags a torque at
-  // (not only beyond) its limit: the bit is reported when the allocator already clamped it.
+  // The torque is limited once, after the blend (the allocator does not clamp on the
+  // controller's path), and that limit flags a torque at or beyond its limit.
   using Ctl = poise::LateralSteppingController<T>;
   typename Ctl::Config c;
   c.limits.torque.setConstant(T(0.01));
@@ -1121,7 +1121,7 @@ TEST_CASE_TEMPLATE("regression: torque_saturated means an output torque is at it
   m.forces << T(5), T(5), T(20), T(19);
   typename Ctl::Command cmd;
   for (int k = 0; k < 50; ++k) cmd = ctl.update(m);
-  CHECK(has(cmd.allocator_status, Status::torque_saturated));
+  CHECK_FALSE(has(cmd.allocator_status, Status::torque_saturated));
   CHECK(has(cmd.status, Status::torque_saturated));
   bool at_limit = false;
   for (int i = 0; i < 4; ++i) at_limit = at_limit || abs_v(cmd.tau(i)) == c.limits.torque(i);
@@ -1275,7 +1275,7 @@ TEST_CASE_TEMPLATE("regression: a static map with an overflowing gravity table i
   CHECK_FALSE(map.build(poise::ClosedChain<T>(c.robot.chain), c.robot.gravity));
   poise::LateralSteppingController<T> ctl(c);
   CHECK_FALSE(ctl.valid());
-  CHECK(ctl.validation().mentions("feedforward"));
+  CHECK(ctl.validation().mentions("double_support.feedforward"));
   typename poise::LateralSteppingController<T>::Measurement m;
   m.forces.setConstant(T(12));
   const auto cmd = ctl.update(m);

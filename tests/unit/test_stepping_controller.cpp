@@ -22,11 +22,11 @@ TEST_CASE_TEMPLATE("controller: validate() names every bad field and an invalid 
   c.phases.touchdown.ticks = 0;
   const auto r = c.validate();
   CHECK(r.mentions("law.kd"));
-  CHECK(r.mentions("shift_time"));
-  CHECK(r.mentions("torque_limit"));
+  CHECK(r.mentions("double_support.shift_time"));
+  CHECK(r.mentions("limits.torque"));
   CHECK(r.mentions("model.leg_length"));
   CHECK(r.mentions("touchdown_guard.ticks"));
-  CHECK_FALSE(r.mentions("hip_kp"));
+  CHECK_FALSE(r.mentions("single_support.swing.hip_kp"));
   poise::LateralSteppingController<T> ctl(c);
   CHECK_FALSE(ctl.valid());
   typename poise::LateralSteppingController<T>::Measurement m;
@@ -38,7 +38,7 @@ TEST_CASE_TEMPLATE("controller: validate() names every bad field and an invalid 
   // The switch threshold must lie before the CoP target.
   poise::LateralSteppingConfig<T> d;
   d.phases.shift.threshold = T(0.08);
-  CHECK(d.validate().mentions("phase.shift.threshold"));
+  CHECK(d.validate().mentions("phases.shift.threshold"));
 }
 
 TEST_CASE_TEMPLATE("controller: the scripted cycle visits every phase, alternates feet, and stops after N steps", T, float, double) {
