@@ -128,13 +128,13 @@ def main():
     # (key, label, measured, met) of each target that could be evaluated.
     targets = []
     if lib:
-        targets.append(("median", "full tick median <= 250 ns", f"{fmt_ns(lib[0])} ns", lib[0] <= 250))
+        targets.append(("median", "full tick median <= 200 ns", f"{fmt_ns(lib[0])} ns", lib[0] <= 200))
     if lib and hand:
         ratio = lib[0] / hand[0]
-        targets.append(("hand", "library / hand-written <= 1.2", f"{ratio:.2f}", ratio <= 1.2))
+        targets.append(("hand", "library / hand-written <= 1.1", f"{ratio:.2f}", ratio <= 1.1))
     if lib and naive:
         ratio = naive[0] / lib[0]
-        targets.append(("naive", "naive / library >= 10", f"{ratio:.1f}", ratio >= 10))
+        targets.append(("naive", "naive / library >= 15", f"{ratio:.1f}", ratio >= 15))
     cg_ratio = cg["balance"].get("ratio_to_hand_written")
     if cg_ratio is not None:
         targets.append(("instructions", f"instructions per tick, library / hand-written <= {IR_RATIO_TARGET}",
@@ -235,11 +235,13 @@ def main():
                 L.append(f"instructions per tick ({libm_per_tick / bal['per_tick'] * 100:.0f} %); the trigonometry of eqs. (33)-(36)")
                 L.append("and of the sideways-force model is common to all three implementations.")
         if missed_keys & {"median", "hand", "instructions"}:
-            L.append("The library's tick does work the hand-written one skips: every update fills the full")
-            L.append("`SteppingCommand` (status bits of every component, CoP, reference, phi, tau_phi, loads, swing")
-            L.append("diagnostics) and the allocator's output (J, G, p, per-foot CoP, sideways forces, achieved")
-            L.append("tau_phi), validates every input and intermediate (`all_finite`), and copies the policy inputs")
-            L.append("by value.")
+            L.append("The library's tick does work the hand-written one skips, spread over every stage rather than")
+            L.append("in one place: the sensor monitor fills a full `SensorCheck` (masks, weight, hold time) and the")
+            L.append("estimator every per-foot field (loads, CoPs, accepted forces, status); each component keeps its")
+            L.append("own checks (the law its input's finiteness and dt, the Jacobian the posture's range and")
+            L.append("finiteness, the split its singular band); the command carries every component's status and")
+            L.append("the diagnostics; the phase machine and the guards run for every phase transition they could")
+            L.append("take. The hand-written tick implements the balance configuration only and none of these.")
         if "naive" in missed_keys:
             L.append(f"The naive baseline (dynamic-size Eigen, SVDs) is {naive[0] / lib[0]:.1f}x slower than the library:")
             L.append(f"{naive[0] / 1e3:.2f} us per tick.")

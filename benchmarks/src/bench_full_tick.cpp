@@ -29,8 +29,9 @@ void bm_full_tick(benchmark::State& state, bool stepping) {
     return;
   }
   std::size_t k = 0;
+  typename poise::LateralSteppingController<S>::Command cmd;  // caller-owned, as in a 1 kHz loop
   for (auto _ : state) {
-    auto cmd = controller.update(trace[k]);
+    controller.update(trace[k], cmd);
     benchmark::DoNotOptimize(cmd);
     if (++k == trace.size()) {
       k = 0;

@@ -41,7 +41,7 @@ void register_full_tick_benchmarks();
 __attribute__((noinline)) void counted_tick(poise::LateralSteppingController<double>& controller,
                                             const Measurement& m,
                                             poise::SteppingCommand<double>& out) noexcept {
-  out = controller.update(m);
+  controller.update(m, out);  // into caller-owned storage, as a 1 kHz loop calls it
 }
 
 /// One tick of the hand-written baseline, likewise not inlined (its own callgrind anchor; the

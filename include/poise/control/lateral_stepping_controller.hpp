@@ -227,10 +227,12 @@ class LateralSteppingController {
   /// computes phi and phi_dot. Returns the controller's input status bits.
   Status sense(const Measurement& m, Command& cmd) noexcept {
     Status st = Status::ok;
-    bool input_ok = all_finite(m.theta) && all_finite(m.theta_dot);
-    for (int i = 0; input_ok && i < 4; ++i) {
+    // |theta| within max_joint_angle (false for NaN) and finite rates, in one pass.
+    const Scalar max_angle = cfg().sensing.max_joint_angle;
+    bool input_ok = true;
+    for (int i = 0; i < 4; ++i) {
       const Scalar a = m.theta(i) < Scalar(0) ? Scalar(-m.theta(i)) : m.theta(i);
-      if (cfg().sensing.max_joint_angle < a) input_ok = false;
+      input_ok = input_ok && a <= max_angle && is_finite(m.theta_dot(i));
     }
     if (!input_ok) st |= Status::non_finite_input;
     const bool dt_ok = is_finite(m.dt) && m.dt > Scalar(0) && !(cfg().sensing.max_dt < m.dt);
@@ -242,7 +244,7 @@ class LateralSteppingController {
 
     // Per-sensor validation; a stale frame repeats the previous verdict (no new history).
     if (!m.stale || !have_check_) {
-      check_ = monitor_.update(m.forces, m.valid_mask, dt_);
+      monitor_.update(m.forces, m.valid_mask, dt_, step_, check_);
       have_check_ = true;
     }
     cmd.sensor_status = check_.status;
@@ -440,14 +442,16 @@ class LateralSteppingController {
   void double_support_torque(const DoubleSupportState<Scalar>& d, const Measurement& m, Command& cmd,
                              Vec4& tau) noexcept {
     const Scalar t = (time_ - d.t0).template seconds<Scalar>();
-    const Scalar p_ref = d.ramp.value(t);
-    Scalar phi_d, ff;
-    model_.reference_terms(p_ref, phi_d, ff);
+    Scalar p_ref, p_rate;
+    d.ramp.value_and_rate(t, p_ref, p_rate);
+    // Level-ground feedforward (zero without): phi_d = phi_static(P_d), G(phi_d) (eq. 39).
+    const typename StaticMap<Scalar>::Sample fs =
+        model_.feedforward() ? model_.static_map().sample(p_ref) : typename StaticMap<Scalar>::Sample();
+    const Scalar phi_d = fs.phi, ff = fs.gravity;
     typename IntegralCopLaw<Scalar>::Input li;
     li.q = phi_;
     // Damping acts on the rate relative to the reference's own lean rate (feedforward only).
-    const Scalar phi_d_rate =
-        model_.feedforward() ? Scalar(model_.static_map().phi_slope(p_ref) * d.ramp.rate(t)) : Scalar(0);
+    const Scalar phi_d_rate = model_.feedforward() ? Scalar(fs.phi_slope * p_rate) : Scalar(0);
     li.qdot = phi_dot_ - phi_d_rate;
     li.q_d = phi_d;
     li.error = cop_error(p_ref, est_.cop);  // Eq. (26): integral of P_d - P_CoP

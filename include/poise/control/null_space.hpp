@@ -135,15 +135,25 @@ struct LoadAwareSplit {
     const Scalar hip_term = hip_weight / (torque_scale * torque_scale);
     qm(right_hip, right_hip) = hip_term;
     qm(left_hip, left_hip) = hip_term;
+    // H_k depends on foot k's own ankle and hip torques only (SidewaysForceModel: each leg's
+    // moment balance about its hip), so each friction term adds a 2x2 block: Q is
+    // block-diagonal by foot and is filled by its non-zero entries (wf g_i g_j).
+    const int hip[2] = {right_hip, left_hip};
     for (int k = 0; k < 2; ++k) {
+      const int a = ankle[k], b = hip[k];
       const Scalar load = in.foot_load(k) + load_epsilon;
       const Scalar cap = in.half_foot_width * load;        // l_f (V + eps) [N m]
       const Scalar fric = friction_coefficient * load;      // mu (V + eps) [N]
-      qm(ankle[k], ankle[k]) += ankle_weight / (cap * cap);
+      qm(a, a) += ankle_weight / (cap * cap);
       const Scalar wf = friction_weight / (fric * fric);
-      const Vec4 g = h.gain.row(k).transpose();
-      qm.noalias() += wf * (g * g.transpose());
-      qv += (wf * h.offset(k)) * g;
+      const Scalar ga = h.gain(k, a), gb = h.gain(k, b);
+      qm(a, a) += (wf * ga) * ga;
+      qm(a, b) += (wf * ga) * gb;
+      qm(b, a) += (wf * gb) * ga;
+      qm(b, b) += (wf * gb) * gb;
+      const Scalar wo = wf * h.offset(k);
+      qv(a) += wo * ga;
+      qv(b) += wo * gb;
     }
     Scalar q_scale = Scalar(0);
     for (int i = 0; i < 4; ++i) {

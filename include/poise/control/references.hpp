@@ -47,6 +47,18 @@ struct SmoothRamp {
     if (!(duration > Scalar(0))) return Scalar(0);
     return (target - start) * cosine_blend_rate(Scalar(t / duration)) / duration;
   }
+  /// Value and rate at time t from one evaluation of t / duration.
+  void value_and_rate(const Scalar& t, Scalar& v, Scalar& r) const noexcept {
+    if (!(duration > Scalar(0))) {
+      v = target;
+      r = Scalar(0);
+      return;
+    }
+    const Scalar s = Scalar(t / duration);
+    const Scalar span = target - start;
+    v = start + span * cosine_blend(s);
+    r = span * cosine_blend_rate(s) / duration;
+  }
   /// True once t >= duration.
   bool done(const Scalar& t) const noexcept { return !(t < duration); }
 };

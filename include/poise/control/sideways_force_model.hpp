@@ -77,9 +77,17 @@ struct SidewaysForceModel {
   /// H = gain * tau + offset for joint angles theta [rad] and foot loads V [N] (right, left).
   SidewaysForceMap<Scalar> map(const Eigen::Matrix<Scalar, 4, 1>& theta,
                                const Eigen::Matrix<Scalar, 2, 1>& foot_load) const noexcept {
+    SidewaysForceMap<Scalar> out;
+    map_into(theta, foot_load, out);
+    return out;
+  }
+
+  /// The same into caller-owned storage (every entry written).
+  void map_into(const Eigen::Matrix<Scalar, 4, 1>& theta, const Eigen::Matrix<Scalar, 2, 1>& foot_load,
+                SidewaysForceMap<Scalar>& out) const noexcept {
     using std::cos;
     using std::sin;
-    SidewaysForceMap<Scalar> out;
+    out.status = Status::ok;
     const Scalar lever = leg_weight * (leg_length - leg_com);  // m g (L - l) [N m]
     Scalar den[2];
     Scalar s[2];
@@ -95,14 +103,19 @@ struct SidewaysForceModel {
       den[k] = leg_length * cf;
     }
     // Right leg about its hip: L cos(th_RA) H_R = L sin(th_RA)(V_R - m_f g) + tau_RA + tau_RH - m g (L - l) sin(th_RA)
-    out.gain(0, right_ankle) = Scalar(1) / den[0];
-    out.gain(0, right_hip) = Scalar(1) / den[0];
+    const Scalar r0 = Scalar(1) / den[0];
+    out.gain(0, right_ankle) = r0;
+    out.gain(0, right_hip) = r0;
+    out.gain(0, left_hip) = Scalar(0);
+    out.gain(0, left_ankle) = Scalar(0);
     out.offset(0) = (leg_length * s[0] * (foot_load(0) - foot_weight) - lever * s[0]) / den[0];
     // Left leg about its hip: L cos(th_LA) H_L = -L sin(th_LA)(V_L - m_f g) - tau_LA - tau_LH + m g (L - l) sin(th_LA)
-    out.gain(1, left_hip) = Scalar(-1) / den[1];
-    out.gain(1, left_ankle) = Scalar(-1) / den[1];
+    const Scalar r1 = Scalar(-1) / den[1];
+    out.gain(1, right_ankle) = Scalar(0);
+    out.gain(1, right_hip) = Scalar(0);
+    out.gain(1, left_hip) = r1;
+    out.gain(1, left_ankle) = r1;
     out.offset(1) = (-leg_length * s[1] * (foot_load(1) - foot_weight) + lever * s[1]) / den[1];
-    return out;
   }
 
   /// Sideways force H [N] (+x, ground on foot) of each foot (right, left) for torques tau.

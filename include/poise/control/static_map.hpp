@@ -73,6 +73,25 @@ class StaticMap {
   }
   /// Generalized gravity force G [N m] at phi(P) (eq. 39, level ground).
   Scalar gravity(const Scalar& cop) const noexcept { return lookup(gravity_, cop); }
+  /// phi, dphi/dP and G at one P (the three lookups above from one table position).
+  struct Sample {
+    Scalar phi = Scalar(0);        ///< [rad]
+    Scalar phi_slope = Scalar(0);  ///< [rad/m]
+    Scalar gravity = Scalar(0);    ///< [N m] eq. (39)
+  };
+  Sample sample(const Scalar& cop) const noexcept {
+    Sample out;
+    if (!valid_ || !is_finite(cop)) return out;
+    const Scalar s = position(cop);
+    int i = static_cast<int>(value_of(s));
+    if (i > Nodes - 2) i = Nodes - 2;
+    const Scalar f = s - Scalar(i);
+    const Scalar dphi = phi_[i + 1] - phi_[i];
+    out.phi = phi_[i] + dphi * f;
+    out.phi_slope = dphi / p_step_;
+    out.gravity = gravity_[i] + (gravity_[i + 1] - gravity_[i]) * f;
+    return out;
+  }
   /// Range of P covered [m].
   Scalar cop_min() const noexcept { return p_min_; }
   Scalar cop_max() const noexcept { return p_min_ + p_step_ * Scalar(Nodes - 1); }

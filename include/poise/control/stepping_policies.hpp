@@ -22,8 +22,8 @@
 /// | `Inverse` | (J^T)^* of eq. (38) | allocator_concepts.hpp | `MinimumNormInverse` |
 /// | `NullSpace` | p of eq. (38) in double support | allocator_concepts.hpp | `LoadAwareSplit` |
 ///
-/// The guards' settings are `config.phase.shift`, `.touchdown`, `.safety` (each guard's own
-/// `Config`); the inverse and the null-space policy are `config.inverse` and `config.split`.
+/// The guards' settings are `config.phases.shift`, `.touchdown`, `.safety` (each guard's own
+/// `Config`); the inverse and the null-space policy are `config.double_support.inverse` and `.split`.
 /// Every policy is checked at compile time with one readable message per missing piece.
 
 #include <poise/contact/concepts.hpp>

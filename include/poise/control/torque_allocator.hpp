@@ -183,16 +183,14 @@ class TorqueAllocator {
 
   /// Eq. (38) with the null-space policy, blended with the landing protection when `landing`
   /// is given with a weight > 0 (p = w p_landing + (1 - w) p_policy): the composed
-  /// controller's path. No torque limit is applied (the caller clamps once) and no
-  /// diagnostics are computed. Returns the status; `tau` is finite (zero on invalid input).
+  /// controller's path, for input its caller has validated (finite theta, tau_phi and
+  /// loads). No torque limit is applied (the caller clamps once) and no diagnostics are
+  /// computed. Returns the status; `tau` is always finite: a non-finite input or result gives
+  /// zero torque and Status::non_finite_input (update() checks the input first).
   Status solve(const Input& in, const LandingRequest<Scalar>* landing, Workspace& w, Joints& tau) const noexcept {
     if (!config_ok_) {
       tau.setZero();
       return Status::invalid_config;
-    }
-    if (!all_finite(in.theta) || !is_finite(in.tau_phi) || !all_finite(in.foot_load)) {
-      tau.setZero();
-      return Status::non_finite_input;
     }
     Status st = ClosedChain<Scalar>::range_status(in.theta);
 
@@ -209,14 +207,14 @@ class TorqueAllocator {
       if (!w.loaded[k]) st |= Status::foot_unloaded;
     }
 
-    const ChainJacobian<Scalar> jac = chain_.jacobian(in.theta);  // Eqs. (33)-(36)
-    st |= jac.status;
+    const Status js = chain_.jacobian_into(in.theta, ns.jacobian);  // Eqs. (33)-(36)
+    if (has(js, Status::invalid_config) || has(js, Status::non_finite_input)) ns.jacobian.setZero();  // (checked above)
+    st |= js;
     ns.theta = in.theta;
-    ns.jacobian = jac.j;
     ns.tau_phi = in.tau_phi;
     ns.half_foot_width = config_.model.half_foot_width;
     ns.force_model = &force_model_;
-    ns.force_map = force_model_.map(in.theta, ns.foot_load);
+    force_model_.map_into(in.theta, ns.foot_load, ns.force_map);
     ns.force_map_valid = true;
     const Joints& j = ns.jacobian;
     w.g = inverse_.generalized_inverse(j);
@@ -246,14 +244,20 @@ class TorqueAllocator {
   /// joint limits, with every diagnostic of Output (the stand-alone component's path).
   Output update(const Input& in) const noexcept {
     Output out;
+    if (!config_ok_) {
+      out.status = Status::invalid_config;
+      return out;
+    }
+    if (!all_finite(in.theta) || !is_finite(in.tau_phi) || !all_finite(in.foot_load)) {
+      out.status = Status::non_finite_input;
+      return out;
+    }
     Workspace w;
     Joints tau;
     Status st = solve(in, nullptr, w, tau);
-    if (has(st, Status::invalid_config) || has(st, Status::non_finite_input)) {
+    if (has(st, Status::non_finite_input)) {  // overflow of a huge-but-finite input
       out.status = st;
-      if (!has(st, Status::invalid_config) && all_finite(in.theta) && is_finite(in.tau_phi) &&
-          all_finite(in.foot_load))
-        out.jacobian = w.ns.jacobian;  // overflow: J is still meaningful
+      out.jacobian = w.ns.jacobian;  // J is still meaningful
       return out;
     }
     const Joints& j = w.ns.jacobian;

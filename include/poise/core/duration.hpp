@@ -55,16 +55,22 @@ class Duration {
   template <typename Scalar>
   Scalar seconds() const noexcept {
     using Real = typename ScalarTraits<Scalar>::Real;
-    const std::int64_t whole = ns_ / 1000000000;
-    const std::int64_t rest = ns_ % 1000000000;
+    const std::uint64_t ns = static_cast<std::uint64_t>(ns_);  // >= 0: unsigned division is exact and shorter
+    const std::int64_t whole = static_cast<std::int64_t>(ns / 1000000000u);
+    const std::int64_t rest = static_cast<std::int64_t>(ns % 1000000000u);
     return Scalar(to_real<Real>(whole)) + Scalar(to_real<Real>(rest)) * Scalar(Real(1e-9));
   }
 
   /// Saturating sum.
   friend constexpr Duration operator+(Duration a, Duration b) noexcept {
+#if defined(__GNUC__) || defined(__clang__)
+    std::int64_t sum = 0;  // both >= 0: an overflow can only be upward
+    return Duration(__builtin_add_overflow(a.ns_, b.ns_, &sum) ? std::numeric_limits<std::int64_t>::max() : sum);
+#else
     return Duration(std::numeric_limits<std::int64_t>::max() - a.ns_ < b.ns_
                         ? std::numeric_limits<std::int64_t>::max()
                         : a.ns_ + b.ns_);
+#endif
   }
   Duration& operator+=(Duration b) noexcept { return *this = *this + b; }
   /// Difference, 0 when b is later than a.
@@ -99,8 +105,8 @@ class Duration {
   static constexpr std::int64_t half = std::int64_t(1) << 31;
   template <typename Real>
   static Real to_real(std::int64_t v) noexcept {  // v >= 0
-    return static_cast<Real>(static_cast<std::int32_t>(v / half)) * static_cast<Real>(half) +
-           static_cast<Real>(static_cast<std::int32_t>(v % half));
+    return static_cast<Real>(static_cast<std::int32_t>(v >> 31)) * static_cast<Real>(half) +
+           static_cast<Real>(static_cast<std::int32_t>(v & (half - 1)));
   }
   template <typename Real>
   static std::int64_t to_int(Real x) noexcept {  // 0 <= x < 2^62: truncation toward zero

@@ -174,16 +174,26 @@ class SensorMonitor {
   /// neither advances).
   Check update(const Forces& raw, std::uint32_t caller_mask, const Scalar& dt) noexcept {
     Check out;
+    const bool dt_valid = is_finite(dt) && dt > Scalar(0);
+    update(raw, caller_mask, dt, dt_valid ? Duration::from_seconds(dt) : Duration(), out);
+    return out;
+  }
+
+  /// The same into caller-owned storage, with the time step also given as a Duration (the
+  /// composed controller converts dt once a tick): `step` must be Duration::from_seconds(dt)
+  /// for a finite dt > 0 and Duration() otherwise.
+  void update(const Forces& raw, std::uint32_t caller_mask, const Scalar& dt, Duration step, Check& out) noexcept {
+    out = Check();
     if (!config_.enabled) {
       out.forces = raw;
       out.valid_mask = caller_mask & all_points;
       out.status = Status::ok;
-      return out;
+      return;
     }
     const bool dt_ok = is_finite(dt) && dt > Scalar(0);
     const Scalar t_step = dt_ok ? dt : Scalar(0);
     // The timers are exact (integer nanoseconds, core/duration.hpp): no float sum of dt.
-    const Duration step = dt_ok ? Duration::from_seconds(dt) : Duration();
+    if (!dt_ok) step = Duration();
     const bool w_ok = weight_valid();
     const Scalar jump_th = max_of(config_.min_jump, Scalar(config_.jump_fraction * weight_));
     const Scalar band = max_of(config_.min_band, Scalar(config_.band_fraction * weight_));
@@ -349,7 +359,7 @@ class SensorMonitor {
     out.weight = weight_;
     out.weight_valid = weight_valid();
     out.status = st;
-    return out;
+    return;
   }
 
  private:

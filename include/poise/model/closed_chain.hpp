@@ -205,34 +205,40 @@ class ClosedChain {
   /// 2 (|J_1| + |J_2| + |J_3|) / threshold. Non-finite angles give J = 0 and non_finite_input;
   /// invalid parameters J = 0 and invalid_config.
   ChainJacobian<Scalar> jacobian(const Joints& theta) const noexcept {
+    ChainJacobian<Scalar> out;
+    out.status = jacobian_into(theta, out.j, out.j1, out.j2, out.j3);
+    return out;
+  }
+
+  /// The same into caller-owned storage: J (and J_1, J_2, J_3 when wanted); returns the
+  /// status of ChainJacobian (J untouched on invalid_config or non_finite_input).
+  Status jacobian_into(const Joints& theta, Joints& j) const noexcept {
+    Scalar j1, j2, j3;
+    return jacobian_into(theta, j, j1, j2, j3);
+  }
+  Status jacobian_into(const Joints& theta, Joints& j, Scalar& j1, Scalar& j2, Scalar& j3) const noexcept {
     using std::cos;
     using std::sin;
-    ChainJacobian<Scalar> out;
-    if (!params_ok_) {
-      out.status = Status::invalid_config;
-      return out;
-    }
-    if (!all_finite(theta)) {
-      out.status = Status::non_finite_input;
-      return out;
-    }
+    if (!params_ok_) return Status::invalid_config;
+    if (!all_finite(theta)) return Status::non_finite_input;
     const Params& p = params_;
-    out.j1 = Scalar(2) * p.half_hip_width * sin(theta(left_hip));                  // Eq. (34)
+    Status st = Status::ok;
+    j1 = Scalar(2) * p.half_hip_width * sin(theta(left_hip));                  // Eq. (34)
     // Eq. (35); two huge finite hip angles overflow their sum: then the angle-sum identity.
     const Scalar hip_sum = theta(left_hip) + theta(right_hip);
-    out.j2 = p.leg_length * (is_finite(hip_sum) ? Scalar(sin(hip_sum))
-                                                : Scalar(sin(theta(left_hip)) * cos(theta(right_hip)) +
-                                                         cos(theta(left_hip)) * sin(theta(right_hip))));
-    out.j3 = Scalar(2) * p.half_hip_width * sin(theta(right_hip));                 // Eq. (36)
-    Scalar den = out.j1 + out.j3;
+    j2 = p.leg_length * (is_finite(hip_sum) ? Scalar(sin(hip_sum))
+                                            : Scalar(sin(theta(left_hip)) * cos(theta(right_hip)) +
+                                                     cos(theta(left_hip)) * sin(theta(right_hip))));
+    j3 = Scalar(2) * p.half_hip_width * sin(theta(right_hip));                 // Eq. (36)
+    Scalar den = j1 + j3;
     const Scalar threshold = singular_threshold();
     if (!(threshold < den) && !(den < Scalar(-threshold))) {
       den = den < Scalar(0) ? Scalar(-threshold) : threshold;
-      out.status = Status::singular;
+      st = Status::singular;
     }
     const Scalar k = Scalar(2) / den;
-    out.j << k * out.j1, k * (out.j1 - out.j2), k * (out.j2 - out.j3), -k * out.j3;  // Eq. (33)
-    return out;
+    j << k * j1, k * (j1 - j2), k * (j2 - j3), -k * j3;  // Eq. (33)
+    return st;
   }
 
   /// |J_1 + J_3| below which the posture counts as singular [m].
