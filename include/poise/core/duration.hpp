@@ -19,6 +19,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <type_traits>
 
 namespace poise {
 
@@ -105,11 +106,16 @@ class Duration {
   static constexpr std::int64_t half = std::int64_t(1) << 31;
   template <typename Real>
   static Real to_real(std::int64_t v) noexcept {  // v >= 0
+    // double: the direct conversion rounds once, as the sum of the exact halves does.
+    if constexpr (std::is_same<Real, double>::value) return static_cast<double>(v);
     return static_cast<Real>(static_cast<std::int32_t>(v >> 31)) * static_cast<Real>(half) +
            static_cast<Real>(static_cast<std::int32_t>(v & (half - 1)));
   }
   template <typename Real>
   static std::int64_t to_int(Real x) noexcept {  // 0 <= x < 2^62: truncation toward zero
+    // double: the direct truncation is exact, as the halves are (a soft-double target calls
+    // its runtime library either way).
+    if constexpr (std::is_same<Real, double>::value) return static_cast<std::int64_t>(x);
     using std::floor;
     const Real high = floor(x / static_cast<Real>(half));
     const Real low = x - high * static_cast<Real>(half);
