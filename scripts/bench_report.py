@@ -107,7 +107,7 @@ def main():
     L.append("## Full tick")
     L.append("")
     L.append("`FullTick` is `LateralSteppingController<S>::update` in the balance configuration")
-    L.append("(defaults, `phase.steps = 0`: sensor monitor, CoP, phase machine, reference, law (26)")
+    L.append("(defaults, `phases.steps = 0`: sensor monitor, CoP, phase machine, reference, law (26)")
     L.append("with feedforward, Jacobian, load-aware split of eq. (38), blend, limits) replayed on a")
     L.append("recorded 20 s Box2D balance trace; the baselines implement the same tick on the same")
     L.append("inputs (`benchmarks/baselines/`; `tests/baselines` checks they give the same torques).")
