@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <limits>
+#include <string>
 
 using poise::Phase;
 
@@ -22,6 +23,9 @@ TEST_CASE_TEMPLATE("controller: validate() names every bad field and an invalid 
   c.phases.touchdown.ticks = 0;
   const auto r = c.validate();
   CHECK(r.mentions("law.kd"));
+  CHECK(r.mentions("double_support.law.kd"));  // the sub-configuration's field in its group
+  CHECK_FALSE(r.mentions("single_support.law.kd"));  // the other law is fine
+  CHECK(r.to_string().find("double_support.law.kd: must be finite and >= 0\n") != std::string::npos);
   CHECK(r.mentions("double_support.shift_time"));
   CHECK(r.mentions("limits.torque"));
   CHECK(r.mentions("model.leg_length"));

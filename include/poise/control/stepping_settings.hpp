@@ -90,8 +90,9 @@ struct SensingSettings {
   Scalar max_joint_angle = Scalar(6.3);  ///< [rad] |theta| beyond this is invalid input
 
   ValidationReport validate() const noexcept {
-    ValidationReport r = cop.validate();
-    r.merge(sensors.validate());
+    ValidationReport r;
+    r.merge(cop.validate(), "sensing.");  // reported as sensing.cop.*
+    r.merge(sensors.validate(), "sensing.");
     r.require(detail::positive(max_dt), "sensing.max_dt", "must be finite and > 0");
     r.require(detail::positive(max_joint_angle), "sensing.max_joint_angle", "must be finite and > 0");
     return r;
@@ -141,9 +142,10 @@ struct DoubleSupportSettings {
   LandingSettings<Scalar> landing{};
 
   ValidationReport validate(const RobotSettings<Scalar>& robot) const noexcept {
-    ValidationReport r = law.validate();
-    r.merge(inverse.validate());
-    r.merge(split.validate());
+    ValidationReport r;
+    r.merge(law.validate(), "double_support.");  // reported as double_support.law.*
+    r.merge(inverse.validate(), "double_support.");
+    r.merge(split.validate(), "double_support.");
     r.merge(landing.validate());
     r.require(detail::positive(shift_time), "double_support.shift_time", "must be finite and > 0");
     r.require(detail::positive(balance_time), "double_support.balance_time", "must be finite and > 0");
@@ -202,7 +204,8 @@ struct SingleSupportSettings {
   ValidationReport validate(const RobotSettings<Scalar>& robot) const noexcept {
     using detail::non_negative;
     using detail::positive;
-    ValidationReport r = law.validate();
+    ValidationReport r;
+    r.merge(law.validate(), "single_support.");  // reported as single_support.law.*
     const Scalar a = support_cop_target < Scalar(0) ? Scalar(-support_cop_target) : support_cop_target;
     r.require(is_finite(support_cop_target) && !(robot.chain.half_foot_width < a),
               "single_support.support_cop_target", "must be finite and within the sole (|p_d| <= l_f)");
