@@ -24,6 +24,27 @@
 
 namespace poise {
 
+/// After a touchdown the newly landed foot keeps at least `min_load` by moving the old
+/// support foot's CoP outward (at most `cop_fraction * l_f`): full protection for
+/// `active_time`, then faded out linearly over `fade_time` (the caller fades it: LandingRequest::weight).
+template <typename Scalar>
+struct LandingSettings {
+  Scalar min_load = Scalar(4.0);      ///< [N] >= 0
+  Scalar cop_fraction = Scalar(0.8);  ///< [-] in (0, 1]
+  Scalar active_time = Scalar(1.5);   ///< [s] >= 0
+  Scalar fade_time = Scalar(1.5);     ///< [s] >= 0
+
+  ValidationReport validate() const noexcept {
+    ValidationReport r;
+    r.require(is_finite(min_load) && !(min_load < Scalar(0)), "double_support.landing.min_load", "must be finite and >= 0");
+    r.require(is_finite(cop_fraction) && cop_fraction > Scalar(0) && !(Scalar(1) < cop_fraction), "double_support.landing.cop_fraction",
+              "must be in (0, 1]");
+    r.require(is_finite(active_time) && !(active_time < Scalar(0)), "double_support.landing.active_time", "must be finite and >= 0");
+    r.require(is_finite(fade_time) && !(fade_time < Scalar(0)), "double_support.landing.fade_time", "must be finite and >= 0");
+    return r;
+  }
+};
+
 /// What the landing protection needs beyond NullSpaceInput, for one tick.
 template <typename Scalar>
 struct LandingRequest {
@@ -37,8 +58,9 @@ struct LandingRequest {
 /// Settings and the computation (stateless, const noexcept).
 template <typename Scalar>
 struct LandingProtection {
-  Scalar min_load = Scalar(4.0);      ///< [N] kept on the newly landed foot, >= 0
-  Scalar cop_fraction = Scalar(0.8);  ///< [-] old foot's CoP at most this * l_f outward, (0, 1]
+  /// min_load [N] kept on the newly landed foot; the old foot's CoP at most cop_fraction * l_f
+  /// outward (active_time and fade_time are the caller's, through LandingRequest::weight).
+  LandingSettings<Scalar> settings{};
   Scalar half_stance = Scalar(0.07);  ///< x_f [m]
   Scalar half_foot_width = Scalar(0.02);  ///< l_f [m]
 
@@ -51,6 +73,7 @@ struct LandingProtection {
     const int n = rq.new_foot;  // new foot
     const int o = 1 - n;        // old support foot
     const Scalar total = rq.total_load;
+    const Scalar min_load = settings.min_load;
     if (!(total > min_load * Scalar(2))) return false;
     const Scalar x_f = half_stance;
     const Scalar xo = o == 0 ? Scalar(-x_f) : x_f;  // ankle coordinates
@@ -64,7 +87,7 @@ struct LandingProtection {
       const Scalar vo = total - vn;
       // Moment balance: vo (xo + c_o) + vn xn = total P.
       c_o = (total * pc - vn * xn) / vo - xo;
-      const Scalar cmax = cop_fraction * half_foot_width;
+      const Scalar cmax = settings.cop_fraction * half_foot_width;
       c_o = clamp_abs(c_o, cmax);
     }
     const Scalar vo = total - vn;
@@ -101,10 +124,7 @@ struct LandingProtection {
   }
 
   ValidationReport validate() const noexcept {
-    ValidationReport r;
-    r.require(is_finite(min_load) && !(min_load < Scalar(0)), "landing.min_load", "must be finite and >= 0");
-    r.require(is_finite(cop_fraction) && cop_fraction > Scalar(0) && !(Scalar(1) < cop_fraction),
-              "landing.cop_fraction", "must be in (0, 1]");
+    ValidationReport r = settings.validate();
     r.require(is_finite(half_stance) && half_stance > Scalar(0), "landing.half_stance", "must be finite and > 0");
     r.require(is_finite(half_foot_width) && half_foot_width > Scalar(0), "landing.half_foot_width",
               "must be finite and > 0");

@@ -238,13 +238,13 @@ class LateralSteppingController {
     const bool dt_ok = is_finite(m.dt) && m.dt > Scalar(0) && !(cfg().sensing.max_dt < m.dt);
     if (!dt_ok) st |= Status::invalid_dt;
     if (m.stale) st |= Status::stale_input;
-    dt_ = dt_ok ? m.dt : Scalar(0);
+    const Scalar dt = dt_ok ? m.dt : Scalar(0);
     step_ = dt_ok ? Duration::from_seconds(m.dt) : Duration();
     time_ += step_;  // exact: integer nanoseconds (core/duration.hpp)
 
     // Per-sensor validation; a stale frame repeats the previous verdict (no new history).
     if (!m.stale || !have_check_) {
-      monitor_.update(m.forces, m.valid_mask, dt_, step_, check_);
+      monitor_.update(m.forces, m.valid_mask, dt, step_, check_);
       have_check_ = true;
     }
     cmd.sensor_status = check_.status;
@@ -261,7 +261,6 @@ class LateralSteppingController {
     phi_dot_ = input_ok ? ClosedChain<Scalar>::phi_rate(m.theta_dot) : Scalar(0);  // Eq. (28)
     cmd.phi = phi_;
     cmd.phi_dot = phi_dot_;
-    input_ok_ = input_ok;
     control_ok_ = input_ok && dt_ok;
     integrate_ = cop_ok_ && !m.stale;
     return st;
@@ -299,13 +298,8 @@ class LateralSteppingController {
   void hold_last(Status st, Command& cmd) noexcept {
     cmd.tau = last_tau_;
     cmd.status = st | (cmd.phase == Phase::safe ? Status::safe_state : Status::ok);
-    cmd.law_status = Status::ok;
-    cmd.allocator_status = Status::ok;
+    clear_phase_diagnostics(cmd);
     cmd.cop_ref = Scalar(0);
-    cmd.tau_phi = Scalar(0);
-    cmd.support_cop = Scalar(0);
-    cmd.swing_target.setZero();
-    cmd.swing_position.setZero();
     cmd.elapsed = time_;
     cmd.time = time_.seconds<Scalar>();
   }
@@ -335,9 +329,8 @@ class LateralSteppingController {
       BalanceShiftState<Scalar> b;
       b.t0 = time_;
       b.ramp = SmoothRamp<Scalar>{est_.loaded ? est_.cop : Scalar(0), Scalar(0), cfg().double_support.balance_time};
-      Scalar phi_d, ff;
-      model_.reference_terms(b.ramp.start, phi_d, ff);
-      ds_law_.initialize_bumpless(Scalar(0) - ff, phi_, Scalar(0), phi_d);
+      const auto fs = model_.static_terms(b.ramp.start);
+      ds_law_.initialize_bumpless(Scalar(0) - fs.gravity, phi_, Scalar(0), fs.phi);
       state_ = b;
       state_phase_ = Phase::balance;
       // The machine may leave the balance on this very tick (start_time <= dt, or safe):
@@ -391,10 +384,9 @@ class LateralSteppingController {
     TouchdownState<Scalar> t;
     t.t0 = time_;
     t.ramp = SmoothRamp<Scalar>{p0, p0, cfg().double_support.shift_time};
-    Scalar phi_d, ff;
-    model_.reference_terms(p0, phi_d, ff);
+    const auto fs = model_.static_terms(p0);
     const Scalar tau_phi0 = model_.chain().jacobian(m.theta).j.dot(tau0);  // Eq. (37): tau_phi = J^T tau
-    ds_law_.initialize_bumpless(tau_phi0 - ff, phi_, Scalar(0), phi_d);
+    ds_law_.initialize_bumpless(tau_phi0 - fs.gravity, phi_, Scalar(0), fs.phi);
     t.landing.active = true;
     t.landing.at = time_;
     t.landing.side = other(machine_.support());  // support() flips only after the hold
@@ -417,13 +409,19 @@ class LateralSteppingController {
   }
 
   // ---- stage 3: torque of the phase ------------------------------------------------------
-  Status phase_torque(const Measurement& m, Command& cmd, Vec4& tau) noexcept {
+  /// The command's fields that only some phases write (a reused command must not carry the
+  /// previous phase's values).
+  static void clear_phase_diagnostics(Command& cmd) noexcept {
+    cmd.law_status = Status::ok;
+    cmd.allocator_status = Status::ok;
     cmd.tau_phi = Scalar(0);
     cmd.support_cop = Scalar(0);
     cmd.swing_target.setZero();
     cmd.swing_position.setZero();
-    cmd.law_status = Status::ok;
-    cmd.allocator_status = Status::ok;
+  }
+
+  Status phase_torque(const Measurement& m, Command& cmd, Vec4& tau) noexcept {
+    clear_phase_diagnostics(cmd);
     if (DoubleSupportState<Scalar>* d = ds_state()) {
       double_support_torque(*d, m, cmd, tau);
       return Status::ok;
@@ -445,13 +443,12 @@ class LateralSteppingController {
     Scalar p_ref, p_rate;
     d.ramp.value_and_rate(t, p_ref, p_rate);
     // Level-ground feedforward (zero without): phi_d = phi_static(P_d), G(phi_d) (eq. 39).
-    const typename StaticMap<Scalar>::Sample fs =
-        model_.feedforward() ? model_.static_map().sample(p_ref) : typename StaticMap<Scalar>::Sample();
+    const auto fs = model_.static_terms(p_ref);
     const Scalar phi_d = fs.phi, ff = fs.gravity;
     typename IntegralCopLaw<Scalar>::Input li;
     li.q = phi_;
     // Damping acts on the rate relative to the reference's own lean rate (feedforward only).
-    const Scalar phi_d_rate = model_.feedforward() ? Scalar(fs.phi_slope * p_rate) : Scalar(0);
+    const Scalar phi_d_rate = fs.phi_slope * p_rate;  // 0 without feedforward
     li.qdot = phi_dot_ - phi_d_rate;
     li.q_d = phi_d;
     li.error = cop_error(p_ref, est_.cop);  // Eq. (26): integral of P_d - P_CoP
@@ -617,11 +614,10 @@ class LateralSteppingController {
   Phase state_phase_ = Phase::balance;  ///< the phase `state_` was built for
   // What stage 1 measured this tick (member storage, written in place).
   typename Estimator::Estimate est_{};
-  Scalar dt_ = Scalar(0);
   Duration step_{};
   Scalar phi_ = Scalar(0);
   Scalar phi_dot_ = Scalar(0);
-  bool input_ok_ = false, control_ok_ = false, sensors_ok_ = false, cop_ok_ = false, integrate_ = false;
+  bool control_ok_ = false, sensors_ok_ = false, cop_ok_ = false, integrate_ = false;
   typename Allocator::Workspace workspace_{};
   // History for the bumpless switches.
   bool have_last_ = false;

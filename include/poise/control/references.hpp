@@ -55,9 +55,8 @@ struct SmoothRamp {
       return;
     }
     const Scalar s = Scalar(t / duration);
-    const Scalar span = target - start;
-    v = start + span * cosine_blend(s);
-    r = span * cosine_blend_rate(s) / duration;
+    v = start + (target - start) * cosine_blend(s);            // as value(t)
+    r = (target - start) * cosine_blend_rate(s) / duration;  // as rate(t)
   }
   /// True once t >= duration.
   bool done(const Scalar& t) const noexcept { return !(t < duration); }

@@ -62,8 +62,7 @@ class SteppingModel {
     ac.min_foot_load = config_.sensing.cop.min_foot_force;  // one "foot unloaded" threshold
     allocator_ = Allocator(ac, config_.double_support.inverse, config_.double_support.split);
     LandingProtection<Scalar> lp;
-    lp.min_load = config_.double_support.landing.min_load;
-    lp.cop_fraction = config_.double_support.landing.cop_fraction;
+    lp.settings = config_.double_support.landing;
     lp.half_stance = config_.robot.chain.half_stance;
     lp.half_foot_width = config_.robot.chain.half_foot_width;
     allocator_.set_landing_protection(lp);
@@ -95,15 +94,10 @@ class SteppingModel {
   /// ...then faded out linearly until this long after it.
   Duration landing_end() const noexcept { return landing_end_; }
 
-  /// phi_d and the feedforward torque for a CoP reference (zero without feedforward).
-  void reference_terms(const Scalar& p_ref, Scalar& phi_d, Scalar& tau_ff) const noexcept {
-    if (feedforward_) {
-      phi_d = static_map_.phi(p_ref);
-      tau_ff = static_map_.gravity(p_ref);  // Eq. (39): G(phi_d)
-    } else {
-      phi_d = Scalar(0);
-      tau_ff = Scalar(0);
-    }
+  /// The level-ground terms of law (26) for a CoP reference: phi_d, dphi_d/dP and the
+  /// feedforward G(phi_d) of eq. (39); all zero without feedforward.
+  typename StaticMap<Scalar>::Sample static_terms(const Scalar& p_ref) const noexcept {
+    return feedforward_ ? static_map_.sample(p_ref) : typename StaticMap<Scalar>::Sample();
   }
 
  private:

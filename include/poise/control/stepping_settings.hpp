@@ -19,6 +19,7 @@
 /// paper's robot (examples/box2d) with x_f = 0.07 m.
 
 #include <poise/control/integral_cop_law.hpp>
+#include <poise/control/landing_protection.hpp>
 #include <poise/control/phase_machine.hpp>
 #include <poise/control/references.hpp>
 #include <poise/control/stepping_policies.hpp>
@@ -95,27 +96,6 @@ struct SensingSettings {
     r.merge(sensors.validate(), "sensing.");
     r.require(detail::positive(max_dt), "sensing.max_dt", "must be finite and > 0");
     r.require(detail::positive(max_joint_angle), "sensing.max_joint_angle", "must be finite and > 0");
-    return r;
-  }
-};
-
-/// After a touchdown the newly landed foot keeps at least `min_load` by moving the old
-/// support foot's CoP outward (at most `cop_fraction * l_f`): full protection for
-/// `active_time`, then faded out linearly over `fade_time` (control/landing_protection.hpp).
-template <typename Scalar>
-struct LandingSettings {
-  Scalar min_load = Scalar(4.0);      ///< [N] >= 0
-  Scalar cop_fraction = Scalar(0.8);  ///< [-] in (0, 1]
-  Scalar active_time = Scalar(1.5);   ///< [s] >= 0
-  Scalar fade_time = Scalar(1.5);     ///< [s] >= 0
-
-  ValidationReport validate() const noexcept {
-    ValidationReport r;
-    r.require(detail::non_negative(min_load), "double_support.landing.min_load", "must be finite and >= 0");
-    r.require(detail::positive(cop_fraction) && !(Scalar(1) < cop_fraction), "double_support.landing.cop_fraction",
-              "must be in (0, 1]");
-    r.require(detail::non_negative(active_time), "double_support.landing.active_time", "must be finite and >= 0");
-    r.require(detail::non_negative(fade_time), "double_support.landing.fade_time", "must be finite and >= 0");
     return r;
   }
 };

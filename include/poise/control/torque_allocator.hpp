@@ -208,7 +208,9 @@ class TorqueAllocator {
     }
 
     const Status js = chain_.jacobian_into(in.theta, ns.jacobian);  // Eqs. (33)-(36)
-    if (has(js, Status::invalid_config) || has(js, Status::non_finite_input)) ns.jacobian.setZero();  // (checked above)
+    // A non-finite posture leaves J untouched: zero it (no stale J; the split then returns
+    // p = 0 and the torque is zero, flagged non_finite_input).
+    if (has(js, Status::invalid_config) || has(js, Status::non_finite_input)) ns.jacobian.setZero();
     st |= js;
     ns.theta = in.theta;
     ns.tau_phi = in.tau_phi;
