@@ -1182,11 +1182,13 @@ TEST_CASE_TEMPLATE("regression: ClosedChain with invalid parameters or huge hip 
   const auto jh = poise::ClosedChain<T>().jacobian(th);
   CHECK(poise::all_finite(jh.j));
   CHECK(poise::is_finite(jh.j2));
-  // Ordinary angles: unchanged (the identity is used only when the sum overflows).
+  // Ordinary angles: J_2 = L sin(theta_LH + theta_RH) (eq. 35; computed from the hips'
+  // sines and cosines by the angle-sum identity), to a few units in the last place.
   Vec4<T> n;
   n << T(0.1), T(1.4), T(1.8), T(-0.1);
   using std::sin;
-  CHECK(poise::ClosedChain<T>().jacobian(n).j2 == T(T(0.2) * sin(T(n(1) + n(2)))));
+  const T j2_sum = T(T(0.2) * sin(T(n(1) + n(2))));
+  CHECK(std::abs(poise::ClosedChain<T>().jacobian(n).j2 - j2_sum) <= T(8) * std::numeric_limits<T>::epsilon() * T(0.2));
   // The allocator on such a posture: finite, zero-or-limited torques.
   poise::TorqueAllocator<T, poise::MinimumNormInverse, poise::LoadAwareSplit<T>> alloc;
   typename decltype(alloc)::Input in;

@@ -577,16 +577,14 @@ class LateralSteppingController {
         blending_ = false;
       }
     }
-    // The one torque clamp of the tick.
+    // The one torque clamp of the tick. No NaN reaches it: the phase torque was checked
+    // above and the blend adds a finite offset times a weight in (0, 1], which can at most
+    // overflow to +-inf; the clamp bounds that too.
     for (int i = 0; i < 4; ++i) {
       const Scalar lim = cfg().limits.torque(i);
       if (!(tau(i) < lim) || !(Scalar(-lim) < tau(i))) {  // at or beyond the limit
         tau(i) = clamp_abs(tau(i), lim);
         st |= Status::torque_saturated;
-      }
-      if (!is_finite(tau(i))) {
-        tau(i) = Scalar(0);
-        st |= Status::non_finite_input;
       }
     }
     prev_tau_ = last_tau_;

@@ -63,8 +63,8 @@ struct ZeroNullSpace {
 /// with H affine in tau (SidewaysForceModel), i.e. each ankle's torque relative to what its
 /// foot can carry, the hip effort and each foot's friction use. The quadratic is solved in
 /// closed form by a fixed-size 5x5 KKT system [Q J; J^T 0] [tau; nu] = [-q; tau_phi]
-/// (Schur complement with a 4x4 LDL^T factorisation of Q, allocation-free; rows and
-/// columns equilibrated). Then, when an ankle torque
+/// (Q is block-diagonal by foot: its two 2x2 blocks are inverted in closed form and the
+/// system is solved by its Schur complement, allocation-free; rows and columns equilibrated). Then, when an ankle torque
 /// exceeds ankle_limit_fraction * l_f * V of its foot, it is clamped to that limit and the
 /// system is re-solved with that ankle fixed, so the hips carry the rest and J^T tau =
 /// tau_phi stays exact (at most two passes; an ankle is not clamped when the remaining
@@ -129,38 +129,40 @@ struct LoadAwareSplit {
       own = (in.force_model ? *in.force_model : SidewaysForceModel<Scalar>()).map(in.theta, in.foot_load);
     const SidewaysForceMap<Scalar>& h = in.force_map_valid ? in.force_map : own;
     out.status |= h.status;
-    Eigen::Matrix<Scalar, 4, 4> qm = Eigen::Matrix<Scalar, 4, 4>::Zero();
+    // H_k depends on foot k's own ankle and hip torques only (SidewaysForceModel: each leg's
+    // moment balance about its hip), so each friction term adds a 2x2 block: Q is
+    // block-diagonal by foot, kept as its two blocks {ankle, hip} (wf g_i g_j).
+    Blocks qm;
     Vec4 qv = Vec4::Zero();
     const int ankle[2] = {right_ankle, left_ankle};
     const Scalar hip_term = hip_weight / (torque_scale * torque_scale);
-    qm(right_hip, right_hip) = hip_term;
-    qm(left_hip, left_hip) = hip_term;
-    // H_k depends on foot k's own ankle and hip torques only (SidewaysForceModel: each leg's
-    // moment balance about its hip), so each friction term adds a 2x2 block: Q is
-    // block-diagonal by foot and is filled by its non-zero entries (wf g_i g_j).
     const int hip[2] = {right_hip, left_hip};
     for (int k = 0; k < 2; ++k) {
       const int a = ankle[k], b = hip[k];
       const Scalar load = in.foot_load(k) + load_epsilon;
       const Scalar cap = in.half_foot_width * load;        // l_f (V + eps) [N m]
       const Scalar fric = friction_coefficient * load;      // mu (V + eps) [N]
-      qm(a, a) += ankle_weight / (cap * cap);
       const Scalar wf = friction_weight / (fric * fric);
       const Scalar ga = h.gain(k, a), gb = h.gain(k, b);
-      qm(a, a) += (wf * ga) * ga;
-      qm(a, b) += (wf * ga) * gb;
-      qm(b, a) += (wf * gb) * ga;
-      qm(b, b) += (wf * gb) * gb;
+      qm.aa[k] = ankle_weight / (cap * cap) + (wf * ga) * ga;
+      qm.ab[k] = (wf * ga) * gb;
+      qm.bb[k] = hip_term + (wf * gb) * gb;
       const Scalar wo = wf * h.offset(k);
-      qv(a) += wo * ga;
-      qv(b) += wo * gb;
+      qv(a) = wo * ga;
+      qv(b) = wo * gb;
     }
     Scalar q_scale = Scalar(0);
-    for (int i = 0; i < 4; ++i) {
-      if (q_scale < qm(i, i)) q_scale = qm(i, i);
+    for (int k = 0; k < 2; ++k) {
+      if (q_scale < qm.aa[k]) q_scale = qm.aa[k];
+      if (q_scale < qm.bb[k]) q_scale = qm.bb[k];
     }
-    qm /= q_scale;  // a positive factor: same minimiser
-    qv /= q_scale;
+    const Scalar inv_scale = Scalar(1) / q_scale;  // a positive factor: same minimiser
+    for (int k = 0; k < 2; ++k) {
+      qm.aa[k] *= inv_scale;
+      qm.ab[k] *= inv_scale;
+      qm.bb[k] *= inv_scale;
+    }
+    qv *= inv_scale;
 
     // The KKT system [Q J; J^T 0] [tau; nu] = [-q; tau_phi] is passed as its blocks.
     const Vec4 rhs_tau = -qv;
@@ -238,65 +240,62 @@ struct LoadAwareSplit {
   }
 
  private:
+  /// Q of the cost, block-diagonal by foot: foot k's block over its (ankle, hip) torques is
+  /// [[aa, ab], [ab, bb]] (k = 0: RA, RH; k = 1: LA, LH).
+  struct Blocks {
+    Scalar aa[2];
+    Scalar ab[2];
+    Scalar bb[2];
+  };
+
   /// Solve the KKT system [Q J; J^T 0] [tau; nu] = [-q; tau_phi] with the marked joints fixed
-  /// to the given values. Q is symmetric positive definite (positive ankle and hip weights plus
-  /// the friction terms' rank-two part), so with the fixed rows and columns replaced by the
-  /// identity it stays so and the system is solved through its Schur complement:
+  /// to the given values. Q is block-diagonal by foot and each 2x2 block is symmetric positive
+  /// definite (positive ankle and hip weights plus the friction term's rank-one part), so Q's
+  /// inverse is written out per block and the system is solved through its Schur complement:
   ///   a = Q~^-1 b~,  c = Q~^-1 J~,  nu = (J~ . a - tau_phi~) / (J~ . c),  tau = a - nu c
-  /// with one 4x4 LDL^T factorisation (instead of a 5x5 LU with pivoting; same solution).
-  /// False when the free joints cannot produce tau_phi or the result is not finite.
-  static bool solve(const Eigen::Matrix<Scalar, 4, 4>& q_in, const Eigen::Matrix<Scalar, 4, 1>& b_in,
-                    const Eigen::Matrix<Scalar, 4, 1>& j_in, const Scalar& t_in,
+  /// where ~ removes the fixed joints (their terms moved to the right-hand side). The same
+  /// solution as a 5x5 LU with pivoting, in closed form. False when a block is not positive
+  /// definite, the free joints cannot produce tau_phi or the result is not finite.
+  static bool solve(const Blocks& q, const Eigen::Matrix<Scalar, 4, 1>& b,
+                    const Eigen::Matrix<Scalar, 4, 1>& j, const Scalar& t_in,
                     const bool (&fixed)[4], const Eigen::Matrix<Scalar, 4, 1>& value,
                     Eigen::Matrix<Scalar, 4, 1>& tau) noexcept {
     using std::abs;
-    Eigen::Matrix<Scalar, 4, 4> q = q_in;
-    Eigen::Matrix<Scalar, 4, 1> b = b_in;
-    Eigen::Matrix<Scalar, 4, 1> j = j_in;
+    Eigen::Matrix<Scalar, 4, 1> a = Eigen::Matrix<Scalar, 4, 1>::Zero();
+    Eigen::Matrix<Scalar, 4, 1> c = Eigen::Matrix<Scalar, 4, 1>::Zero();
     Scalar t = t_in;
-    for (int i = 0; i < 4; ++i) {
-      if (!fixed[i]) continue;
-      b -= q.col(i) * value(i);
-      t -= j(i) * value(i);
-      q.row(i).setZero();
-      q.col(i).setZero();
-      q(i, i) = Scalar(1);
-      b(i) = Scalar(0);
-      j(i) = Scalar(0);
-    }
-    // LDL^T of the 4x4 SPD matrix, written out (two right-hand sides: b and J).
-    Scalar l[4][4] = {};
-    Scalar d[4];
-    for (int c0 = 0; c0 < 4; ++c0) {
-      Scalar dj = q(c0, c0);
-      for (int k = 0; k < c0; ++k) dj -= l[c0][k] * l[c0][k] * d[k];
-      if (!(Scalar(0) < dj)) return false;  // not positive definite (NaN included)
-      d[c0] = dj;
-      for (int r = c0 + 1; r < 4; ++r) {
-        Scalar v = q(r, c0);
-        for (int k = 0; k < c0; ++k) v -= l[r][k] * l[c0][k] * d[k];
-        l[r][c0] = v / dj;
+    Scalar ja = Scalar(0);   // J~ . a
+    Scalar den = Scalar(0);  // J~ . c = J~^T Q~^-1 J~ > 0 unless no free joint moves phi
+    const int ankle[2] = {right_ankle, left_ankle};
+    const int hip[2] = {right_hip, left_hip};
+    for (int k = 0; k < 2; ++k) {
+      const int ia = ankle[k], ib = hip[k];
+      const bool fa = fixed[ia], fb = fixed[ib];
+      if (fa) t -= j(ia) * value(ia);
+      if (fb) t -= j(ib) * value(ib);
+      if (!fa && !fb) {
+        const Scalar det = q.aa[k] * q.bb[k] - q.ab[k] * q.ab[k];
+        if (!(Scalar(0) < q.aa[k]) || !(Scalar(0) < det)) return false;  // NaN included
+        const Scalar r = Scalar(1) / det;
+        a(ia) = (q.bb[k] * b(ia) - q.ab[k] * b(ib)) * r;
+        a(ib) = (q.aa[k] * b(ib) - q.ab[k] * b(ia)) * r;
+        c(ia) = (q.bb[k] * j(ia) - q.ab[k] * j(ib)) * r;
+        c(ib) = (q.aa[k] * j(ib) - q.ab[k] * j(ia)) * r;
+        ja += j(ia) * a(ia) + j(ib) * a(ib);
+        den += j(ia) * c(ia) + j(ib) * c(ib);
+      } else if (fa != fb) {  // one joint of the foot fixed: a 1x1 block for the other
+        const int free = fa ? ib : ia, held = fa ? ia : ib;
+        const Scalar d = fa ? q.bb[k] : q.aa[k];
+        if (!(Scalar(0) < d)) return false;
+        const Scalar r = Scalar(1) / d;
+        a(free) = (b(free) - q.ab[k] * value(held)) * r;
+        c(free) = j(free) * r;
+        ja += j(free) * a(free);
+        den += j(free) * c(free);
       }
     }
-    Eigen::Matrix<Scalar, 4, 1> a = b;
-    Eigen::Matrix<Scalar, 4, 1> c = j;
-    for (int r = 1; r < 4; ++r)
-      for (int k = 0; k < r; ++k) {
-        a(r) -= l[r][k] * a(k);
-        c(r) -= l[r][k] * c(k);
-      }
-    for (int r = 0; r < 4; ++r) {
-      a(r) /= d[r];
-      c(r) /= d[r];
-    }
-    for (int r = 2; r >= 0; --r)
-      for (int k = r + 1; k < 4; ++k) {
-        a(r) -= l[k][r] * a(k);
-        c(r) -= l[k][r] * c(k);
-      }
-    const Scalar den = j.dot(c);  // J~^T Q~^-1 J~ > 0 unless no free joint moves phi
     if (!(Scalar(1e-12) < abs(den))) return false;
-    const Scalar nu = (j.dot(a) - t) / den;
+    const Scalar nu = (ja - t) / den;
     Eigen::Matrix<Scalar, 4, 1> x = a - nu * c;
     for (int i = 0; i < 4; ++i)
       if (fixed[i]) x(i) = value(i);

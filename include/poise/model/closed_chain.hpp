@@ -223,13 +223,11 @@ class ClosedChain {
     if (!all_finite(theta)) return Status::non_finite_input;
     const Params& p = params_;
     Status st = Status::ok;
-    j1 = Scalar(2) * p.half_hip_width * sin(theta(left_hip));                  // Eq. (34)
-    // Eq. (35); two huge finite hip angles overflow their sum: then the angle-sum identity.
-    const Scalar hip_sum = theta(left_hip) + theta(right_hip);
-    j2 = p.leg_length * (is_finite(hip_sum) ? Scalar(sin(hip_sum))
-                                            : Scalar(sin(theta(left_hip)) * cos(theta(right_hip)) +
-                                                     cos(theta(left_hip)) * sin(theta(right_hip))));
-    j3 = Scalar(2) * p.half_hip_width * sin(theta(right_hip));                 // Eq. (36)
+    const Scalar s_lh = sin(theta(left_hip)), c_lh = cos(theta(left_hip));
+    const Scalar s_rh = sin(theta(right_hip)), c_rh = cos(theta(right_hip));
+    j1 = Scalar(2) * p.half_hip_width * s_lh;                // Eq. (34)
+    j2 = p.leg_length * (s_lh * c_rh + c_lh * s_rh);         // Eq. (35): sin(theta_LH + theta_RH)
+    j3 = Scalar(2) * p.half_hip_width * s_rh;                // Eq. (36)
     Scalar den = j1 + j3;
     const Scalar threshold = singular_threshold();
     if (!(threshold < den) && !(den < Scalar(-threshold))) {
