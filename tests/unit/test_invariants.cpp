@@ -1042,6 +1042,7 @@ TEST_CASE_TEMPLATE("regression: the safe state entered on bad input holds the po
   // joint hold pulled every joint toward 0 rad (hips at the torque limit, folding the body).
   using Ctl = poise::LateralSteppingController<T>;
   typename Ctl::Config c;
+  c.limits.safe_hold = poise::SafeHold::joint;  // the joint hold (the balance hold: test_safe_state.cpp)
   for (int variant = 0; variant < 2; ++variant) {
     Ctl ctl(c);
     poise_examples::ScriptedPlant<T> plant(c);

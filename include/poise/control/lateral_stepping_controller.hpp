@@ -15,7 +15,8 @@
 ///  3 torque  double support: P_d(t) -> law (26) on phi -> TorqueAllocator eqs. (25)-(39)
 ///            (null-space policy, blended with the landing protection after a touchdown)
 ///            single support: law (17) on the support ankle, hips PD + gravity compensation
-///            safe: joint hold
+///            safe: the swing foot put down (if entered in single support), then
+///            law (26) toward the midpoint (or a joint hold)
 ///  4 limit   bumpless blend of a switch, then the one per-joint torque clamp
 ///  -> Command{tau, phase, status, diagnostics}
 /// ```
@@ -145,6 +146,7 @@ class LateralSteppingController {
     last_cop_ = prev_cop_ = last_phi_ = Scalar(0);
     blend_offset_.setZero();
     blending_ = false;
+    restart_blend_ = false;
   }
 
   /// One control tick: noexcept, allocation-free, fixed-size.
@@ -197,7 +199,9 @@ class LateralSteppingController {
           !is_finite(s->q0.swing_hip) || !is_finite(s->q0.swing_ankle))
         return false;
     } else if (const auto* f = std::get_if<SafeState<Scalar>>(&state_)) {
-      if (!all_finite(f->posture)) return false;
+      if (!all_finite(f->posture) || !is_finite(f->ramp.start) || !is_finite(f->ramp.target) ||
+          !all_finite(f->swing_start) || !is_finite(f->ground) || !is_finite(f->q0.support_ankle))
+        return false;
     }
     return true;
   }
@@ -346,12 +350,50 @@ class LateralSteppingController {
     } else if (is_single_support(ph)) {
       enter_step(m);
     } else {  // safe
-      SafeState<Scalar> s;
-      s.posture = m.theta;
-      state_ = s;
+      enter_safe(m);
     }
     state_phase_ = ph;
     return true;
+  }
+
+  /// The safe state: from single support the swing foot is put down first; from double
+  /// support the hold starts at once.
+  void enter_safe(const Measurement& m) noexcept {
+    SafeState<Scalar> f;
+    f.posture = m.theta;
+    if (const auto* s = std::get_if<StepState<Scalar>>(&state_)) {
+      const bool left = machine_.support() == Side::left;
+      f.landing = true;
+      f.support = machine_.support();
+      f.landing_t0 = time_;
+      f.q0 = to_support(m.theta, left);
+      f.swing_start = model_.kinematics().pose(f.q0).swing_ankle;
+      f.ground = s->swing_start(1);
+    } else {
+      start_safe_hold(f, m);
+    }
+    state_ = f;
+  }
+
+  /// Both feet down: hold with law (26) toward the midpoint, bumpless from the torques of
+  /// the last tick (eq. 37: tau_phi = J^T tau), or capture the posture for the joint hold.
+  void start_safe_hold(SafeState<Scalar>& f, const Measurement& m) noexcept {
+    f.posture = m.theta;
+    f.t0 = time_;
+    // The reference starts at the CoP, or, with no valid CoP, over the support ankle after a
+    // landing (the CoM is there), at the midpoint in double support.
+    const Scalar bound = cfg().double_support.shift_target(cfg().robot);
+    const Scalar fallback = f.landing ? Scalar(side_sign<Scalar>(f.support) * bound) : Scalar(0);
+    const bool cop_valid = est_.loaded && cop_ok_;
+    const Scalar p0 = clamp_abs(cop_valid ? est_.cop : fallback, bound);
+    // With a valid CoP the reference returns to the midpoint; without, it stays: the law then
+    // holds the present lean (phi_d constant, the integral frozen at the bumpless value): a
+    // PD reference moved along the level-ground map would be wrong on a slope.
+    f.ramp = SmoothRamp<Scalar>{p0, cop_valid ? Scalar(0) : p0, cfg().double_support.balance_time};
+    const auto fs = model_.static_terms(p0);
+    const Scalar tau_phi0 = have_last_ ? Scalar(model_.chain().jacobian(m.theta).j.dot(last_tau_)) : Scalar(0);
+    ds_law_.initialize_bumpless(tau_phi0 - fs.gravity, phi_, Scalar(0), fs.phi);
+    f.landing = false;
   }
 
   void enter_balance_shift(Phase ph) noexcept {
@@ -430,11 +472,143 @@ class LateralSteppingController {
       step_torque(*s, m, cmd, tau);
       return Status::ok;
     }
-    const auto* f = std::get_if<SafeState<Scalar>>(&state_);
-    const Vec4 posture = f ? f->posture : m.theta;  // (always SafeState here: enter_phase ran)
-    tau = cfg().limits.safe_kp * (posture - m.theta) - cfg().limits.safe_kd * m.theta_dot;
-    cmd.cop_ref = est_.cop;
+    if (auto* f = std::get_if<SafeState<Scalar>>(&state_)) safe_torque(*f, m, cmd, tau);
+    else tau.setZero();  // (unreachable: enter_phase built the phase's state)
     return Status::safe_state;
+  }
+
+  void safe_torque(SafeState<Scalar>& f, const Measurement& m, Command& cmd, Vec4& tau) noexcept {
+    if (f.landing) {
+      // Both feet down and the CoP valid: the double-support hold. Down but no valid CoP (the
+      // landed foot's cells failed): the landing control stays on, the support ankle on its
+      // own CoP and the landed foot held on the floor (law (26) would need the loads).
+      const bool down = safe_landing_torque(f, m, cmd, tau);
+      if (!down || !(est_.loaded && cop_ok_)) return;
+      start_safe_hold(f, m);
+      restart_blend_ = true;
+    }
+    if (cfg().limits.safe_hold == SafeHold::joint) {
+      tau = cfg().limits.safe_kp * (f.posture - m.theta) - cfg().limits.safe_kd * m.theta_dot;
+      cmd.cop_ref = est_.cop;
+      return;
+    }
+    double_support_torque(f, m, cmd, tau);  // the integral is frozen while the CoP is invalid
+  }
+
+  /// Puts the swing foot down: back to the nominal stance width and down to the ground it
+  /// lifted off from along the lift profile's descent (lower_time, then landing_speed), then
+  /// held where contact was seen. Returns true once the foot is down: it carries more than
+  /// 5 % of the weight estimate (at least min_foot_force) on 10 consecutive ticks (seen on
+  /// its own cells or as load leaving the support foot), or, with neither readable, the
+  /// target has been on the ground for 0.2 s.
+  bool safe_landing_torque(SafeState<Scalar>& f, const Measurement& m, Command& cmd, Vec4& tau) noexcept {
+    const SingleSupportSettings<Scalar>& ss = cfg().single_support;
+    const LiftProfile<Scalar>& lift = ss.swing.lift;
+    const ClosedChainParams<Scalar>& robot = cfg().robot.chain;
+    const bool left = f.support == Side::left;
+    const int sf = left ? 1 : 0;
+    const Scalar t = (time_ - f.landing_t0).template seconds<Scalar>();
+    const SupportJoints<Scalar> q = to_support(m.theta, left);
+    const SupportJoints<Scalar> qd = to_support(m.theta_dot, left);
+    const SingleSupportPose<Scalar> pose = model_.kinematics().pose(q);
+    const Scalar blend = cosine_blend(Scalar(t / lift.lower_time));
+    Vec2 target;
+    target(0) = f.swing_start(0) + (Scalar(2) * robot.half_stance - f.swing_start(0)) * blend;
+    const Scalar h0 = f.swing_start(1) - f.ground;
+    const Scalar h_end = h0 < lift.touch_height ? h0 : lift.touch_height;
+    Scalar h = h0 + (h_end - h0) * blend;
+    if (t > lift.lower_time) {  // the final approach stops at the ground: pressing the foot
+      h = h_end - lift.landing_speed * (t - lift.lower_time);  // below it tips the robot
+      if (h < Scalar(0)) h = Scalar(0);
+    }
+    target(1) = f.down ? f.down_height : Scalar(f.ground + h);
+    SupportJoints<Scalar> tq;
+    // The support foot's own CoP needs only its own cells (the safe state is often entered
+    // because the other foot's failed).
+    const int swing_foot = left ? 0 : 1;
+    const bool support_readable = foot_readable(sf) && est_.foot_loaded[static_cast<std::size_t>(sf)];
+    if (support_readable) {
+      tq.support_ankle = support_ankle_law(q, qd, f.q0.support_ankle, m, cmd, !m.stale);
+    } else {  // no CoP: hold the support ankle's angle (Section V.B's position control)
+      const Scalar lim = cfg().limits.torque(left ? left_ankle : right_ankle);
+      tq.support_ankle = clamp_abs(Scalar(ss.experiment.kp * (f.q0.support_ankle - q.support_ankle) -
+                                          ss.experiment.kd * qd.support_ankle), lim);
+    }
+    Scalar hs_ref = q.support_hip, hw_ref = q.swing_hip;
+    model_.kinematics().swing_ik(q.support_ankle, target, hs_ref, hw_ref);
+    swing_leg_torques(q, qd, pose, hs_ref, hw_ref, tq);
+    cmd.swing_target = target;
+    cmd.swing_position = pose.swing_ankle;
+    cmd.cop_ref = est_.cop;
+    tau = from_support(tq, left);
+    // Down yet? The swing foot's cells carry load, or the support foot's lost it (the weight
+    // does not change): either by more than 5 % of the weight estimate, at least
+    // min_foot_force.
+    const bool weight_known = monitor_.weight_valid();
+    const Scalar w = monitor_.weight();
+    const Scalar min_load = cfg().sensing.cop.min_foot_force;
+    const Scalar threshold = Scalar(0.05) * w > min_load ? Scalar(Scalar(0.05) * w) : min_load;
+    const bool swing_readable = foot_readable(swing_foot);
+    const bool loaded = (swing_readable && swing_load(swing_foot) > threshold) ||
+                        (support_readable && weight_known && est_.foot_force(sf) < w - threshold);
+    f.contact_ticks = loaded ? f.contact_ticks + 1 : 0;
+    if (!f.down && f.contact_ticks >= 10) {
+      f.down = true;
+      f.down_height = pose.swing_ankle(1);
+    }
+    const Scalar ground_time = lift.lower_time + h_end / lift.landing_speed + Scalar(0.2);
+    const bool blind = !swing_readable && !(support_readable && weight_known);
+    return f.down || (blind && t > ground_time);
+  }
+
+  /// Every contact point of the foot passed the sensor checks this tick.
+  bool foot_readable(int foot) const noexcept {
+    for (int i = 0; i < points; ++i)
+      if (Geometry::foot_of(i) == foot && ((check_.failed_mask >> i) & 1u)) return false;
+    return true;
+  }
+
+  /// Law (17) on the support ankle (CoP form), limited to what the support foot can carry.
+  Scalar support_ankle_law(const SupportJoints<Scalar>& q, const SupportJoints<Scalar>& qd, const Scalar& q_ref,
+                           const Measurement& m, Command& cmd, bool integrate) noexcept {
+    const SingleSupportSettings<Scalar>& ss = cfg().single_support;
+    const bool left = machine_.support() == Side::left;
+    const int sf = left ? 1 : 0;
+    const Scalar load = est_.foot_force(sf);
+    const Scalar ankle_cap =
+        ss.ankle_load_fraction * cfg().robot.chain.half_foot_width * (load > Scalar(0) ? load : Scalar(0));
+    const Scalar p_in = left ? Scalar(-est_.foot_cop_local(1)) : est_.foot_cop_local(0);  // inward
+    cmd.support_cop = p_in;
+    typename IntegralCopLaw<Scalar>::Input li;
+    li.q = q.support_ankle;
+    li.qdot = qd.support_ankle;
+    li.q_d = q_ref;
+    li.error = cop_error(ss.support_cop_target, p_in);  // Eq. (17): integral of p_d - p
+    li.dt = m.dt;
+    li.integrate = integrate && est_.foot_loaded[static_cast<std::size_t>(sf)];
+    li.tau_limit = ankle_cap;
+    const auto lo = ss_law_.update(li);
+    cmd.law_status = lo.status;
+    return lo.tau;
+  }
+
+  /// Hips (PD to the references plus the optional gravity compensation) and the swing ankle
+  /// (sole kept parallel to the ground) in single support.
+  void swing_leg_torques(const SupportJoints<Scalar>& q, const SupportJoints<Scalar>& qd,
+                         const SingleSupportPose<Scalar>& pose, const Scalar& hs_ref, const Scalar& hw_ref,
+                         SupportJoints<Scalar>& tq) const noexcept {
+    const SwingSettings<Scalar>& sw = cfg().single_support.swing;
+    tq.support_hip = sw.hip_kp * (hs_ref - q.support_hip) - sw.hip_kd * qd.support_hip;
+    tq.swing_hip = sw.hip_kp * (hw_ref - q.swing_hip) - sw.hip_kd * qd.swing_hip;
+    if (sw.hip_gravity_compensation) {
+      Scalar gs, gw;
+      model_.kinematics().gravity_torques(q, cfg().robot.gravity, gs, gw);
+      tq.support_hip += gs;
+      tq.swing_hip += gw;
+    }
+    // Swing ankle: keep the sole parallel to the ground (psi - a_w -> 0).
+    const Scalar psi_dot = qd.swing_hip - qd.support_ankle + qd.support_hip;
+    tq.swing_ankle = sw.ankle_kp * pose.swing_sole_tilt + sw.ankle_kd * (psi_dot - qd.swing_ankle);
   }
 
   void double_support_torque(const DoubleSupportState<Scalar>& d, const Measurement& m, Command& cmd,
@@ -492,25 +666,13 @@ class LateralSteppingController {
     const SupportJoints<Scalar> qd = to_support(m.theta_dot, left);
     const SingleSupportPose<Scalar> pose = kin.pose(q);
     SupportJoints<Scalar> tq;
-    // Support ankle.
-    const Scalar load = est_.foot_force(sf);
-    const Scalar ankle_cap = ss.ankle_load_fraction * robot.half_foot_width * (load > Scalar(0) ? load : Scalar(0));
-    const Scalar p_in = left ? Scalar(-est_.foot_cop_local(1)) : est_.foot_cop_local(0);  // inward
-    cmd.support_cop = p_in;
     cmd.cop_ref = est_.cop;
     if (ss.mode == SingleSupportMode::cop) {
-      typename IntegralCopLaw<Scalar>::Input li;
-      li.q = q.support_ankle;
-      li.qdot = qd.support_ankle;
-      li.q_d = s.q0.support_ankle;
-      li.error = cop_error(ss.support_cop_target, p_in);  // Eq. (17): integral of p_d - p
-      li.dt = m.dt;
-      li.integrate = integrate_ && est_.foot_loaded[static_cast<std::size_t>(sf)];
-      li.tau_limit = ankle_cap;
-      const auto lo = ss_law_.update(li);
-      cmd.law_status = lo.status;
-      tq.support_ankle = lo.tau;
+      tq.support_ankle = support_ankle_law(q, qd, s.q0.support_ankle, m, cmd, integrate_);
     } else {
+      const Scalar load = est_.foot_force(sf);
+      const Scalar ankle_cap = ss.ankle_load_fraction * robot.half_foot_width * (load > Scalar(0) ? load : Scalar(0));
+      cmd.support_cop = left ? Scalar(-est_.foot_cop_local(1)) : est_.foot_cop_local(0);  // inward
       const Scalar target = s.q0.support_ankle + ss.experiment.ankle.value(t);
       tq.support_ankle = clamp_abs(
           Scalar(ss.experiment.kp * (target - q.support_ankle) - ss.experiment.kd * qd.support_ankle), ankle_cap);
@@ -539,17 +701,7 @@ class LateralSteppingController {
     }
     cmd.swing_target = target;
     cmd.swing_position = pose.swing_ankle;
-    tq.support_hip = sw.hip_kp * (hs_ref - q.support_hip) - sw.hip_kd * qd.support_hip;
-    tq.swing_hip = sw.hip_kp * (hw_ref - q.swing_hip) - sw.hip_kd * qd.swing_hip;
-    if (sw.hip_gravity_compensation) {
-      Scalar gs, gw;
-      kin.gravity_torques(q, cfg().robot.gravity, gs, gw);
-      tq.support_hip += gs;
-      tq.swing_hip += gw;
-    }
-    // Swing ankle: keep the sole parallel to the ground (psi - a_w -> 0).
-    const Scalar psi_dot = qd.swing_hip - qd.support_ankle + qd.support_hip;
-    tq.swing_ankle = sw.ankle_kp * pose.swing_sole_tilt + sw.ankle_kd * (psi_dot - qd.swing_ankle);
+    swing_leg_torques(q, qd, pose, hs_ref, hw_ref, tq);
     tau = from_support(tq, left);
   }
 
@@ -563,11 +715,12 @@ class LateralSteppingController {
         st |= Status::non_finite_input;
       }
     }
-    if (entered && have_last_) {
+    if ((entered || restart_blend_) && have_last_) {
       blend_offset_ = last_tau_ - tau;  // this tick's torque equals the last one
       blend_start_ = time_;
       blending_ = true;
     }
+    restart_blend_ = false;
     if (blending_) {
       // The offset fades linearly from 1 at the switch to 0 after blend_time.
       const Duration since = time_ - blend_start_;
@@ -625,6 +778,7 @@ class LateralSteppingController {
   Scalar prev_cop_ = Scalar(0);
   Scalar last_phi_ = Scalar(0);
   Vec4 blend_offset_ = Vec4::Zero();
+  bool restart_blend_ = false;  // a behaviour change inside a phase (the safe landing's end)
   bool blending_ = false;   ///< a switch's torque offset is fading out
   Duration blend_start_{};  ///< time_ of that switch
 };

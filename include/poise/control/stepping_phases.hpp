@@ -12,7 +12,7 @@
 /// | BalanceShiftState | balance, shift_to_left, shift_to_right | CoP reference ramp P_d(t), landing protection |
 /// | TouchdownState | touchdown_hold | the same, started from the last sample before contact |
 /// | StepState | single_left, single_right | start posture, swing-foot start and integral, touchdown sample |
-/// | SafeState | safe | held posture |
+/// | SafeState | safe | swing-foot landing (entered in single support), then the double-support hold |
 
 #include <poise/control/phase_machine.hpp>
 #include <poise/control/references.hpp>
@@ -68,10 +68,25 @@ struct StepState {
   bool contact_valid = false;
 };
 
-/// Safe hold: a joint PD on the posture captured on entry.
+/// Safe state (latched). Entered in single support, it first puts the swing foot down
+/// (`landing`): the swing ankle returns to the nominal stance width and descends to the
+/// ground it lifted off from, the support ankle keeps law (17) while its CoP is valid (else
+/// a position hold). Once the swing foot carries load (or its target has been on the floor
+/// for a while, when the sensors are lost) the robot is in double support and is held there:
+/// by law (26) toward the midpoint (`SafeHold::balance`, the integral frozen while the CoP is
+/// invalid) or by a joint PD on the posture of that moment (`SafeHold::joint`).
 template <typename Scalar>
-struct SafeState {
-  Eigen::Matrix<Scalar, 4, 1> posture = Eigen::Matrix<Scalar, 4, 1>::Zero();  ///< [rad]
+struct SafeState : DoubleSupportState<Scalar> {
+  Eigen::Matrix<Scalar, 4, 1> posture = Eigen::Matrix<Scalar, 4, 1>::Zero();  ///< [rad] held by SafeHold::joint
+  bool landing = false;        ///< entered in single support: the swing foot is being put down
+  Side support = Side::right;  ///< support side while landing
+  Duration landing_t0{};       ///< controller time the landing began
+  SupportJoints<Scalar> q0{};  ///< posture at entry (support frame)
+  Eigen::Matrix<Scalar, 2, 1> swing_start = Eigen::Matrix<Scalar, 2, 1>::Zero();  ///< [m] swing ankle at entry
+  Scalar ground = Scalar(0);   ///< [m] swing-ankle height at the step's lift-off: the ground
+  int contact_ticks = 0;       ///< consecutive ticks with the swing foot loaded
+  bool down = false;           ///< the swing foot is down (contact seen)
+  Scalar down_height = Scalar(0);  ///< [m] swing-ankle height when contact was seen (held from then)
 };
 
 /// The state of the current phase behaviour.

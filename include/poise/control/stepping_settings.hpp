@@ -211,6 +211,16 @@ struct SingleSupportSettings {
   }
 };
 
+/// How the safe state holds the robot once both feet are down (stepping_phases.hpp).
+enum class SafeHold : std::uint8_t {
+  /// Law (26) on phi toward the midpoint through eq. (38) with the null-space policy; the
+  /// integral is frozen while the CoP is invalid (a lost sensor), so the slope it learned is
+  /// kept. The default: a joint hold loads the closed chain against itself and let the feet
+  /// slip after a touchdown (docs/robustness.md).
+  balance = 0,
+  joint = 1,  ///< a joint PD (safe_kp, safe_kd) on the posture when both feet are down
+};
+
 /// Limits and the safe hold: applied by the last stage of the tick.
 template <typename Scalar>
 struct LimitSettings {
@@ -218,7 +228,8 @@ struct LimitSettings {
   Eigen::Matrix<Scalar, 4, 1> torque =
       (Eigen::Matrix<Scalar, 4, 1>() << Scalar(2), Scalar(8), Scalar(8), Scalar(2)).finished();
   Scalar blend_time = Scalar(0.2);  ///< [s] torque jumps at switches fade out over this, >= 0
-  Scalar safe_kp = Scalar(30);      ///< [N m/rad] joint hold in the safe state, >= 0
+  SafeHold safe_hold = SafeHold::balance;  ///< the safe state's double-support hold
+  Scalar safe_kp = Scalar(30);      ///< [N m/rad] joint hold (SafeHold::joint), >= 0
   Scalar safe_kd = Scalar(1);       ///< [N m s/rad] >= 0
 
   ValidationReport validate() const noexcept {
