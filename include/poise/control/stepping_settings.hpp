@@ -16,7 +16,10 @@
 /// | `limits` | joint torque limits, the bumpless blend, the safe hold | the last stage |
 ///
 /// Units and signs: docs/conventions.md. The defaults are tuned on the Box2D model of the
-/// paper's robot (examples/box2d) with x_f = 0.07 m.
+/// paper's robot (examples/box2d) with x_f = 0.07 m; for another robot build the settings
+/// from its dimensions with `make_stepping_config` (analysis/stepping_config_builder.hpp),
+/// which gives these defaults for that robot and says, for every setting, whether it is
+/// relative to the geometry or the weight, derived from the model, or robot-independent.
 
 #include <poise/control/integral_cop_law.hpp>
 #include <poise/control/landing_protection.hpp>
@@ -74,7 +77,12 @@ struct RobotSettings {
   ValidationReport validate() const noexcept {
     ValidationReport r = chain.validate();
     r.require(detail::positive(gravity), "robot.gravity", "must be finite and > 0");
+    r.require(chain.half_stance > chain.half_foot_width, "model.half_stance", "must exceed half_foot_width (the soles would overlap)");
     return r;
+  }
+  /// [N] (M + 2 m + 2 m_f) g: the load the feet carry at rest, from the model's masses.
+  Scalar weight() const noexcept {
+    return (chain.body_mass + Scalar(2) * chain.leg_mass + Scalar(2) * chain.foot_mass) * gravity;
   }
 };
 
@@ -129,8 +137,16 @@ struct DoubleSupportSettings {
     r.merge(landing.validate());
     r.require(detail::positive(shift_time), "double_support.shift_time", "must be finite and > 0");
     r.require(detail::positive(balance_time), "double_support.balance_time", "must be finite and > 0");
-    r.require(detail::non_negative(shift_target_inset) && shift_target_inset < robot.chain.half_stance,
-              "double_support.shift_target_inset", "must be finite and in [0, x_f)");
+    // The target x_f - inset must lie toward the support foot (inset < x_f) and where the CoP
+    // can be: before the support sole's outer edge x_f + l_f (inset > -l_f).
+    r.require(is_finite(shift_target_inset) && shift_target_inset < robot.chain.half_stance &&
+                  Scalar(-robot.chain.half_foot_width) < shift_target_inset,
+              "double_support.shift_target_inset",
+              "must be finite and in (-l_f, x_f): the target x_f - inset lies before the outer sole edge x_f + l_f");
+    // The landing protection keeps min_load on the new foot only while the total exceeds
+    // 2 min_load (LandingProtection::null_space_vector).
+    r.require(!(robot.weight() < Scalar(2) * landing.min_load), "double_support.landing.min_load",
+              "must be at most half the robot's weight (M + 2 m + 2 m_f) g");
     return r;
   }
   /// [m] how far from the midpoint a shift drives the CoP reference: x_f - inset.
@@ -200,6 +216,8 @@ struct SingleSupportSettings {
                   positive(l.lower_time) && positive(l.landing_speed) && is_finite(l.touch_height) &&
                   is_finite(l.floor_height) && !(l.touch_height < l.floor_height),
               "single_support.swing.lift", "heights finite (touch >= floor), times > 0 (hold >= 0), speed > 0");
+    r.require(l.height < robot.chain.leg_length, "single_support.swing.lift",
+              "height must be below the leg length L (the swing foot cannot be lifted higher)");
     r.require(detail::valid_profile(swing.hip_extension), "single_support.swing.hip_extension",
               "amplitude finite, times > 0 (hold >= 0)");
     r.require(non_negative(swing.width_gain), "single_support.swing.width_gain", "must be finite and >= 0");
@@ -252,7 +270,7 @@ struct LateralSteppingConfig {
   LimitSettings<Scalar> limits{};
 
   /// The paper's settings where it gives them (gains of (26) = (5, 10, 100), 5 s shift to
-  /// 50 mm, switch at 38 mm, 1 s touchdown hold), no feedforward; p = 0 is not selectable
+  /// 50 mm with x_f = 0.05 m, switch at 38 mm, 1 s touchdown hold), no feedforward; p = 0 is not selectable
   /// here (the split is kept: with p = 0 the simulated robot cannot shift its weight).
   static LateralSteppingConfig paper() noexcept {
     LateralSteppingConfig c;
@@ -261,6 +279,10 @@ struct LateralSteppingConfig {
     c.double_support.feedforward = false;
     c.phases.hold_time = Scalar(1);
     if constexpr (std::is_same<ShiftGuard, CopThresholdGuard<Scalar>>::value) c.phases.shift.threshold = Scalar(0.038);
+    // x_f = 0.05 m: the paper's 50 mm shift target is the support ankle and its 38 mm switch
+    // lies on the support sole (with x_f = 0.07 it would lie 12 mm inside the sole's inner
+    // edge, which validate() refuses).
+    c.robot.chain.half_stance = Scalar(0.05);
     c.double_support.shift_target_inset = c.robot.chain.half_stance - Scalar(0.05);
     c.single_support.experiment.ankle = UpHoldDown<Scalar>{Scalar(-0.2), Scalar(3), Scalar(2), Scalar(3)};
     return c;
@@ -274,10 +296,26 @@ struct LateralSteppingConfig {
     r.merge(single_support.validate(robot));
     r.merge(phases.validate());
     r.merge(limits.validate());
+    const Scalar weight = robot.weight();
+    r.require(sensing.cop.min_force < weight, "sensing.cop.min_force",
+              "must be below the robot's weight (M + 2 m + 2 m_f) g (the CoP would never be computed)");
     if constexpr (std::is_same<ShiftGuard, CopThresholdGuard<Scalar>>::value) {
       // The shipped guard lifts off when the CoP passes its threshold: it must be reachable.
       r.require(phases.shift.threshold < double_support.shift_target(robot), "phases.shift.threshold",
                 "must lie before the shift target (x_f - inset)");
+      // Lift-off with the total CoP off the support sole puts the CoM outside the remaining
+      // support: |threshold - x_f| <= l_f.
+      const Scalar off = phases.shift.threshold - robot.chain.half_stance;
+      r.require(!(robot.chain.half_foot_width < (off < Scalar(0) ? Scalar(-off) : off)), "phases.shift.threshold",
+                "must lie on the support sole (|threshold - x_f| <= l_f)");
+    }
+    if constexpr (std::is_same<TouchdownGuard, DebouncedTouchdownGuard<Scalar>>::value) {
+      r.require(phases.touchdown.force_threshold < weight, "touchdown_guard.force_threshold",
+                "must be below the robot's weight (M + 2 m + 2 m_f) g (touchdown would never be seen)");
+    }
+    if constexpr (std::is_same<SafetyGuard, DefaultSafetyGuard<Scalar>>::value) {
+      r.require(phases.safety.min_total_load < weight, "safety_guard.min_total_load",
+                "must be below the robot's weight (M + 2 m + 2 m_f) g (the robot standing would count as airborne)");
     }
     return r;
   }

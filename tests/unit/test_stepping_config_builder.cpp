@@ -1,0 +1,218 @@
+// SPDX-License-Identifier: MIT
+// make_stepping_config (analysis/stepping_config_builder.hpp): the settings for a robot from
+// its dimensions, checked against hand calculations, and the cross-checks of
+// LateralSteppingConfig::validate() that refuse settings a robot cannot use.
+#include <doctest/doctest.h>
+#include <poise/poise.hpp>
+
+#include <cmath>
+
+namespace {
+
+using Params = poise::ClosedChainParams<double>;
+
+/// The Box2D reference robot scaled: lengths by `k`, masses by `mu`.
+Params similar(double k, double mu) {
+  Params p = poise::stepping_reference_robot<double>();
+  p.leg_length *= k;
+  p.leg_com *= k;
+  p.half_hip_width *= k;
+  p.half_foot_width *= k;
+  p.half_stance *= k;
+  p.body_mass *= mu;
+  p.leg_mass *= mu;
+  p.foot_mass *= mu;
+  return p;
+}
+
+constexpr double kWref = (2.5 + 2.0 * 1.25 + 2.0 * 0.08) * 9.81;  // 50.6196 N
+
+}  // namespace
+
+TEST_CASE("builder: the reference robot gets the shipped defaults") {
+  const Params ref = poise::stepping_reference_robot<double>();
+  poise::SteppingBuildInfo info;
+  const auto c = poise::make_stepping_config(ref, 9.81, poise::SteppingDesign<double>(), &info);
+  const poise::LateralSteppingConfig<double> d;
+  CHECK(c.validate().ok());
+  // x_f - 0.2 l_f = 0.07 - 0.004 = 0.066 m (the threshold tuned at x_f = 0.07).
+  CHECK(c.phases.shift.threshold == doctest::Approx(0.066).epsilon(1e-12));
+  CHECK(c.phases.shift.hysteresis == doctest::Approx(0.002).epsilon(1e-12));
+  CHECK(c.double_support.shift_target_inset == 0.0);
+  CHECK(c.phases.touchdown.force_threshold == doctest::Approx(d.phases.touchdown.force_threshold).epsilon(1e-12));
+  CHECK(c.phases.safety.min_total_load == doctest::Approx(d.phases.safety.min_total_load).epsilon(1e-12));
+  CHECK(c.double_support.landing.min_load == doctest::Approx(d.double_support.landing.min_load).epsilon(1e-12));
+  CHECK(c.sensing.cop.min_force == doctest::Approx(d.sensing.cop.min_force).epsilon(1e-12));
+  CHECK(c.sensing.cop.min_foot_force == doctest::Approx(d.sensing.cop.min_foot_force).epsilon(1e-12));
+  CHECK(c.single_support.swing.lift.height == doctest::Approx(d.single_support.swing.lift.height).epsilon(1e-12));
+  CHECK(c.single_support.law.kp == doctest::Approx(d.single_support.law.kp).epsilon(1e-12));
+  CHECK(c.single_support.law.kd == doctest::Approx(d.single_support.law.kd).epsilon(1e-12));
+  CHECK(c.single_support.law.kf == doctest::Approx(d.single_support.law.kf).epsilon(1e-12));
+  CHECK(c.single_support.swing.hip_kp == doctest::Approx(d.single_support.swing.hip_kp).epsilon(1e-12));
+  CHECK(c.single_support.swing.hip_kd == doctest::Approx(d.single_support.swing.hip_kd).epsilon(1e-12));
+  for (int i = 0; i < 4; ++i) CHECK(c.limits.torque(i) == doctest::Approx(d.limits.torque(i)).epsilon(1e-12));
+  CHECK(c.double_support.split.torque_scale == doctest::Approx(1.0).epsilon(1e-12));
+  // Law (26): the poles the tuned gains (40, 5, 600) give this robot, placed again.
+  CHECK(info.gains_from_model);
+  CHECK(info.omega == doctest::Approx(7.3183).epsilon(1e-4));
+  CHECK(c.double_support.law.kp == doctest::Approx(40.0).epsilon(1e-5));
+  CHECK(c.double_support.law.kd == doctest::Approx(5.0).epsilon(1e-5));
+  CHECK(c.double_support.law.kf == doctest::Approx(600.0).epsilon(1e-5));
+  CHECK(c.double_support.law.tau_limit == doctest::Approx(12.0).epsilon(1e-12));
+}
+
+TEST_CASE("builder: law (26) by coefficient matching, independent of Ackermann") {
+  // The closed loop Mbar s^3 + (K_d - K_f |Pbar| Mbar) s^2 + (K_p + G') s + K_f Sbar
+  // (docs/gain_design.md) with the poles omega * normalized_poles: K_f = Mbar c0 / Sbar,
+  // K_p = Mbar c1 - G', K_d = Mbar c2 + K_f |Pbar| Mbar.
+  Params p = poise::stepping_reference_robot<double>();
+  p.half_stance = 0.09;
+  p.half_foot_width = 0.03;
+  p.leg_length = 0.25;
+  const auto c = poise::make_stepping_config(p);
+  poise::DoubleSupportModelConfig<double> mc;
+  mc.chain = p;
+  const poise::DoubleSupportModel<double> model(mc);
+  const auto lin = model.linearize(model.stationary(0.045));
+  const double w = std::sqrt(-lin.d_gravity_torque / lin.mass);
+  const double re = -1.513774 * w, im = 0.795942 * w, r3 = -0.553721 * w;
+  // (s - r3)(s^2 - 2 re s + re^2 + im^2)
+  const double q = re * re + im * im;
+  const double c2 = -2.0 * re - r3, c1 = q + 2.0 * re * r3, c0 = -r3 * q;
+  const double kf = lin.mass * c0 / lin.d_static_cop;
+  const double kp = lin.mass * c1 - lin.d_gravity_torque;
+  const double kd = lin.mass * c2 + kf * std::fabs(lin.cop_torque_gain) * lin.mass;
+  CHECK(c.double_support.law.kp == doctest::Approx(kp).epsilon(1e-8));
+  CHECK(c.double_support.law.kd == doctest::Approx(kd).epsilon(1e-8));
+  CHECK(c.double_support.law.kf == doctest::Approx(kf).epsilon(1e-8));
+}
+
+TEST_CASE("builder: x_f = 0.09 m, the issue's robot") {
+  Params p = poise::stepping_reference_robot<double>();
+  p.half_stance = 0.09;
+  const auto c = poise::make_stepping_config(p);
+  CHECK(c.validate().ok());
+  CHECK(c.phases.shift.threshold == doctest::Approx(0.086).epsilon(1e-12));  // 0.09 - 0.2 * 0.02
+  // The defaults (0.066 m absolute) lie 24 mm inside the ankle, 4 mm off the sole: refused.
+  poise::LateralSteppingConfig<double> d;
+  d.robot.chain = p;
+  const auto r = d.validate();
+  CHECK_FALSE(r.ok());
+  CHECK(r.mentions("phases.shift.threshold"));
+  // A wider sole (l_f = 0.035) moves the threshold 7 mm before the ankle: 0.07 - 0.007.
+  Params wide = poise::stepping_reference_robot<double>();
+  wide.half_foot_width = 0.035;
+  CHECK(poise::make_stepping_config(wide).phases.shift.threshold == doctest::Approx(0.063).epsilon(1e-12));
+}
+
+TEST_CASE("builder: a geometrically similar robot scales by weight, length and pendulum time") {
+  // Lengths x1.5, masses x2: s_W = 2, s_T = 3, s_A = 3, s_t = sqrt(1.5).
+  const Params p = similar(1.5, 2.0);
+  const auto c = poise::make_stepping_config(p);
+  CHECK(c.validate().ok());
+  const double st = std::sqrt(1.5);
+  CHECK(c.phases.shift.threshold == doctest::Approx(0.099).epsilon(1e-12));  // 0.105 - 0.006
+  CHECK(c.phases.touchdown.force_threshold == doctest::Approx(3.0).epsilon(1e-12));
+  CHECK(c.phases.safety.min_total_load == doctest::Approx(4.0).epsilon(1e-12));
+  CHECK(c.double_support.landing.min_load == doctest::Approx(8.0).epsilon(1e-12));
+  CHECK(c.single_support.swing.lift.height == doctest::Approx(0.0225).epsilon(1e-12));  // 0.075 * 0.30
+  CHECK(c.limits.torque(1) == doctest::Approx(24.0).epsilon(1e-12));
+  CHECK(c.limits.torque(0) == doctest::Approx(6.0).epsilon(1e-12));
+  CHECK(c.single_support.law.kd == doctest::Approx(2.0 * 3.0 * st).epsilon(1e-12));
+  CHECK(c.single_support.law.kf == doctest::Approx(300.0 * 2.0 / st).epsilon(1e-12));
+  // Pole placement on a similar robot scales like the dimensional rule (Mbar ~ mu k^2,
+  // G' ~ mu k, Sbar ~ k, Pbar ~ 1/mu, omega ~ k^-1/2): (40 s_T, 5 s_T s_t, 600 s_W / s_t).
+  CHECK(c.double_support.law.kp == doctest::Approx(120.0).epsilon(1e-5));
+  CHECK(c.double_support.law.kd == doctest::Approx(15.0 * st).epsilon(1e-5));
+  CHECK(c.double_support.law.kf == doctest::Approx(1200.0 / st).epsilon(1e-5));
+  poise::SteppingDesign<double> scaled;
+  scaled.gain_rule = poise::DoubleSupportGainRule::scaled;
+  poise::SteppingBuildInfo info;
+  const auto s = poise::make_stepping_config(p, 9.81, scaled, &info);
+  CHECK_FALSE(info.gains_from_model);
+  CHECK(s.double_support.law.kp == doctest::Approx(120.0).epsilon(1e-12));
+  CHECK(s.double_support.law.kd == doctest::Approx(15.0 * st).epsilon(1e-12));
+  CHECK(s.double_support.law.kf == doctest::Approx(1200.0 / st).epsilon(1e-12));
+  CHECK(kWref == doctest::Approx(50.6196).epsilon(1e-9));
+}
+
+TEST_CASE_TEMPLATE("builder: every robot of the family validates, in float and double", T, float, double) {
+  for (double xf : {0.05, 0.07, 0.09})
+    for (double len : {0.15, 0.20, 0.30})
+      for (double lf : {0.012, 0.02, 0.035})
+        for (double mu : {0.5, 1.0, 2.0}) {
+          poise::ClosedChainParams<T> p = poise::stepping_reference_robot<T>();
+          p.half_stance = T(xf * len / 0.20);
+          p.leg_length = T(len);
+          p.leg_com = T(len / 2);
+          p.half_foot_width = T(lf);
+          p.body_mass = T(2.5 * mu);
+          p.leg_mass = T(1.25 * mu);
+          p.foot_mass = T(0.08 * mu);
+          poise::SteppingBuildInfo info;
+          const auto c = poise::make_stepping_config(p, T(9.81), poise::SteppingDesign<T>(), &info);
+          CAPTURE(xf);
+          CAPTURE(len);
+          CAPTURE(lf);
+          CAPTURE(mu);
+          CHECK(c.validate().ok());
+          CHECK(info.gains_from_model);
+          CHECK(c.phases.shift.threshold == doctest::Approx(double(p.half_stance) - 0.2 * lf).epsilon(1e-6));
+        }
+}
+
+TEST_CASE("validate: settings the robot cannot use are refused, by field") {
+  using Config = poise::LateralSteppingConfig<double>;
+  const Config base = poise::make_stepping_config(poise::stepping_reference_robot<double>());
+  REQUIRE(base.validate().ok());
+  const double weight = base.robot.weight();
+  CHECK(weight == doctest::Approx(kWref).epsilon(1e-12));
+  {  // inside the sole's inner edge: 0.049 < x_f - l_f = 0.05
+    Config c = base;
+    c.phases.shift.threshold = 0.049;
+    CHECK(c.validate().mentions("phases.shift.threshold"));
+    c.phases.shift.threshold = 0.051;  // on the sole
+    CHECK(c.validate().ok());
+  }
+  {  // a target beyond the outer sole edge x_f + l_f = 0.09 cannot be reached
+    Config c = base;
+    c.double_support.shift_target_inset = -0.021;
+    CHECK(c.validate().mentions("double_support.shift_target_inset"));
+    c.double_support.shift_target_inset = -0.01;  // 0.08: on the sole, allowed
+    CHECK(c.validate().ok());
+  }
+  {
+    Config c = base;
+    c.phases.touchdown.force_threshold = weight + 1.0;
+    CHECK(c.validate().mentions("touchdown_guard.force_threshold"));
+  }
+  {
+    Config c = base;
+    c.phases.safety.min_total_load = weight;
+    CHECK(c.validate().mentions("safety_guard.min_total_load"));
+  }
+  {
+    Config c = base;
+    c.double_support.landing.min_load = 0.51 * weight;
+    CHECK(c.validate().mentions("double_support.landing.min_load"));
+    c.double_support.landing.min_load = 0.49 * weight;
+    CHECK_FALSE(c.validate().mentions("double_support.landing.min_load"));
+  }
+  {
+    Config c = base;
+    c.sensing.cop.min_force = weight * 1.01;
+    CHECK(c.validate().mentions("sensing.cop.min_force"));
+  }
+  {
+    Config c = base;
+    c.single_support.swing.lift.height = c.robot.chain.leg_length;
+    CHECK(c.validate().mentions("single_support.swing.lift"));
+  }
+  {  // overlapping soles
+    Config c = base;
+    c.robot.chain.half_foot_width = c.robot.chain.half_stance;
+    CHECK(c.validate().mentions("model.half_stance"));
+  }
+  // The paper's settings still validate (x_f = 0.05 there: the 38 mm switch on the sole).
+  CHECK(Config::paper().validate().ok());
+}
