@@ -32,7 +32,8 @@ set_tests_properties(box2d_plant PROPERTIES LABELS box2d TIMEOUT 300)
 add_executable(poise_box2d_stepping_tests
   test_stepping.cpp
   test_stepping_cli.cpp
-  test_faults.cpp)
+  test_faults.cpp
+  test_robot_family.cpp)
 target_link_libraries(poise_box2d_stepping_tests PRIVATE poise_doctest_main_cxx17 poise::box2d_sim doctest::doctest)
 set_target_properties(poise_box2d_stepping_tests PROPERTIES
   CXX_STANDARD 17
@@ -43,6 +44,12 @@ foreach(suite stepping_slopes stepping_robustness stepping_runner fault_injectio
               faults_slope disturbances)
   add_test(NAME box2d_${suite} COMMAND poise_box2d_stepping_tests --test-suite=${suite})
   set_tests_properties(box2d_${suite} PROPERTIES LABELS box2d TIMEOUT 300)
+endforeach()
+# The robot family (docs/robustness.md): one CTest test per robot, 120 s each.
+foreach(robot wide_stance wide_feet heavy small)
+  add_test(NAME box2d_family_${robot}
+           COMMAND poise_box2d_stepping_tests --test-suite=robot_family "--test-case=family ${robot}:*")
+  set_tests_properties(box2d_family_${robot} PROPERTIES LABELS box2d TIMEOUT 300)
 endforeach()
 # Fault scenarios that still fall (doctest should_fail: this entry passes while they fall and
 # fails once one of them stands; see test_faults.cpp). `ctest -L known_failure -V` shows

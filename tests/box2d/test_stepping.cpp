@@ -30,6 +30,7 @@ SteppingSummary run_cop(double alpha, double mass_scale = 1.0, double duration =
   sc.controller = SteppingController::cop;
   sc.slope = SlopeSchedule::constant(alpha);
   sc.robot.mass_scale = mass_scale;
+  sc.model.mass_scale = 1.0;  // a plant mismatch: the controller is told the nominal masses
   sc.duration = duration;
   return run_stepping(sc);
 }

@@ -150,6 +150,41 @@ TEST_SUITE("stepping_runner") {
     CHECK(poise_sim::stepping_cli_usage("x").find("--slope-schedule") != std::string::npos);
   }
 
+  TEST_CASE("CLI: robot flags describe plant and controller; --model-* the controller only") {
+    SteppingCliParse p = parse({"--stance", "0.09", "--leg-length", "0.25", "--hip-half-width", "0.08",
+                                "--foot-mass", "0.1", "--mass-scale", "2", "--actuator-limit", "20"});
+    REQUIRE_MESSAGE(p.options, p.error);
+    const auto& r = p.options->scenario.robot;
+    CHECK(r.half_stance == 0.09);
+    CHECK(r.leg_length == 0.25);
+    CHECK(r.leg_com == 0.125);  // L / 2 unless --leg-com is given
+    CHECK(r.half_hip_width == 0.08);
+    CHECK(r.foot_mass == 0.1);
+    CHECK(r.torque_limit == 20.0);
+    CHECK_FALSE(p.options->scenario.model.any());
+    // The controller is told the plant: x_f = 0.09, masses x2 (2.5 kg -> 5 kg).
+    const auto told = poise_sim::controller_model(r, p.options->scenario.model);
+    CHECK(told.half_stance == 0.09);
+    CHECK(told.body_mass == doctest::Approx(5.0));
+    CHECK(told.foot_mass == doctest::Approx(0.2));
+
+    p = parse({"--stance", "0.075", "--model-stance", "0.07", "--mass-scale", "1.5", "--model-mass-scale", "1",
+               "--leg-com", "0.09", "--model-foot-half-width", "0.018", "--gain-rule", "scaled"});
+    REQUIRE_MESSAGE(p.options, p.error);
+    const auto& sc = p.options->scenario;
+    CHECK(sc.robot.leg_com == 0.09);
+    CHECK(sc.gain_rule == poise::DoubleSupportGainRule::scaled);
+    const auto m = poise_sim::controller_model(sc.robot, sc.model);
+    CHECK(m.half_stance == 0.07);
+    CHECK(m.body_mass == 2.5);
+    CHECK(m.half_foot_width == 0.018);
+    CHECK(sc.robot.half_stance == 0.075);
+
+    CHECK_FALSE(parse({"--leg-length", "0.1", "--leg-com", "0.15"}).options);
+    CHECK_FALSE(parse({"--gain-rule", "lq"}).options);
+    CHECK_FALSE(parse({"--model-stance", "0"}).options);
+  }
+
   TEST_CASE("CLI: invalid arguments are rejected with a message") {
     const std::vector<std::vector<const char*>> bad = {
         {"--bogus"},

@@ -238,6 +238,7 @@ SteppingScenario episode_scenario(const EpisodeSpec& e, SteppingController contr
   sc.controller = controller;
   sc.slope = SlopeSchedule::constant(e.slope);
   sc.robot.mass_scale = e.mass_scale;
+  sc.model.mass_scale = 1.0;  // a plant mismatch: the controller is told the nominal masses
   sc.duration = duration;
   sc.seed = e.seed;
   sc.force_noise = e.noise;

@@ -10,6 +10,7 @@
 #include <exception>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <string_view>
 #include <system_error>
 #include <vector>
@@ -193,6 +194,32 @@ bool same_or_ancestor(const fs::path& a, const fs::path& b) {
   return false;
 }
 
+/// The --model-* flags: what the controller is told (SteppingScenario::model).
+struct ModelFlag {
+  const char* flag;
+  std::optional<double> ModelOverrides::*field;
+  double hi;
+  bool zero_ok;
+  const char* text;
+};
+const ModelFlag* model_flag(const std::string& arg) {
+  static const ModelFlag flags[] = {
+      {"--model-stance", &ModelOverrides::half_stance, 0.3, false, "m, 0 < M <= 0.3"},
+      {"--model-foot-half-width", &ModelOverrides::half_foot_width, 0.06, false, "m, 0 < M <= 0.06"},
+      {"--model-leg-length", &ModelOverrides::leg_length, 1.0, false, "m, 0 < M <= 1"},
+      {"--model-leg-com", &ModelOverrides::leg_com, 1.0, true, "m, 0 <= M <= L"},
+      {"--model-hip-half-width", &ModelOverrides::half_hip_width, 0.3, false, "m, 0 < M <= 0.3"},
+      {"--model-body-mass", &ModelOverrides::body_mass, 100.0, false, "kg, 0 < KG <= 100"},
+      {"--model-leg-mass", &ModelOverrides::leg_mass, 100.0, false, "kg, 0 < KG <= 100"},
+      {"--model-foot-mass", &ModelOverrides::foot_mass, 10.0, false, "kg, 0 < KG <= 10"},
+      {"--model-mass-scale", &ModelOverrides::mass_scale, 10.0, false, "0 < K <= 10"},
+  };
+  for (const ModelFlag& f : flags) {
+    if (arg == f.flag) return &f;
+  }
+  return nullptr;
+}
+
 }  // namespace
 
 CliArgument CliArgument::split(const char* arg) {
@@ -346,13 +373,30 @@ std::string stepping_cli_usage(const std::string& program) {
          "  --torque-limit NM       caps every joint's torque limit, the controller's\n"
          "                          (default 2/8/8/2 N m for RA/RH/LH/LA) and the plant's\n"
          "                          actuators (default 10 N m), at NM, 0 < NM <= 1000\n"
-         "Robot (plant; the controller keeps the nominal mass_scale and stance):\n"
-         "  --mass-scale K          multiplies all masses, 0 < K <= 10 (default 1)\n"
-         "  --body-mass KG          body link mass, 0 < KG <= 100 (default 2.5)\n"
-         "  --leg-mass KG           each leg's mass, 0 < KG <= 100 (default 1.25)\n"
+         "Robot (plant and controller alike: the controller's settings are built from these\n"
+         "dimensions by poise::make_stepping_config; before that builder, --stance and\n"
+         "--mass-scale changed the plant only, now use --model-stance / --model-mass-scale\n"
+         "for a plant the controller does not know):\n"
+         "  --stance M              x_f, 0 < M <= 0.3, > l_f, with a build pose for the legs\n"
+         "                          (default 0.07)\n"
          "  --foot-half-width M     l_f, 0 < M <= 0.06 (default 0.02)\n"
-         "  --stance M              x_f of the plant, 0 < M <= 0.3, > l_f, with a build pose\n"
-         "                          for the legs (default 0.07)\n"
+         "  --leg-length M          L, 0 < M <= 1 (default 0.2)\n"
+         "  --leg-com M             l, ankle to the leg's CoM, 0 <= M <= L (default L / 2)\n"
+         "  --hip-half-width M      l_B, 0 < M <= 0.3 (default 0.07)\n"
+         "  --body-mass KG          M, 0 < KG <= 100 (default 2.5)\n"
+         "  --leg-mass KG           m, each leg, 0 < KG <= 100 (default 1.25)\n"
+         "  --foot-mass KG          m_f, each foot, 0 < KG <= 10 (default 0.08)\n"
+         "  --mass-scale K          multiplies all masses, 0 < K <= 10 (default 1)\n"
+         "  --actuator-limit NM     the plant's per-joint actuator limit, 0 < NM <= 1000\n"
+         "                          (default 10; plant only; --torque-limit caps it)\n"
+         "What the controller is told where it differs from the plant (default: the plant's):\n"
+         "  --model-stance M, --model-foot-half-width M, --model-leg-length M,\n"
+         "  --model-leg-com M, --model-hip-half-width M, --model-body-mass KG,\n"
+         "  --model-leg-mass KG, --model-foot-mass KG, --model-mass-scale K\n"
+         "                          same ranges as the robot flags\n"
+         "  --gain-rule RULE        law (26) gains: model (pole placement on the double-\n"
+         "                          support model, default) or scaled (the reference gains\n"
+         "                          scaled by weight, leg length and pendulum time)\n"
          "Output (checked before the run: each FILE and DIR must be writable or creatable):\n"
          "  --csv FILE              one row per tick (or every K-th): t, phase (name),\n"
          "                          cop_ref, cop, phi, com_x, com_y, tau_RA..tau_LA,\n"
@@ -545,6 +589,33 @@ SteppingCliParse parse_stepping_cli(int argc, const char* const* argv) {
         if (err.empty()) o.scenario.torque_limit = v;
       } else if (arg == "--mass-scale") {
         err = number({0.0, 10.0, true, "0 < K <= 10"}, o.scenario.robot.mass_scale);
+      } else if (arg == "--leg-length") {
+        err = number({0.0, 1.0, true, "m, 0 < M <= 1"}, o.scenario.robot.leg_length);
+        if (err.empty() && given.count("--leg-com") == 0) o.scenario.robot.leg_com = o.scenario.robot.leg_length / 2.0;
+      } else if (arg == "--leg-com") {
+        err = number({0.0, 1.0, false, "m, 0 <= M <= L"}, o.scenario.robot.leg_com);
+      } else if (arg == "--hip-half-width") {
+        err = number({0.0, 0.3, true, "m, 0 < M <= 0.3"}, o.scenario.robot.half_hip_width);
+      } else if (arg == "--foot-mass") {
+        err = number({0.0, 10.0, true, "kg, 0 < KG <= 10"}, o.scenario.robot.foot_mass);
+      } else if (arg == "--actuator-limit") {
+        err = number({0.0, 1000.0, true, "N m, 0 < NM <= 1000"}, o.scenario.robot.torque_limit);
+      } else if (arg.rfind("--model-", 0) == 0 && model_flag(arg) != nullptr) {
+        const ModelFlag& mf = *model_flag(arg);
+        double v = 0.0;
+        err = number({0.0, mf.hi, !mf.zero_ok, mf.text}, v);
+        if (err.empty()) o.scenario.model.*(mf.field) = v;
+      } else if (arg == "--gain-rule") {
+        std::string v;
+        if (!take(v)) {
+          err = "--gain-rule: missing value (expected model or scaled)";
+        } else if (v == "model") {
+          o.scenario.gain_rule = poise::DoubleSupportGainRule::pole_placement;
+        } else if (v == "scaled") {
+          o.scenario.gain_rule = poise::DoubleSupportGainRule::scaled;
+        } else {
+          err = "--gain-rule: unknown rule \"" + v + "\" (expected model or scaled)";
+        }
       } else if (arg == "--body-mass") {
         err = number({0.0, 100.0, true, "kg, 0 < KG <= 100"}, o.scenario.robot.body_mass);
       } else if (arg == "--leg-mass") {
@@ -596,6 +667,20 @@ SteppingCliParse parse_stepping_cli(int argc, const char* const* argv) {
     if (!(o.scenario.robot.half_stance > o.scenario.robot.half_foot_width)) {
       result.error = "--stance must be larger than --foot-half-width (the feet would overlap)";
       return result;
+    }
+    if (!(o.scenario.robot.leg_com <= o.scenario.robot.leg_length)) {
+      result.error = "--leg-com must be at most --leg-length";
+      return result;
+    }
+    if (!o.help) {
+      // The controller must accept the settings built for the model it is told.
+      const poise::ClosedChainParams<double> model = controller_model(o.scenario.robot, o.scenario.model);
+      const poise::ValidationReport r = poise::make_stepping_config(model).validate();
+      if (!r.ok()) {
+        result.error = "the controller cannot be configured for this model: " +
+                       r.to_string().substr(0, r.to_string().find('\n'));
+        return result;
+      }
     }
     if (o.scenario.force_noise > 0.0 && o.scenario.seed == 0) {
       result.error = "--noise / --force-noise needs --seed N with N > 0";

@@ -74,7 +74,13 @@ std::string recording_key(const SteppingScenario& sc) {
                 s.ground_half_length, s.fall_tilt_limit, s.fall_com_height, 0.0, sc.duration,
                 static_cast<unsigned long long>(sc.seed), sc.initial_phi_spread,
                 sc.force_noise);
-  return buf;
+  // The controller's model (the flat run's settings are built from it) and gain rule.
+  const poise::ClosedChainParams<double> m = controller_model(sc.robot, sc.model);
+  char model_buf[512];
+  std::snprintf(model_buf, sizeof model_buf, " | %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %d", m.body_mass,
+                m.leg_mass, m.foot_mass, m.leg_length, m.leg_com, m.half_hip_width, m.half_foot_width,
+                m.half_stance, static_cast<int>(sc.gain_rule));
+  return std::string(buf) + model_buf;
 }
 
 template <typename T>
@@ -88,21 +94,25 @@ void apply_configure(const SteppingScenario& sc, poise::LateralSteppingConfig<fl
   if (sc.configure_float) sc.configure_float(cfg);
 }
 
-/// The controller configuration for scalar T (defaults of LateralSteppingConfig<T>, then the
-/// scenario's configure, the nominal model and the controller kind's settings).
+/// The controller configuration for scalar T: make_stepping_config for the model the
+/// controller is told (controller_model), then the scenario's configure and the controller
+/// kind's settings.
 template <typename T>
 poise::LateralSteppingConfig<T> controller_config_for(const SteppingScenario& sc, SteppingController kind) {
-  poise::LateralSteppingConfig<T> cfg;
+  const poise::ClosedChainParams<double> model = controller_model(sc.robot, sc.model);
+  poise::ClosedChainParams<T> chain;
+  chain.body_mass = T(model.body_mass);
+  chain.leg_mass = T(model.leg_mass);
+  chain.foot_mass = T(model.foot_mass);
+  chain.leg_length = T(model.leg_length);
+  chain.leg_com = T(model.leg_com);
+  chain.half_hip_width = T(model.half_hip_width);
+  chain.half_foot_width = T(model.half_foot_width);
+  chain.half_stance = T(model.half_stance);
+  poise::SteppingDesign<T> design;
+  design.gain_rule = sc.gain_rule;
+  poise::LateralSteppingConfig<T> cfg = poise::make_stepping_config(chain, T(9.81), design);
   apply_configure(sc, cfg);
-  const poise::ClosedChainParams<double> model = sc.robot.to_closed_chain_params(false);
-  cfg.robot.chain.body_mass = T(model.body_mass);
-  cfg.robot.chain.leg_mass = T(model.leg_mass);
-  cfg.robot.chain.foot_mass = T(model.foot_mass);
-  cfg.robot.chain.leg_length = T(model.leg_length);
-  cfg.robot.chain.leg_com = T(model.leg_com);
-  cfg.robot.chain.half_hip_width = T(model.half_hip_width);
-  cfg.robot.chain.half_foot_width = T(model.half_foot_width);
-  cfg.robot.chain.half_stance = T(RobotParams().half_stance);  // x_f of the plant is not told
   if (kind == SteppingController::experiment && sc.experiment_ankle) {
     const auto& e = *sc.experiment_ankle;
     cfg.single_support.experiment.ankle.amplitude = T(e[0]);
@@ -293,6 +303,7 @@ SteppingSummary run_loop(const SteppingScenario& sc, SteppingController kind,
   out.duration_s = sc.duration;
   out.seed = sc.seed;
   out.robot = sc.robot;
+  out.model = controller_model(sc.robot, sc.model);
 
   std::mt19937_64 rng(sc.seed);
   SimConfig sim = sc.sim;
@@ -335,6 +346,7 @@ SteppingSummary run_loop(const SteppingScenario& sc, SteppingController kind,
   }
 
   const poise::LateralSteppingConfig<double> cfg = controller_config_for<double>(sc, kind);
+  out.shift_threshold = cfg.phases.shift.threshold;
   std::unique_ptr<ScenarioController> ctl;
   if (replay == nullptr) {
     ctl = std::make_unique<ScenarioController>(sc, kind);
@@ -370,6 +382,7 @@ SteppingSummary run_loop(const SteppingScenario& sc, SteppingController kind,
   const std::array<double, 2> ankle0 = robot->sensors().truth.ankle_x;
   std::array<FootTracker, 2> feet;
   double max_slip = 0.0;
+  double max_drift = 0.0;  // [m] over the ticks a foot is on the ground
   double err_sq = 0.0;
   double err_max = 0.0;
   long long err_n = 0;
@@ -491,6 +504,7 @@ SteppingSummary run_loop(const SteppingScenario& sc, SteppingController kind,
         if (feet[f].update(s.truth.contact_points[f] > 0, s.truth.ankle_x[f], max_slip)) {
           ++out.steps_observed;
         }
+        if (s.truth.contact_points[f] > 0) max_drift = std::max(max_drift, std::fabs(s.truth.ankle_x[f] - ankle0[f]));
       }
       for (std::size_t i = 0; i < 4; ++i) {
         out.max_abs_tau_nm[i] = std::max(out.max_abs_tau_nm[i], std::fabs(s.tau[i]));
@@ -554,6 +568,7 @@ SteppingSummary run_loop(const SteppingScenario& sc, SteppingController kind,
   out.mean_phi_rad = phi_n > 0 ? phi_sum / static_cast<double>(phi_n) : 0.0;
   out.max_abs_phi_rad = phi_max;
   out.max_foot_slip_mm = 1e3 * max_slip;
+  out.max_foot_drift_mm = 1e3 * max_drift;
   const Sensors& s = robot->sensors();
   for (std::size_t f = 0; f < 2; ++f) {
     out.max_ankle_drift_mm =
@@ -678,6 +693,20 @@ std::optional<SteppingScalar> parse_scalar(std::string_view name) noexcept {
   if (name == "double") return SteppingScalar::double_precision;
   if (name == "float") return SteppingScalar::single_precision;
   return std::nullopt;
+}
+
+poise::ClosedChainParams<double> controller_model(const RobotParams& plant, const ModelOverrides& model) {
+  RobotParams r = plant;
+  if (model.body_mass) r.body_mass = *model.body_mass;
+  if (model.leg_mass) r.leg_mass = *model.leg_mass;
+  if (model.foot_mass) r.foot_mass = *model.foot_mass;
+  if (model.mass_scale) r.mass_scale = *model.mass_scale;
+  if (model.leg_length) r.leg_length = *model.leg_length;
+  if (model.leg_com) r.leg_com = *model.leg_com;
+  if (model.half_hip_width) r.half_hip_width = *model.half_hip_width;
+  if (model.half_foot_width) r.half_foot_width = *model.half_foot_width;
+  if (model.half_stance) r.half_stance = *model.half_stance;
+  return r.to_closed_chain_params(true);
 }
 
 const char* controller_name(SteppingController c) noexcept {
@@ -894,6 +923,7 @@ std::string to_json(const SteppingSummary& s) {
   o.num("controller_update_ns_p99", s.controller_update_ns_p99);
   o.num("controller_update_ns_max", s.controller_update_ns_max);
   o.num("max_foot_slip_mm", s.max_foot_slip_mm);
+  o.num("max_foot_drift_mm", s.max_foot_drift_mm);
   o.num("max_ankle_drift_mm", s.max_ankle_drift_mm);
   o.array4("max_abs_tau_nm", s.max_abs_tau_nm);
   o.num("saturated_fraction", s.saturated_fraction);
@@ -980,6 +1010,23 @@ std::string to_json(const SteppingSummary& s) {
     r.num("foot_mass", s.robot.foot_mass);
     r.num("half_foot_width", s.robot.half_foot_width);
     r.num("half_stance", s.robot.half_stance);
+    r.num("leg_length", s.robot.leg_length);
+    r.num("leg_com", s.robot.leg_com);
+    r.num("half_hip_width", s.robot.half_hip_width);
+    r.close();
+  }
+  o.key("model");
+  {
+    JsonObject r(out, 2);
+    r.num("body_mass", s.model.body_mass);
+    r.num("leg_mass", s.model.leg_mass);
+    r.num("foot_mass", s.model.foot_mass);
+    r.num("half_foot_width", s.model.half_foot_width);
+    r.num("half_stance", s.model.half_stance);
+    r.num("leg_length", s.model.leg_length);
+    r.num("leg_com", s.model.leg_com);
+    r.num("half_hip_width", s.model.half_hip_width);
+    r.num("shift_threshold", s.shift_threshold);
     r.close();
   }
   o.key("experiment_ankle");

@@ -29,10 +29,10 @@ namespace poise {
 /// `active_time`, then faded out linearly over `fade_time` (the caller fades it: LandingRequest::weight).
 template <typename Scalar>
 struct LandingSettings {
-  Scalar min_load = Scalar(4.0);      ///< [N] >= 0
-  Scalar cop_fraction = Scalar(0.8);  ///< [-] in (0, 1]
-  Scalar active_time = Scalar(1.5);   ///< [s] >= 0
-  Scalar fade_time = Scalar(1.5);     ///< [s] >= 0
+  Scalar min_load = Scalar(4.0);      ///< [N] >= 0, at most half the weight. Relative: 7.9 % of the weight
+  Scalar cop_fraction = Scalar(0.8);  ///< [-] in (0, 1]. Already relative (of l_f)
+  Scalar active_time = Scalar(1.5);   ///< [s] >= 0. Robot-independent
+  Scalar fade_time = Scalar(1.5);     ///< [s] >= 0. Robot-independent
 
   ValidationReport validate() const noexcept {
     ValidationReport r;

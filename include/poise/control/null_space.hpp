@@ -78,10 +78,10 @@ struct LoadAwareSplit {
   Scalar ankle_weight = Scalar(1);       ///< w_ankle [-] weight of the ankle-use terms, > 0
   Scalar hip_weight = Scalar(1);         ///< w_hip [-] weight of the hip-effort term, > 0
   Scalar friction_weight = Scalar(1);    ///< w_friction [-] weight of the friction-use terms, >= 0
-  Scalar torque_scale = Scalar(1);       ///< tau_scale [N m] normalises the hip torques, > 0
+  Scalar torque_scale = Scalar(1);       ///< tau_scale [N m] normalises the hip torques, > 0. Relative: ~ W L (make_stepping_config)
   Scalar friction_coefficient = Scalar(1);  ///< mu [-] assumed Coulomb coefficient (cost only), > 0
   /// eps [N] added to each load in both denominators (l_f (V + eps), mu (V + eps)) so that an
-  /// unloaded foot gets a large but finite weight, > 0.
+  /// unloaded foot gets a large but finite weight, > 0. Relative: ~ the weight (make_stepping_config).
   Scalar load_epsilon = Scalar(0.5);
   /// [-] ankle torques are limited to this fraction of l_f V (the foot's capacity), in (0, 1].
   Scalar ankle_limit_fraction = Scalar(0.8);

@@ -96,10 +96,12 @@ struct GuardInput {
 template <typename Scalar>
 struct CopThresholdGuard {
   struct Config {
-    Scalar threshold = Scalar(0.066);  ///< [m] from the midpoint toward the support foot
-    Scalar hysteresis = Scalar(0.002); ///< [m] >= 0
-    int debounce_ticks = 20;           ///< consecutive ticks above the threshold, >= 1
-    Scalar min_dwell = Scalar(0.9);    ///< [s] minimum time in the shift, >= 0
+    /// [m] from the midpoint toward the support foot. Relative: x_f - 0.2 l_f
+    /// (make_stepping_config; 0.066 at x_f = 0.07, l_f = 0.02); must lie on the support sole.
+    Scalar threshold = Scalar(0.066);
+    Scalar hysteresis = Scalar(0.002); ///< [m] >= 0. Relative: 0.1 l_f
+    int debounce_ticks = 20;           ///< consecutive ticks above the threshold, >= 1. Robot-independent
+    Scalar min_dwell = Scalar(0.9);    ///< [s] minimum time in the shift, >= 0. Robot-independent
 
     ValidationReport validate() const noexcept {
       ValidationReport r;
@@ -139,9 +141,9 @@ struct CopThresholdGuard {
 template <typename Scalar>
 struct DebouncedTouchdownGuard {
   struct Config {
-    Scalar force_threshold = Scalar(1.5);  ///< [N] > 0
-    int ticks = 10;                        ///< consecutive ticks, >= 1
-    Scalar min_time = Scalar(0.5);         ///< [s] in single support before contact counts
+    Scalar force_threshold = Scalar(1.5);  ///< [N] > 0. Relative: 2.96 % of the weight (M + 2 m + 2 m_f) g
+    int ticks = 10;                        ///< consecutive ticks, >= 1. Robot-independent
+    Scalar min_time = Scalar(0.5);         ///< [s] in single support before contact counts. Robot-independent
 
     ValidationReport validate() const noexcept {
       ValidationReport r;
@@ -188,10 +190,10 @@ struct DebouncedTouchdownGuard {
 template <typename Scalar>
 struct DefaultSafetyGuard {
   struct Config {
-    int invalid_ticks = 50;               ///< >= 1
-    Scalar min_total_load = Scalar(2.0);  ///< [N]
-    int airborne_ticks = 50;              ///< >= 1
-    Scalar phi_limit = Scalar(1.2);       ///< [rad] > 0
+    int invalid_ticks = 50;               ///< >= 1. Robot-independent
+    Scalar min_total_load = Scalar(2.0);  ///< [N]. Relative: 3.95 % of the weight
+    int airborne_ticks = 50;              ///< >= 1. Robot-independent
+    Scalar phi_limit = Scalar(1.2);       ///< [rad] > 0. Robot-independent (an angle)
 
     ValidationReport validate() const noexcept {
       ValidationReport r;
@@ -234,7 +236,8 @@ enum class Transition : std::uint8_t {
   steps_done,         ///< touchdown hold -> balance (all steps taken)
 };
 
-/// Configuration of the phase machine (guards' configs included).
+/// Configuration of the phase machine (guards' configs included). Its times are
+/// robot-independent (make_stepping_config keeps them).
 template <typename Scalar, typename ShiftGuard, typename TouchdownGuard, typename SafetyGuard>
 struct PhaseMachineConfig {
   Scalar start_time = Scalar(1.0);    ///< [s] initial balance before the first shift, >= 0

@@ -95,8 +95,8 @@ struct SensingSettings {
   /// Per-sensor validation before the CoP (stuck, spike, range; one missing point rebuilt
   /// from the weight estimate; hold, then sensor_lost -> safe state). See sensor_monitor.hpp.
   SensorMonitorConfig<Scalar> sensors{};
-  Scalar max_dt = Scalar(0.05);          ///< [s] larger time steps are rejected
-  Scalar max_joint_angle = Scalar(6.3);  ///< [rad] |theta| beyond this is invalid input
+  Scalar max_dt = Scalar(0.05);          ///< [s] larger time steps are rejected. Robot-independent
+  Scalar max_joint_angle = Scalar(6.3);  ///< [rad] |theta| beyond this is invalid input. Robot-independent
 
   ValidationReport validate() const noexcept {
     ValidationReport r;
@@ -112,13 +112,15 @@ struct SensingSettings {
 template <typename Scalar, typename Inverse, typename NullSpace>
 struct DoubleSupportSettings {
   /// Law (26) on phi: K_p [N m/rad], K_d [N m s/rad], K_f [N m/(m s)], limits [N m].
+  /// Derived: make_stepping_config places the poles on DoubleSupportModel; limits ~ W L.
   IntegralCopLawConfig<Scalar> law =
       IntegralCopLawConfig<Scalar>().with_kp(Scalar(40)).with_kd(Scalar(5)).with_kf(Scalar(600))
           .with_tau_limit(Scalar(12)).with_integral_limit(Scalar(12));
-  Scalar shift_time = Scalar(3.0);    ///< [s] CoP reference ramp toward the support foot, > 0
-  Scalar balance_time = Scalar(1.0);  ///< [s] ramp to the midpoint in the balance phase, > 0
+  Scalar shift_time = Scalar(3.0);    ///< [s] CoP reference ramp toward the support foot, > 0. Robot-independent
+  Scalar balance_time = Scalar(1.0);  ///< [s] ramp to the midpoint in the balance phase, > 0. Robot-independent
   /// [m] CoP target of a shift, measured from the support ankle toward the midpoint (0: the
-  /// CoP ends over the support ankle; the shift guard's threshold must lie before it).
+  /// CoP ends over the support ankle; the shift guard's threshold must lie before it; in
+  /// (-l_f, x_f): the target lies before the outer sole edge). Relative: 0 l_f.
   Scalar shift_target_inset = Scalar(0.0);
   bool feedforward = true;  ///< level-ground feedforward of phi_d and G (StaticMap)
   /// Generalized inverse of eq. (38) (Policies::Inverse).
@@ -163,25 +165,29 @@ struct ExperimentSettings {
   /// 2 s, back over 3 s (`LateralSteppingConfig::paper()`); the default is scaled to the
   /// simulated robot's 2 s single support (with the paper's 8 s profile the support leg is
   /// still tilted outward at touchdown and the robot falls).
-  UpHoldDown<Scalar> ankle{Scalar(-0.05), Scalar(0.6), Scalar(0.5), Scalar(0.6)};
-  Scalar kp = Scalar(100);  ///< [N m/rad] >= 0
-  Scalar kd = Scalar(2);    ///< [N m s/rad] >= 0
+  UpHoldDown<Scalar> ankle{Scalar(-0.05), Scalar(0.6), Scalar(0.5), Scalar(0.6)};  ///< robot-independent
+  Scalar kp = Scalar(100);  ///< [N m/rad] >= 0. Relative: ~ W L
+  Scalar kd = Scalar(2);    ///< [N m s/rad] >= 0. Relative: ~ W L sqrt(L / g)
 };
 
 /// The swing leg in single support.
 template <typename Scalar>
 struct SwingSettings {
   SwingMode mode = SwingMode::task_space;
-  LiftProfile<Scalar> lift{};  ///< swing-foot height profile (task space)
+  /// Swing-foot height profile (task space). Height relative: 0.075 L (< L); times and the
+  /// landing approach robot-independent.
+  LiftProfile<Scalar> lift{};
   /// Joint-space variant: support-hip extension profile [rad] (paper: 0.9 rad, 5 s, 5 s on
   /// the real robot; smaller for the simulated one).
   UpHoldDown<Scalar> hip_extension{Scalar(0.12), Scalar(0.6), Scalar(0.5), Scalar(0.6)};
-  Scalar width_gain = Scalar(2.0);  ///< [1/s] integral on the swing foot's sideways error
-  Scalar hip_kp = Scalar(200);      ///< [N m/rad] hip PD
-  Scalar hip_kd = Scalar(5);        ///< [N m s/rad]
+  Scalar width_gain = Scalar(2.0);  ///< [1/s] integral on the swing foot's sideways error. Robot-independent
+  Scalar hip_kp = Scalar(200);      ///< [N m/rad] hip PD. Relative: ~ W L
+  Scalar hip_kd = Scalar(5);        ///< [N m s/rad]. Relative: ~ W L sqrt(L / g)
   bool hip_gravity_compensation = true;  ///< the paper's "nonlinear compensation" of the hips
-  Scalar ankle_kp = Scalar(2);      ///< [N m/rad] keeps the swing sole parallel
-  Scalar ankle_kd = Scalar(0.05);   ///< [N m s/rad] (keep below 2 I_foot / dt)
+  /// [N m/rad] keeps the swing sole parallel. Robot-independent here: the foot's inertia and
+  /// actuator are not in the model (re-tune for your foot)
+  Scalar ankle_kp = Scalar(2);
+  Scalar ankle_kd = Scalar(0.05);   ///< [N m s/rad] (keep below 2 I_foot / dt). As ankle_kp
 };
 
 /// Single support: law (17) on the support ankle (or the experiment variant) and the swing.
@@ -189,11 +195,12 @@ template <typename Scalar>
 struct SingleSupportSettings {
   SingleSupportMode mode = SingleSupportMode::cop;
   /// Law (17) on the support ankle, CoP form (e = p_d - p, p positive inward [m]).
+  /// Relative: K_p ~ W L, K_d ~ W L sqrt(L / g), K_f ~ W sqrt(g / L), limits ~ W l_f.
   IntegralCopLawConfig<Scalar> law =
       IntegralCopLawConfig<Scalar>().with_kp(Scalar(100)).with_kd(Scalar(2)).with_kf(Scalar(300))
           .with_tau_limit(Scalar(2)).with_integral_limit(Scalar(2));
-  Scalar support_cop_target = Scalar(0);     ///< p_d [m] inward of the support ankle, |p_d| <= l_f
-  Scalar ankle_load_fraction = Scalar(0.8);  ///< support-ankle torque <= fraction * l_f * load, (0, 1]
+  Scalar support_cop_target = Scalar(0);     ///< p_d [m] inward of the support ankle, |p_d| <= l_f. Relative: 0 l_f
+  Scalar ankle_load_fraction = Scalar(0.8);  ///< support-ankle torque <= fraction * l_f * load, (0, 1]. Already relative
   ExperimentSettings<Scalar> experiment{};
   SwingSettings<Scalar> swing{};
 
@@ -233,11 +240,12 @@ struct SingleSupportSettings {
 template <typename Scalar>
 struct LimitSettings {
   /// [N m] per-joint torque limits RA, RH, LH, LA, > 0: the one clamp of the tick.
+  /// Relative: ankles ~ W l_f, hips ~ W L.
   Eigen::Matrix<Scalar, 4, 1> torque =
       (Eigen::Matrix<Scalar, 4, 1>() << Scalar(2), Scalar(8), Scalar(8), Scalar(2)).finished();
-  Scalar blend_time = Scalar(0.2);  ///< [s] torque jumps at switches fade out over this, >= 0
-  Scalar safe_kp = Scalar(30);      ///< [N m/rad] joint hold in the safe state, >= 0
-  Scalar safe_kd = Scalar(1);       ///< [N m s/rad] >= 0
+  Scalar blend_time = Scalar(0.2);  ///< [s] torque jumps at switches fade out over this, >= 0. Robot-independent
+  Scalar safe_kp = Scalar(30);      ///< [N m/rad] joint hold in the safe state, >= 0. Relative: ~ W L
+  Scalar safe_kd = Scalar(1);       ///< [N m s/rad] >= 0. Relative: ~ W L sqrt(L / g)
 
   ValidationReport validate() const noexcept {
     ValidationReport r;

@@ -45,10 +45,13 @@ namespace poise {
 /// Configuration of a CopEstimator.
 template <typename Scalar>
 struct CopEstimatorConfig {
-  Scalar min_force = Scalar(2.0);        ///< [N] total force below which the CoP is not computed
-  Scalar min_foot_force = Scalar(0.5);   ///< [N] per-foot force below which that foot is unloaded
-  Scalar negative_tolerance = Scalar(0.5);  ///< [N] readings in [-tol, 0) are clipped to 0
-  Scalar max_force = Scalar(1.0e4);      ///< [N] readings above are out of range (excluded)
+  /// [N] total force below which the CoP is not computed. Relative: 3.95 % of the weight
+  /// (make_stepping_config)
+  Scalar min_force = Scalar(2.0);
+  /// [N] per-foot force below which that foot is unloaded. Relative: 0.99 % of the weight
+  Scalar min_foot_force = Scalar(0.5);
+  Scalar negative_tolerance = Scalar(0.5);  ///< [N] readings in [-tol, 0) are clipped to 0. The cells' (robot-independent)
+  Scalar max_force = Scalar(1.0e4);      ///< [N] readings above are out of range (excluded). The cells
 
   /// Reports every invalid field.
   ValidationReport validate() const noexcept {

@@ -58,7 +58,9 @@
 
 namespace poise {
 
-/// Thresholds of the SensorMonitor. Forces in [N], times in [s].
+/// Thresholds of the SensorMonitor. Forces in [N], times in [s]. Properties of the load
+/// cells (noise, offsets, range), so robot-independent, except `min_weight`, which
+/// make_stepping_config sets relative to the weight (3.95 %).
 template <typename Scalar>
 struct SensorMonitorConfig {
   bool enabled = true;                   ///< false: readings pass through untouched

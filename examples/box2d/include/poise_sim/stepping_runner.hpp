@@ -19,12 +19,14 @@
 ///   flat recording is cached for the life of the process (keyed by everything it depends
 ///   on), so a second replay of the same robot does not pay for it again.
 ///
-/// What the controller is told of the robot: the nominal model
-/// `robot.to_closed_chain_params(false)` with the half stance replaced by the nominal
-/// RobotParams().half_stance. So `mass_scale` (all masses) and `half_stance` (x_f) are plant
-/// mismatches the controller does not know; `body_mass`, `leg_mass` and `half_foot_width`
-/// define another robot whose values the controller does get (the sole width is the force
-/// sensors' geometry). The slope is never given to any controller.
+/// What the controller is told of the robot: the plant's own dimensions and masses
+/// (`robot.to_closed_chain_params(true)`, mass_scale applied), each replaced by its
+/// SteppingScenario::model override when one is given (a plant the controller does not know
+/// exactly). The controller's settings are built from that model by
+/// poise::make_stepping_config, then `configure` is applied. (Before the builder, the
+/// controller was always told the nominal mass_scale 1 and x_f = 0.07 m, so `mass_scale`
+/// and `half_stance` were plant-only mismatches; use the overrides for that now.) The slope
+/// is never given to any controller.
 ///
 /// Disturbances (disturbances.hpp): load-cell noise and faults, latency and dropout act on
 /// the measurement given to the controller (replay: latency and dropout on its joint
@@ -39,6 +41,7 @@
 
 #include <poise/control/lateral_stepping_controller.hpp>
 #include <poise/control/phase_machine.hpp>
+#include <poise/analysis/stepping_config_builder.hpp>
 
 #include <array>
 #include <cstdint>
@@ -89,11 +92,38 @@ struct SteppingTick {
   const SteppingInput* measurement = nullptr;
 };
 
+/// What the controller is told of the robot where it differs from the plant (nullopt: the
+/// plant's value). Lengths [m], masses [kg] (before mass_scale), mass_scale [-].
+struct ModelOverrides {
+  std::optional<double> half_stance;      ///< x_f
+  std::optional<double> half_foot_width;  ///< l_f (also the force sensors' geometry)
+  std::optional<double> leg_length;       ///< L
+  std::optional<double> leg_com;          ///< l
+  std::optional<double> half_hip_width;   ///< l_B
+  std::optional<double> body_mass;        ///< M
+  std::optional<double> leg_mass;         ///< m
+  std::optional<double> foot_mass;        ///< m_f
+  std::optional<double> mass_scale;       ///< multiplies the three masses
+  /// True when any override is set.
+  bool any() const noexcept {
+    return half_stance || half_foot_width || leg_length || leg_com || half_hip_width || body_mass || leg_mass ||
+           foot_mass || mass_scale;
+  }
+};
+
+/// The model the controller is told: `plant` with mass_scale applied, then each override.
+poise::ClosedChainParams<double> controller_model(const RobotParams& plant, const ModelOverrides& model);
+
 /// One closed-loop run.
 struct SteppingScenario {
   /// The plant. Defaults: the paper's robot (robot_model.hpp). See the file comment for
   /// which fields the controller is told.
   RobotParams robot{};
+  /// What the controller is told where it differs from `robot` (see the file comment).
+  ModelOverrides model{};
+  /// How the controller's law (26) gains are set by make_stepping_config (pole placement on
+  /// the model by default).
+  poise::DoubleSupportGainRule gain_rule = poise::DoubleSupportGainRule::pole_placement;
   /// alpha(t) [rad]. Default: flat.
   SlopeSchedule slope{};
   /// How the slope is reported in the summary ("0.2" or "0:0,30:0.2,..."); empty: derived
@@ -142,8 +172,8 @@ struct SteppingScenario {
   /// (cop / experiment): records traces (benchmarks/ replays them for the worst-case mode).
   std::function<void(const poise::SteppingMeasurement<double, 4>&)> on_measurement;
   /// Optional change of the controller configuration (cop / experiment, and the flat run of
-  /// replay). The model is set afterwards (nominal, see the file comment) and
-  /// single_support_mode follows `controller`.
+  /// replay), applied to the settings make_stepping_config built for the model (see the file
+  /// comment); single_support_mode follows `controller` afterwards.
   std::function<void(poise::LateralSteppingConfig<double>&)> configure;
   /// The same for a float controller (scalar == single_precision; `configure` is then not
   /// used: a double configuration cannot be narrowed field by field here).
@@ -205,6 +235,10 @@ struct SteppingSummary {
   std::optional<int> steps_before_first_fault;
   std::optional<int> steps_after_first_fault;
   RobotParams robot{};
+  /// The model the controller was told (controller_model) and its shift threshold [m] (the
+  /// shipped guard's, from make_stepping_config unless `configure` changed it).
+  poise::ClosedChainParams<double> model{};
+  double shift_threshold = 0.0;
   /// Experiment controller: the support-ankle profile used (amplitude, up, hold, down).
   std::optional<std::array<double, 4>> experiment_ankle;
 
@@ -239,6 +273,10 @@ struct SteppingSummary {
   double controller_update_ns_max = 0.0;
   /// Largest sideways slide of a foot while it stayed on the ground [mm] (truth).
   double max_foot_slip_mm = 0.0;
+  /// [mm] largest horizontal displacement of either foot's ankle from its start position
+  /// over the run, on the ticks that foot touches the ground (a swing in the air is not
+  /// drift).
+  double max_foot_drift_mm = 0.0;
   /// Final ankle positions minus the initial ones, max over both feet [mm] (in-place drift).
   double max_ankle_drift_mm = 0.0;
   std::array<double, 4> max_abs_tau_nm{};  ///< applied torques, RA RH LH LA [N m]
