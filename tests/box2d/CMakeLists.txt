@@ -49,7 +49,9 @@ endforeach()
 foreach(robot wide_stance wide_feet heavy small)
   add_test(NAME box2d_family_${robot}
            COMMAND poise_box2d_stepping_tests --test-suite=robot_family "--test-case=family ${robot}:*")
-  set_tests_properties(box2d_family_${robot} PROPERTIES LABELS box2d TIMEOUT 300)
+  # Exactly one test case must have run and passed (a filter that matches nothing passes).
+  set_tests_properties(box2d_family_${robot} PROPERTIES LABELS box2d TIMEOUT 300
+                       PASS_REGULAR_EXPRESSION "test cases: +1 \\| +1 passed \\| +0 failed")
 endforeach()
 # Fault scenarios that still fall (doctest should_fail: this entry passes while they fall and
 # fails once one of them stands; see test_faults.cpp). `ctest -L known_failure -V` shows
