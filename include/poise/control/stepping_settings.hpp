@@ -16,7 +16,10 @@
 /// | `limits` | joint torque limits, the bumpless blend, the safe hold | the last stage |
 ///
 /// Units and signs: docs/conventions.md. The defaults are tuned on the Box2D model of the
-/// paper's robot (examples/box2d) with x_f = 0.07 m.
+/// paper's robot (examples/box2d) with x_f = 0.07 m; for another robot build the settings
+/// from its dimensions with `make_stepping_config` (analysis/stepping_config_builder.hpp),
+/// which gives these defaults for that robot and says, for every setting, whether it is
+/// relative to the geometry or the weight, derived from the model, or robot-independent.
 
 #include <poise/control/integral_cop_law.hpp>
 #include <poise/control/landing_protection.hpp>
@@ -74,7 +77,12 @@ struct RobotSettings {
   ValidationReport validate() const noexcept {
     ValidationReport r = chain.validate();
     r.require(detail::positive(gravity), "robot.gravity", "must be finite and > 0");
+    r.require(chain.half_stance > chain.half_foot_width, "model.half_stance", "must exceed half_foot_width (the soles would overlap)");
     return r;
+  }
+  /// [N] (M + 2 m + 2 m_f) g: the load the feet carry at rest, from the model's masses.
+  Scalar weight() const noexcept {
+    return (chain.body_mass + Scalar(2) * chain.leg_mass + Scalar(2) * chain.foot_mass) * gravity;
   }
 };
 
@@ -87,8 +95,8 @@ struct SensingSettings {
   /// Per-sensor validation before the CoP (stuck, spike, range; one missing point rebuilt
   /// from the weight estimate; hold, then sensor_lost -> safe state). See sensor_monitor.hpp.
   SensorMonitorConfig<Scalar> sensors{};
-  Scalar max_dt = Scalar(0.05);          ///< [s] larger time steps are rejected
-  Scalar max_joint_angle = Scalar(6.3);  ///< [rad] |theta| beyond this is invalid input
+  Scalar max_dt = Scalar(0.05);          ///< [s] larger time steps are rejected. Robot-independent
+  Scalar max_joint_angle = Scalar(6.3);  ///< [rad] |theta| beyond this is invalid input. Robot-independent
 
   ValidationReport validate() const noexcept {
     ValidationReport r;
@@ -104,13 +112,15 @@ struct SensingSettings {
 template <typename Scalar, typename Inverse, typename NullSpace>
 struct DoubleSupportSettings {
   /// Law (26) on phi: K_p [N m/rad], K_d [N m s/rad], K_f [N m/(m s)], limits [N m].
+  /// Derived: make_stepping_config places the poles on DoubleSupportModel; limits ~ W L.
   IntegralCopLawConfig<Scalar> law =
       IntegralCopLawConfig<Scalar>().with_kp(Scalar(40)).with_kd(Scalar(5)).with_kf(Scalar(600))
           .with_tau_limit(Scalar(12)).with_integral_limit(Scalar(12));
-  Scalar shift_time = Scalar(3.0);    ///< [s] CoP reference ramp toward the support foot, > 0
-  Scalar balance_time = Scalar(1.0);  ///< [s] ramp to the midpoint in the balance phase, > 0
+  Scalar shift_time = Scalar(3.0);    ///< [s] CoP reference ramp toward the support foot, > 0. Robot-independent
+  Scalar balance_time = Scalar(1.0);  ///< [s] ramp to the midpoint in the balance phase, > 0. Robot-independent
   /// [m] CoP target of a shift, measured from the support ankle toward the midpoint (0: the
-  /// CoP ends over the support ankle; the shift guard's threshold must lie before it).
+  /// CoP ends over the support ankle; the shift guard's threshold must lie before it; in
+  /// (-l_f, x_f): the target lies before the outer sole edge). Relative: 0 l_f.
   Scalar shift_target_inset = Scalar(0.0);
   bool feedforward = true;  ///< level-ground feedforward of phi_d and G (StaticMap)
   /// Generalized inverse of eq. (38) (Policies::Inverse).
@@ -129,8 +139,16 @@ struct DoubleSupportSettings {
     r.merge(landing.validate());
     r.require(detail::positive(shift_time), "double_support.shift_time", "must be finite and > 0");
     r.require(detail::positive(balance_time), "double_support.balance_time", "must be finite and > 0");
-    r.require(detail::non_negative(shift_target_inset) && shift_target_inset < robot.chain.half_stance,
-              "double_support.shift_target_inset", "must be finite and in [0, x_f)");
+    // The target x_f - inset must lie toward the support foot (inset < x_f) and where the CoP
+    // can be: before the support sole's outer edge x_f + l_f (inset > -l_f).
+    r.require(is_finite(shift_target_inset) && shift_target_inset < robot.chain.half_stance &&
+                  Scalar(-robot.chain.half_foot_width) < shift_target_inset,
+              "double_support.shift_target_inset",
+              "must be finite and in (-l_f, x_f): the target x_f - inset lies before the outer sole edge x_f + l_f");
+    // The landing protection keeps min_load on the new foot only while the total exceeds
+    // 2 min_load (LandingProtection::null_space_vector).
+    r.require(!(robot.weight() < Scalar(2) * landing.min_load), "double_support.landing.min_load",
+              "must be at most half the robot's weight (M + 2 m + 2 m_f) g");
     return r;
   }
   /// [m] how far from the midpoint a shift drives the CoP reference: x_f - inset.
@@ -147,25 +165,29 @@ struct ExperimentSettings {
   /// 2 s, back over 3 s (`LateralSteppingConfig::paper()`); the default is scaled to the
   /// simulated robot's 2 s single support (with the paper's 8 s profile the support leg is
   /// still tilted outward at touchdown and the robot falls).
-  UpHoldDown<Scalar> ankle{Scalar(-0.05), Scalar(0.6), Scalar(0.5), Scalar(0.6)};
-  Scalar kp = Scalar(100);  ///< [N m/rad] >= 0
-  Scalar kd = Scalar(2);    ///< [N m s/rad] >= 0
+  UpHoldDown<Scalar> ankle{Scalar(-0.05), Scalar(0.6), Scalar(0.5), Scalar(0.6)};  ///< robot-independent
+  Scalar kp = Scalar(100);  ///< [N m/rad] >= 0. Relative: ~ W L
+  Scalar kd = Scalar(2);    ///< [N m s/rad] >= 0. Relative: ~ W L sqrt(L / g)
 };
 
 /// The swing leg in single support.
 template <typename Scalar>
 struct SwingSettings {
   SwingMode mode = SwingMode::task_space;
-  LiftProfile<Scalar> lift{};  ///< swing-foot height profile (task space)
+  /// Swing-foot height profile (task space). Height relative: 0.075 L (< L); times and the
+  /// landing approach robot-independent.
+  LiftProfile<Scalar> lift{};
   /// Joint-space variant: support-hip extension profile [rad] (paper: 0.9 rad, 5 s, 5 s on
   /// the real robot; smaller for the simulated one).
   UpHoldDown<Scalar> hip_extension{Scalar(0.12), Scalar(0.6), Scalar(0.5), Scalar(0.6)};
-  Scalar width_gain = Scalar(2.0);  ///< [1/s] integral on the swing foot's sideways error
-  Scalar hip_kp = Scalar(200);      ///< [N m/rad] hip PD
-  Scalar hip_kd = Scalar(5);        ///< [N m s/rad]
+  Scalar width_gain = Scalar(2.0);  ///< [1/s] integral on the swing foot's sideways error. Robot-independent
+  Scalar hip_kp = Scalar(200);      ///< [N m/rad] hip PD. Relative: ~ W L
+  Scalar hip_kd = Scalar(5);        ///< [N m s/rad]. Relative: ~ W L sqrt(L / g)
   bool hip_gravity_compensation = true;  ///< the paper's "nonlinear compensation" of the hips
-  Scalar ankle_kp = Scalar(2);      ///< [N m/rad] keeps the swing sole parallel
-  Scalar ankle_kd = Scalar(0.05);   ///< [N m s/rad] (keep below 2 I_foot / dt)
+  /// [N m/rad] keeps the swing sole parallel. Robot-independent here: the foot's inertia and
+  /// actuator are not in the model (re-tune for your foot)
+  Scalar ankle_kp = Scalar(2);
+  Scalar ankle_kd = Scalar(0.05);   ///< [N m s/rad] (keep below 2 I_foot / dt). As ankle_kp
 };
 
 /// Single support: law (17) on the support ankle (or the experiment variant) and the swing.
@@ -173,11 +195,12 @@ template <typename Scalar>
 struct SingleSupportSettings {
   SingleSupportMode mode = SingleSupportMode::cop;
   /// Law (17) on the support ankle, CoP form (e = p_d - p, p positive inward [m]).
+  /// Relative: K_p ~ W L, K_d ~ W L sqrt(L / g), K_f ~ W sqrt(g / L), limits ~ W l_f.
   IntegralCopLawConfig<Scalar> law =
       IntegralCopLawConfig<Scalar>().with_kp(Scalar(100)).with_kd(Scalar(2)).with_kf(Scalar(300))
           .with_tau_limit(Scalar(2)).with_integral_limit(Scalar(2));
-  Scalar support_cop_target = Scalar(0);     ///< p_d [m] inward of the support ankle, |p_d| <= l_f
-  Scalar ankle_load_fraction = Scalar(0.8);  ///< support-ankle torque <= fraction * l_f * load, (0, 1]
+  Scalar support_cop_target = Scalar(0);     ///< p_d [m] inward of the support ankle, |p_d| <= l_f. Relative: 0 l_f
+  Scalar ankle_load_fraction = Scalar(0.8);  ///< support-ankle torque <= fraction * l_f * load, (0, 1]. Already relative
   ExperimentSettings<Scalar> experiment{};
   SwingSettings<Scalar> swing{};
 
@@ -200,6 +223,8 @@ struct SingleSupportSettings {
                   positive(l.lower_time) && positive(l.landing_speed) && is_finite(l.touch_height) &&
                   is_finite(l.floor_height) && !(l.touch_height < l.floor_height),
               "single_support.swing.lift", "heights finite (touch >= floor), times > 0 (hold >= 0), speed > 0");
+    r.require(l.height < robot.chain.leg_length, "single_support.swing.lift",
+              "height must be below the leg length L (the swing foot cannot be lifted higher)");
     r.require(detail::valid_profile(swing.hip_extension), "single_support.swing.hip_extension",
               "amplitude finite, times > 0 (hold >= 0)");
     r.require(non_negative(swing.width_gain), "single_support.swing.width_gain", "must be finite and >= 0");
@@ -225,12 +250,13 @@ enum class SafeHold : std::uint8_t {
 template <typename Scalar>
 struct LimitSettings {
   /// [N m] per-joint torque limits RA, RH, LH, LA, > 0: the one clamp of the tick.
+  /// Relative: ankles ~ W l_f, hips ~ W L.
   Eigen::Matrix<Scalar, 4, 1> torque =
       (Eigen::Matrix<Scalar, 4, 1>() << Scalar(2), Scalar(8), Scalar(8), Scalar(2)).finished();
-  Scalar blend_time = Scalar(0.2);  ///< [s] torque jumps at switches fade out over this, >= 0
+  Scalar blend_time = Scalar(0.2);  ///< [s] torque jumps at switches fade out over this, >= 0. Robot-independent
   SafeHold safe_hold = SafeHold::balance;  ///< the safe state's double-support hold
-  Scalar safe_kp = Scalar(30);      ///< [N m/rad] joint hold (SafeHold::joint), >= 0
-  Scalar safe_kd = Scalar(1);       ///< [N m s/rad] >= 0
+  Scalar safe_kp = Scalar(30);      ///< [N m/rad] joint hold (SafeHold::joint), >= 0. Relative: ~ W L
+  Scalar safe_kd = Scalar(1);       ///< [N m s/rad] >= 0. Relative: ~ W L sqrt(L / g)
 
   ValidationReport validate() const noexcept {
     ValidationReport r;
@@ -263,7 +289,7 @@ struct LateralSteppingConfig {
   LimitSettings<Scalar> limits{};
 
   /// The paper's settings where it gives them (gains of (26) = (5, 10, 100), 5 s shift to
-  /// 50 mm, switch at 38 mm, 1 s touchdown hold), no feedforward; p = 0 is not selectable
+  /// 50 mm with x_f = 0.05 m, switch at 38 mm, 1 s touchdown hold), no feedforward; p = 0 is not selectable
   /// here (the split is kept: with p = 0 the simulated robot cannot shift its weight).
   static LateralSteppingConfig paper() noexcept {
     LateralSteppingConfig c;
@@ -272,6 +298,10 @@ struct LateralSteppingConfig {
     c.double_support.feedforward = false;
     c.phases.hold_time = Scalar(1);
     if constexpr (std::is_same<ShiftGuard, CopThresholdGuard<Scalar>>::value) c.phases.shift.threshold = Scalar(0.038);
+    // x_f = 0.05 m: the paper's 50 mm shift target is the support ankle and its 38 mm switch
+    // lies on the support sole (with x_f = 0.07 it would lie 12 mm inside the sole's inner
+    // edge, which validate() refuses).
+    c.robot.chain.half_stance = Scalar(0.05);
     c.double_support.shift_target_inset = c.robot.chain.half_stance - Scalar(0.05);
     c.single_support.experiment.ankle = UpHoldDown<Scalar>{Scalar(-0.2), Scalar(3), Scalar(2), Scalar(3)};
     return c;
@@ -285,10 +315,26 @@ struct LateralSteppingConfig {
     r.merge(single_support.validate(robot));
     r.merge(phases.validate());
     r.merge(limits.validate());
+    const Scalar weight = robot.weight();
+    r.require(sensing.cop.min_force < weight, "sensing.cop.min_force",
+              "must be below the robot's weight (M + 2 m + 2 m_f) g (the CoP would never be computed)");
     if constexpr (std::is_same<ShiftGuard, CopThresholdGuard<Scalar>>::value) {
       // The shipped guard lifts off when the CoP passes its threshold: it must be reachable.
       r.require(phases.shift.threshold < double_support.shift_target(robot), "phases.shift.threshold",
                 "must lie before the shift target (x_f - inset)");
+      // Lift-off with the total CoP off the support sole puts the CoM outside the remaining
+      // support: |threshold - x_f| <= l_f.
+      const Scalar off = phases.shift.threshold - robot.chain.half_stance;
+      r.require(!(robot.chain.half_foot_width < (off < Scalar(0) ? Scalar(-off) : off)), "phases.shift.threshold",
+                "must lie on the support sole (|threshold - x_f| <= l_f)");
+    }
+    if constexpr (std::is_same<TouchdownGuard, DebouncedTouchdownGuard<Scalar>>::value) {
+      r.require(phases.touchdown.force_threshold < weight, "touchdown_guard.force_threshold",
+                "must be below the robot's weight (M + 2 m + 2 m_f) g (touchdown would never be seen)");
+    }
+    if constexpr (std::is_same<SafetyGuard, DefaultSafetyGuard<Scalar>>::value) {
+      r.require(phases.safety.min_total_load < weight, "safety_guard.min_total_load",
+                "must be below the robot's weight (M + 2 m + 2 m_f) g (the robot standing would count as airborne)");
     }
     return r;
   }
