@@ -33,6 +33,8 @@ const char* fault_kind_name(FaultKind kind) noexcept {
       return "spike";
     case FaultKind::nan:
       return "nan";
+    case FaultKind::drift:
+      return "drift";
   }
   return "unknown";
 }
@@ -43,6 +45,7 @@ std::optional<FaultKind> parse_fault_kind(std::string_view name) noexcept {
   if (name == "bias") return FaultKind::bias;
   if (name == "spike") return FaultKind::spike;
   if (name == "nan") return FaultKind::nan;
+  if (name == "drift") return FaultKind::drift;
   return std::nullopt;
 }
 
@@ -70,7 +73,7 @@ std::optional<int> parse_corner(std::string_view name) noexcept {
 
 std::string SensorFault::validate() const {
   if (kind != FaultKind::dead && kind != FaultKind::stuck && kind != FaultKind::bias &&
-      kind != FaultKind::spike && kind != FaultKind::nan) {
+      kind != FaultKind::spike && kind != FaultKind::nan && kind != FaultKind::drift) {
     return "unknown fault kind";
   }
   if (corner < 0 || corner > 3) return "corner must be 0..3 (RO, RI, LI, LO)";
@@ -86,7 +89,8 @@ std::string SensorFault::validate() const {
 
 std::string SensorFault::to_string() const {
   std::string s = fault_kind_name(kind);
-  if (kind == FaultKind::bias || kind == FaultKind::spike) s += "=" + signed_number(magnitude);
+  if (kind == FaultKind::bias || kind == FaultKind::spike || kind == FaultKind::drift)
+    s += "=" + signed_number(magnitude);
   s += ":";
   s += corner_name(corner);
   s += "@" + format_number(start);
@@ -121,14 +125,19 @@ std::optional<SensorFault> parse_fault(std::string_view text, std::string* error
     const auto kind = parse_fault_kind(kind_part);
     if (!kind) {
       fail(error, quoted + ": unknown fault kind \"" + std::string(kind_part) +
-                      "\" (expected dead, stuck, bias, spike or nan)");
+                      "\" (expected dead, stuck, bias, spike, nan or drift)");
       return std::nullopt;
     }
     f.kind = *kind;
-    if (magnitude && f.kind != FaultKind::bias && f.kind != FaultKind::spike) {
-      fail(error, quoted + ": only bias and spike take a magnitude (=N)");
+    if (magnitude && f.kind != FaultKind::bias && f.kind != FaultKind::spike && f.kind != FaultKind::drift) {
+      fail(error, quoted + ": only bias, spike and drift take a magnitude (=N, =N/s)");
       return std::nullopt;
     }
+    if (f.kind == FaultKind::drift && !magnitude) {
+      fail(error, quoted + ": drift needs its rate (drift=N_PER_S:TARGET@T)");
+      return std::nullopt;
+    }
+    if (f.kind == FaultKind::drift) f.magnitude = *magnitude;
     if (f.kind == FaultKind::bias) f.magnitude = magnitude.value_or(SensorFault::default_bias);
     if (f.kind == FaultKind::spike) f.magnitude = magnitude.value_or(SensorFault::default_spike);
     const std::size_t at = rest.find('@');
@@ -267,6 +276,9 @@ const SteppingInput& MeasurementChannel::process(const Sensors& s) {
         break;
       case FaultKind::nan:
         sensed[c] = std::numeric_limits<double>::quiet_NaN();
+        break;
+      case FaultKind::drift:
+        sensed[c] += f.magnitude * (s.time - f.start);
         break;
     }
   }

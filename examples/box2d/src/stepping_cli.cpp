@@ -357,11 +357,16 @@ std::string stepping_cli_usage(const std::string& program) {
          "                          load-cell fault, repeatable; applied after the noise.\n"
          "                          KIND: dead (reads 0), stuck (keeps its value at T),\n"
          "                          bias (adds MAG, default +5 N), spike (adds MAG, default\n"
-         "                          +200 N, for DURATION default 0.005 s), nan (reads NaN).\n"
+         "                          +200 N, for DURATION default 0.005 s), nan (reads NaN),\n"
+         "                          drift (adds MAG N/s times the time since T: a ramping\n"
+         "                          offset; MAG required).\n"
          "                          TARGET: RO, RI, LI, LO. T, DURATION [s]; no DURATION:\n"
          "                          until the end (spike: 0.005 s); T before the end of\n"
          "                          --duration. E.g. dead:RO@4.5, bias=-3:LI@2:10,\n"
          "                          spike=+300:RO@9.4:0.002\n"
+         "  --tare                  start-up tare: the controller is given 200 readings of\n"
+         "                          the robot held in the air (noise and the faults active\n"
+         "                          at 0 s on zero force) before the run\n"
          "  --latency TICKS         measurements reach the controller TICKS control periods\n"
          "                          (1 ms) late, 0..10000 (default 0)\n"
          "  --dropout P             each frame is lost with probability P, 0 <= P < 1: the\n"
@@ -570,6 +575,9 @@ SteppingCliParse parse_stepping_cli(int argc, const char* const* argv) {
             o.scenario.pushes.push_back(*p);
           }
         }
+      } else if (arg == "--tare") {
+        err = flag_only();
+        o.scenario.tare = true;
       } else if (arg == "--latency") {
         std::string v;
         unsigned long long n = 0;

@@ -142,6 +142,20 @@ class ScenarioController {
     }
   }
   bool valid() const { return single_ ? single_->valid() : double_->valid(); }
+  void tare(const SteppingInput& m) {
+    if (double_) double_->tare(m.forces);
+    else single_->tare(m.forces.cast<float>());
+  }
+  std::array<double, 4> offsets() const {
+    std::array<double, 4> o{};
+    for (int i = 0; i < 4; ++i)
+      o[static_cast<std::size_t>(i)] = double_ ? double_->load_cell_offsets().offsets()(i)
+                                               : double(single_->load_cell_offsets().offsets()(i));
+    return o;
+  }
+  int offset_steps() const {
+    return double_ ? double_->load_cell_offsets().steps_detected() : single_->load_cell_offsets().steps_detected();
+  }
   std::string validation() const {
     return single_ ? single_->validation().to_string() : double_->validation().to_string();
   }
@@ -318,6 +332,7 @@ SteppingSummary run_loop(const SteppingScenario& sc, SteppingController kind,
   out.faults = sc.faults;
   out.pushes = sc.pushes;
   out.latency_ticks = sc.latency_ticks;
+  out.tare = sc.tare;
   out.dropout = sc.dropout;
   out.torque_limit = sc.torque_limit;
   // The measurement path: noise from the main stream (after the initial sway angle, as
@@ -354,6 +369,16 @@ SteppingSummary run_loop(const SteppingScenario& sc, SteppingController kind,
       out.error = "controller configuration: " + ctl->validation();
       return out;
     }
+  }
+  if (ctl && sc.tare) {  // the robot held in the air: zero force through the same path
+    MeasurementChannelConfig air = channel_config;
+    air.latency_ticks = 0;
+    air.dropout = 0.0;
+    MeasurementChannel held(air, std::mt19937_64(mix_seed(sc.seed ^ 0x7a7eULL)), sc.seed);
+    Sensors zero = robot->sensors();
+    zero.time = 0.0;
+    zero.force = {0.0, 0.0, 0.0, 0.0};
+    for (int i = 0; i < 200; ++i) ctl->tare(held.process(zero));
   }
   // The CoP as the controller's sensors see it (nominal geometry), for replay's log.
   const Controller::Estimator estimator(
@@ -569,6 +594,10 @@ SteppingSummary run_loop(const SteppingScenario& sc, SteppingController kind,
   out.max_abs_phi_rad = phi_max;
   out.max_foot_slip_mm = 1e3 * max_slip;
   out.max_foot_drift_mm = 1e3 * max_drift;
+  if (ctl) {
+    out.estimated_offsets_n = ctl->offsets();
+    out.offset_steps_detected = ctl->offset_steps();
+  }
   const Sensors& s = robot->sensors();
   for (std::size_t f = 0; f < 2; ++f) {
     out.max_ankle_drift_mm =
@@ -924,6 +953,8 @@ std::string to_json(const SteppingSummary& s) {
   o.num("controller_update_ns_max", s.controller_update_ns_max);
   o.num("max_foot_slip_mm", s.max_foot_slip_mm);
   o.num("max_foot_drift_mm", s.max_foot_drift_mm);
+  o.array4("estimated_offsets_n", s.estimated_offsets_n);
+  o.integer("offset_steps_detected", s.offset_steps_detected);
   o.num("max_ankle_drift_mm", s.max_ankle_drift_mm);
   o.array4("max_abs_tau_nm", s.max_abs_tau_nm);
   o.num("saturated_fraction", s.saturated_fraction);
@@ -993,6 +1024,7 @@ std::string to_json(const SteppingSummary& s) {
   }
   out += s.pushes.empty() ? "]" : "\n  ]";
   o.integer("latency_ticks", s.latency_ticks);
+  o.boolean("tare", s.tare);
   o.num("dropout", s.dropout);
   o.integer("dropped_frames", s.dropped_frames);
   o.key("torque_limit_nm");

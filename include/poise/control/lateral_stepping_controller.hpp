@@ -40,6 +40,7 @@
 #include <poise/core/scalar.hpp>
 #include <poise/core/status.hpp>
 #include <poise/estimation/cop_estimator.hpp>
+#include <poise/estimation/load_cell_offsets.hpp>
 #include <poise/estimation/sensor_monitor.hpp>
 #include <poise/model/closed_chain.hpp>
 #include <poise/model/single_support.hpp>
@@ -107,6 +108,8 @@ class LateralSteppingController {
   using Allocator = typename Model::Allocator;
   static constexpr int points = Model::points;
   using Monitor = SensorMonitor<Scalar, points>;
+  using Offsets = LoadCellOffsets<Scalar, points>;
+  using Forces = Eigen::Matrix<Scalar, points, 1>;
   using Measurement = SteppingMeasurement<Scalar, points>;
   using Command = SteppingCommand<Scalar>;
   using Machine = PhaseMachine<Scalar, typename Policies::ShiftGuard, typename Policies::TouchdownGuard,
@@ -130,10 +133,18 @@ class LateralSteppingController {
   const ValidationReport& validation() const noexcept { return model_.validation(); }
   bool valid() const noexcept { return model_.valid(); }
 
-  /// Back to the initial balance (integrators zero, no steps).
+  /// Start-up tare (load_cell_offsets.hpp): call every tick for a while (say 0.2 s) with
+  /// the raw readings while the robot is held in the air, before the first update(); the
+  /// mean becomes each cell's offset. Kept by reset().
+  void tare(const Forces& raw) noexcept { offsets_.tare(raw); }
+  /// The load-cell offsets estimated so far [N] (subtracted from every reading).
+  const Offsets& load_cell_offsets() const noexcept { return offsets_; }
+
+  /// Back to the initial balance (integrators zero, no steps; the tare is kept).
   void reset() noexcept {
     machine_.reset();
     monitor_.reset();
+    offsets_.reset();
     have_check_ = false;
     ds_law_.reset();
     ss_law_.reset();
@@ -210,6 +221,7 @@ class LateralSteppingController {
   const Config& cfg() const noexcept { return model_.config(); }
 
   void configure() {
+    offsets_.set_config(cfg().sensing.offsets);
     monitor_.set_config(cfg().sensing.sensors);
     ds_law_.set_config(cfg().double_support.law);
     ss_law_.set_config(cfg().single_support.law);
@@ -246,9 +258,17 @@ class LateralSteppingController {
     step_ = dt_ok ? Duration::from_seconds(m.dt) : Duration();
     time_ += step_;  // exact: integer nanoseconds (core/duration.hpp)
 
-    // Per-sensor validation; a stale frame repeats the previous verdict (no new history).
+    // Offsets: learned from fresh frames (the swing foot's cells in single support), then
+    // subtracted. Per-sensor validation; a stale frame repeats the previous verdict.
+    if (!m.stale && dt_ok) {
+      const Phase ph = machine_.phase();
+      const std::uint32_t swing = is_single_support(ph) ? foot_mask(foot_index(other(machine_.support()))) : 0u;
+      offsets_.update(m.forces, swing, machine_.phase_time(), model_.air_end(), m.dt, monitor_.weight(),
+                      monitor_.weight_valid());
+    }
+    offsets_.correct(m.forces, forces_);
     if (!m.stale || !have_check_) {
-      monitor_.update(m.forces, m.valid_mask, dt, step_, check_);
+      monitor_.update(forces_, m.valid_mask, dt, step_, check_);
       have_check_ = true;
     }
     cmd.sensor_status = check_.status;
@@ -275,7 +295,7 @@ class LateralSteppingController {
     GuardInput<Scalar> gi;
     gi.cop = est_.cop;
     gi.cop_valid = cop_ok_;
-    gi.swing_load = swing_load(foot_index(other(machine_.support())));
+    gi.swing_load = touchdown_load();
     gi.total_load = est_.total_force;
     gi.input_valid = control_ok_ && sensors_ok_;  // sensor_lost latches safe like bad input
     gi.phi = phi_;
@@ -306,6 +326,28 @@ class LateralSteppingController {
     cmd.cop_ref = Scalar(0);
     cmd.elapsed = time_;
     cmd.time = time_.seconds<Scalar>();
+  }
+
+  /// The load the touchdown guard sees in single support: the swing foot's load, but no more
+  /// than the support foot has lost since the swing foot was in the air (the weight does not
+  /// change: a real contact moves load from one foot to the other, a cell offset on the swing
+  /// foot does not). Before that reference exists, the swing foot's load alone.
+  Scalar touchdown_load() noexcept {
+    const int swing = foot_index(other(machine_.support()));
+    const Scalar own = swing_load(swing);
+    auto* s = std::get_if<StepState<Scalar>>(&state_);
+    if (s == nullptr || !is_single_support(machine_.phase())) return own;
+    const int support = 1 - swing;
+    const Duration t = machine_.phase_time();
+    const bool in_air = !(t < Duration::from_seconds(cfg().sensing.offsets.swing_settle)) && t < model_.air_end();
+    if (in_air && foot_readable(support)) {
+      ++s->support_air_ticks;
+      s->support_air_load += (est_.foot_force(support) - s->support_air_load) / Scalar(s->support_air_ticks);
+      return own;
+    }
+    if (s->support_air_ticks == 0 || !foot_readable(support)) return own;
+    const Scalar drop = s->support_air_load - est_.foot_force(support);
+    return own < drop ? own : drop;
   }
 
   /// The swing foot's load for the touchdown guard, from its points that passed the sensor
@@ -561,6 +603,14 @@ class LateralSteppingController {
     return f.down || (blind && t > ground_time);
   }
 
+  /// The contact points of one foot, as a bit mask.
+  static std::uint32_t foot_mask(int foot) noexcept {
+    std::uint32_t mask = 0;
+    for (int i = 0; i < points; ++i)
+      if (Geometry::foot_of(i) == foot) mask |= std::uint32_t{1} << i;
+    return mask;
+  }
+
   /// Every contact point of the foot passed the sensor checks this tick.
   bool foot_readable(int foot) const noexcept {
     for (int i = 0; i < points; ++i)
@@ -754,6 +804,8 @@ class LateralSteppingController {
   // The immutable model.
   Model model_;
   // The state of a run.
+  Offsets offsets_;
+  Forces forces_ = Forces::Zero();  // this tick's readings less the offsets
   Monitor monitor_;
   typename Monitor::Check check_{};
   bool have_check_ = false;

@@ -70,6 +70,14 @@ class SteppingModel {
     blend_time_ = Duration::threshold(config_.limits.blend_time);
     landing_active_ = Duration::threshold(config_.double_support.landing.active_time);
     landing_end_ = landing_active_ + Duration::threshold(config_.double_support.landing.fade_time);
+    {  // the swing foot is surely in the air until 50 ms before its approach (2 mm up)
+      const auto& sw = config_.single_support.swing;
+      const Scalar t = sw.mode == SwingMode::task_space
+                           ? Scalar(sw.lift.approach_start() - Scalar(0.05))
+                           : Scalar(sw.hip_extension.up_time + sw.hip_extension.hold_time +
+                                    Scalar(0.5) * sw.hip_extension.down_time);
+      air_end_ = Duration::threshold(t);
+    }
     if (config_.double_support.feedforward && validation_.ok() && !static_map_.build(chain_, config_.robot.gravity))
       validation_.add("double_support.feedforward", "the static map could not be built for this model");
     feedforward_ = config_.double_support.feedforward && static_map_.valid();
@@ -93,6 +101,10 @@ class SteppingModel {
   Duration landing_active() const noexcept { return landing_active_; }
   /// ...then faded out linearly until this long after it.
   Duration landing_end() const noexcept { return landing_end_; }
+  /// Time into single support until which the swing foot is surely in the air (50 ms
+  /// before the approach to the ground; joint-space swing: half way through the hip's
+  /// return): load-cell offsets of that foot are taken at once until then.
+  Duration air_end() const noexcept { return air_end_; }
 
   /// The level-ground terms of law (26) for a CoP reference: phi_d, dphi_d/dP and the
   /// feedforward G(phi_d) of eq. (39); all zero without feedforward.
@@ -122,6 +134,7 @@ class SteppingModel {
   Duration blend_time_{};
   Duration landing_active_{};
   Duration landing_end_{};
+  Duration air_end_{};
 };
 
 }  // namespace poise

@@ -29,6 +29,7 @@
 #include <poise/core/scalar.hpp>
 #include <poise/core/validation.hpp>
 #include <poise/estimation/cop_estimator.hpp>
+#include <poise/estimation/load_cell_offsets.hpp>
 #include <poise/estimation/sensor_monitor.hpp>
 #include <poise/model/closed_chain.hpp>
 
@@ -95,6 +96,9 @@ struct SensingSettings {
   /// Per-sensor validation before the CoP (stuck, spike, range; one missing point rebuilt
   /// from the weight estimate; hold, then sensor_lost -> safe state). See sensor_monitor.hpp.
   SensorMonitorConfig<Scalar> sensors{};
+  /// Load-cell offsets, estimated online and subtracted before the monitor (start-up tare,
+  /// in-swing re-zeroing, steps that the force sum follows). See load_cell_offsets.hpp.
+  LoadCellOffsetConfig<Scalar> offsets{};
   Scalar max_dt = Scalar(0.05);          ///< [s] larger time steps are rejected. Robot-independent
   Scalar max_joint_angle = Scalar(6.3);  ///< [rad] |theta| beyond this is invalid input. Robot-independent
 
@@ -102,6 +106,7 @@ struct SensingSettings {
     ValidationReport r;
     r.merge(cop.validate(), "sensing.");  // reported as sensing.cop.*
     r.merge(sensors.validate(), "sensing.");
+    r.merge(offsets.validate(), "sensing.");
     r.require(detail::positive(max_dt), "sensing.max_dt", "must be finite and > 0");
     r.require(detail::positive(max_joint_angle), "sensing.max_joint_angle", "must be finite and > 0");
     return r;

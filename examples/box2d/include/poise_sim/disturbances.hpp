@@ -42,6 +42,7 @@ enum class FaultKind : std::uint8_t {
   bias = 2,   ///< reads value + magnitude (default SensorFault::default_bias)
   spike = 3,  ///< reads value + magnitude (default SensorFault::default_spike) for a short time
   nan = 4,    ///< reads a quiet NaN
+  drift = 5,  ///< reads value + magnitude * (t - start): a ramping offset, magnitude in N/s
 };
 
 /// "dead", "stuck", "bias", "spike", "nan".
@@ -64,7 +65,7 @@ struct SensorFault {
   int corner = 0;                  ///< 0..3: RO, RI, LI, LO
   double start = 0.0;              ///< [s] >= 0
   std::optional<double> duration;  ///< [s] > 0; nullopt: until the end of the run
-  double magnitude = 0.0;          ///< [N] added by bias and spike; unused by the others
+  double magnitude = 0.0;          ///< [N] added by bias and spike, [N/s] rate of drift; unused by the others
 
   /// A fault of `kind` on `corner` from `start` with the defaults: bias +default_bias until
   /// the end, spike +default_spike for default_spike_duration, the others until the end.
@@ -88,8 +89,9 @@ struct SensorFault {
 };
 
 /// Parse "KIND[=MAG]:TARGET@T[:DURATION]", e.g. "dead:RO@4.5", "stuck:LI@2:3",
-/// "bias=+5:RI@7", "spike=-300:LO@9.2:0.01", "nan:RO@3". KIND dead, stuck, bias, spike, nan;
-/// "=MAG" [N] only for bias (default +5) and spike (default +200); TARGET RO, RI, LI, LO;
+/// "bias=+5:RI@7", "spike=-300:LO@9.2:0.01", "nan:RO@3", "drift=0.05:LI@0". KIND dead, stuck,
+/// bias, spike, nan, drift; "=MAG" [N] only for bias (default +5) and spike (default +200),
+/// [N/s] for drift (required); TARGET RO, RI, LI, LO;
 /// T [s] >= 0; DURATION [s] > 0, default: until the end, except spike: 0.005 s. Never throws;
 /// on error std::nullopt and `*error` (if given) says what is wrong.
 std::optional<SensorFault> parse_fault(std::string_view text, std::string* error = nullptr);

@@ -147,6 +147,10 @@ struct SteppingScenario {
   /// Measurements reach the controller this many control periods late (ring buffer; the
   /// first frame is repeated until enough have been taken), 0..10000.
   int latency_ticks = 0;
+  /// Start-up tare: before the run the controller is given 200 readings of the robot held in
+  /// the air (the measurement path's noise and the faults active at t = 0 on zero force),
+  /// LateralSteppingController::tare.
+  bool tare = false;
   /// Probability in [0, 1) that a measurement frame is lost: the controller then gets the
   /// previously delivered frame again with `stale = true` (needs seed != 0).
   double dropout = 0.0;
@@ -277,6 +281,10 @@ struct SteppingSummary {
   /// over the run, on the ticks that foot touches the ground (a swing in the air is not
   /// drift).
   double max_foot_drift_mm = 0.0;
+  /// The controller's load-cell offsets at the end of the run [N], RO RI LI LO (replay: 0).
+  bool tare = false;  ///< the start-up tare ran (SteppingScenario::tare)
+  std::array<double, 4> estimated_offsets_n{};
+  int offset_steps_detected = 0;  ///< offsets taken from steps the force sum followed
   /// Final ankle positions minus the initial ones, max over both feet [mm] (in-place drift).
   double max_ankle_drift_mm = 0.0;
   std::array<double, 4> max_abs_tau_nm{};  ///< applied torques, RA RH LH LA [N m]

@@ -1,0 +1,281 @@
+// SPDX-License-Identifier: MIT
+#pragma once
+
+/// @file load_cell_offsets.hpp
+/// Online estimate of each load cell's offset (zero error), subtracted from the readings
+/// before the sensor monitor and the CoP of eqs. (18)-(19) see them. A cell's offset moves
+/// the measured CoP by about 3 mm/N on this robot, and the single-support switch tolerates
+/// only a few millimetres (docs/robustness.md), so an offset must be known before its foot
+/// next unloads. Three sources, all allocation-free and fixed-size:
+///
+/// 1. **Tare** (`tare()`): the mean of readings taken while the robot is held in the air,
+///    before it is put down: the power-on offsets.
+/// 2. **In-swing re-zeroing** (`update()` with the swing foot's mask): a swinging foot carries
+///    nothing, so the mean of its cells over a window in mid-swing is their offset (slow drift).
+///    A window whose readings spread more than `swing_spread` (a scuff, a contact) is dropped.
+///    Later in the air (until `air_end`, the start of the approach to the ground) a step of a
+///    swing cell is taken as an offset at once: it would otherwise fake a touchdown.
+/// 3. **Steps between swings**: the robot's weight does not change, so a one-tick change of one
+///    cell that no other cell shares, after which the force sum stays off by that change for
+///    `confirm_time`, is an offset of that cell. A transient (a contact spike of the
+///    simulator, an impact) leaves the sum where it was and is rejected.
+///
+/// Offsets beyond `max_offset` are not applied: such a cell is a fault, left to the monitor.
+/// Units: N. Frames and cell order: docs/conventions.md (RO, RI, LI, LO).
+
+#include <poise/core/duration.hpp>
+#include <poise/core/scalar.hpp>
+#include <poise/core/validation.hpp>
+
+#include <Eigen/Core>
+
+#include <cstdint>
+
+namespace poise {
+
+template <typename Scalar>
+struct LoadCellOffsetConfig {
+  bool enabled = true;                  ///< false: readings pass through (the tare still applies)
+  Scalar swing_settle = Scalar(0.25);   ///< [s] into single support before the swing foot's cells are averaged
+  Scalar swing_window = Scalar(0.15);   ///< [s] averaging window, > 0
+  Scalar swing_spread = Scalar(1.5);    ///< [N] max - min of a cell in the window above which the window is dropped
+  Scalar max_offset = Scalar(10);       ///< [N] |offset| beyond this is not applied (a fault, not an offset)
+  bool step_detection = true;           ///< source 3 on/off
+  Scalar step_fraction = Scalar(0.02);  ///< a step is at least this fraction of the weight estimate ...
+  Scalar min_step = Scalar(1.0);        ///< [N] ... and at least this
+  Scalar step_share = Scalar(0.25);     ///< the other cells change by less than this fraction of the step
+  Scalar confirm_time = Scalar(0.1);    ///< [s] the sum must stay off this long, > 0
+  Scalar confirm_tolerance = Scalar(0.35);  ///< accepted when |sum change - step| < this fraction of the step
+  Scalar sum_time_constant = Scalar(0.01);  ///< [s] low-pass of the force sum compared before and after, > 0
+
+  ValidationReport validate() const noexcept {
+    ValidationReport r;
+    auto pos = [](const Scalar& v) { return is_finite(v) && v > Scalar(0); };
+    auto nonneg = [](const Scalar& v) { return is_finite(v) && !(v < Scalar(0)); };
+    r.require(nonneg(swing_settle), "offsets.swing_settle", "must be finite and >= 0");
+    r.require(pos(swing_window), "offsets.swing_window", "must be finite and > 0");
+    r.require(pos(swing_spread), "offsets.swing_spread", "must be finite and > 0");
+    r.require(pos(max_offset), "offsets.max_offset", "must be finite and > 0");
+    r.require(nonneg(step_fraction), "offsets.step_fraction", "must be finite and >= 0");
+    r.require(pos(min_step), "offsets.min_step", "must be finite and > 0");
+    r.require(pos(step_share) && step_share < Scalar(1), "offsets.step_share", "must be in (0, 1)");
+    r.require(pos(confirm_time), "offsets.confirm_time", "must be finite and > 0");
+    r.require(pos(confirm_tolerance) && confirm_tolerance < Scalar(1), "offsets.confirm_tolerance",
+              "must be in (0, 1)");
+    r.require(pos(sum_time_constant), "offsets.sum_time_constant", "must be finite and > 0");
+    return r;
+  }
+};
+
+template <typename Scalar, int Points>
+class LoadCellOffsets {
+ public:
+  using Config = LoadCellOffsetConfig<Scalar>;
+  using Forces = Eigen::Matrix<Scalar, Points, 1>;
+
+  LoadCellOffsets() noexcept { reset(); }
+  void set_config(const Config& c) noexcept {
+    config_ = c;
+    config_ok_ = c.validate().ok();
+    reset();
+  }
+  const Config& config() const noexcept { return config_; }
+
+  /// Back to the tare (the learned offsets and any pending step are dropped).
+  void reset() noexcept {
+    offsets_ = tare_;
+    prev_.setZero();
+    have_prev_ = false;
+    sum_lp_ = Scalar(0);
+    have_sum_ = false;
+    pending_ = -1;
+    window_count_ = 0;
+    window_done_ = false;
+    steps_ = rezeroed_ = 0;
+  }
+  /// Start-up tare: one reading of the robot held in the air (nothing on the feet). Call it
+  /// every tick for a while (say 0.2 s) before the first update(); the tare is the mean of
+  /// the finite readings. It survives reset(); clear_tare() drops it.
+  void tare(const Forces& raw) noexcept {
+    for (int i = 0; i < Points; ++i)
+      if (is_finite(raw(i))) {
+        tare_sum_(i) += raw(i);
+        ++tare_count_[i];
+        tare_(i) = tare_sum_(i) / Scalar(tare_count_[i]);
+      }
+    offsets_ = tare_;
+  }
+  void clear_tare() noexcept {
+    tare_.setZero();
+    tare_sum_.setZero();
+    for (int& c : tare_count_) c = 0;
+    offsets_.setZero();
+  }
+
+  /// out = raw - offset (non-finite readings pass through for the monitor to flag).
+  void correct(const Forces& raw, Forces& out) const noexcept {
+    for (int i = 0; i < Points; ++i) out(i) = is_finite(raw(i)) ? Scalar(raw(i) - offsets_(i)) : raw(i);
+  }
+
+  /// Learn from this tick's raw reading. `swing_mask`: the cells of a foot in the air (0 in
+  /// double support), `in_swing`: how long it has been in the air; `weight`: the monitor's
+  /// weight estimate (valid or not). Stale frames must not be passed.
+  void update(const Forces& raw, std::uint32_t swing_mask, Duration in_swing, Duration air_end, const Scalar& dt,
+              const Scalar& weight, bool weight_valid) noexcept {
+    if (!config_ok_ || !config_.enabled) return;
+    Forces c;
+    correct(raw, c);
+    bool finite = true;
+    for (int i = 0; i < Points; ++i) finite = finite && is_finite(c(i));
+    if (!finite || !is_finite(dt) || !(dt > Scalar(0))) {  // no history across a bad reading
+      have_prev_ = false;
+      have_sum_ = false;
+      pending_ = -1;
+      return;
+    }
+    rezero(c, swing_mask, in_swing);
+    // In the air (after the settle time, before the approach to the ground) a swing cell's
+    // step is an offset at once: waiting for the sum would let it fake a touchdown.
+    const bool in_air = swing_mask != 0u && !(in_swing < Duration::from_seconds(config_.swing_settle)) &&
+                        in_swing < air_end;
+    if (in_air && have_prev_ && weight_valid) {
+      const Scalar threshold = step_threshold(weight);
+      bool changed = false;
+      for (int i = 0; i < Points; ++i) {
+        if (!(swing_mask & bit(i))) continue;
+        const Scalar d = c(i) - prev_(i);
+        if (threshold < abs_of(d)) {
+          apply(i, d);
+          ++steps_;
+          changed = true;
+        }
+      }
+      if (changed) {
+        correct(raw, c);
+        pending_ = -1;
+        have_sum_ = false;
+      }
+    }
+    if (config_.step_detection) detect_step(c, dt, weight, weight_valid);
+  }
+
+  const Forces& offsets() const noexcept { return offsets_; }
+  const Forces& tare_offsets() const noexcept { return tare_; }
+  int steps_detected() const noexcept { return steps_; }
+  int rezeroed() const noexcept { return rezeroed_; }
+
+ private:
+  static constexpr std::uint32_t bit(int i) noexcept { return std::uint32_t{1} << i; }
+  static Scalar abs_of(const Scalar& v) noexcept { return v < Scalar(0) ? Scalar(-v) : v; }
+
+  Scalar step_threshold(const Scalar& weight) const noexcept {
+    return config_.step_fraction * weight > config_.min_step ? Scalar(config_.step_fraction * weight)
+                                                             : config_.min_step;
+  }
+
+  void apply(int i, const Scalar& delta) noexcept {
+    const Scalar next = offsets_(i) + delta;
+    if (!(config_.max_offset < abs_of(next))) offsets_(i) = next;
+  }
+
+  void rezero(const Forces& c, std::uint32_t swing_mask, Duration in_swing) noexcept {
+    if (swing_mask == 0u) {
+      window_count_ = 0;
+      window_done_ = false;
+      return;
+    }
+    const Duration start = Duration::from_seconds(config_.swing_settle);
+    const Duration end = start + Duration::from_seconds(config_.swing_window);
+    if (in_swing < start || window_done_) return;
+    if (window_count_ == 0) {
+      window_sum_.setZero();
+      window_min_ = c;
+      window_max_ = c;
+    }
+    if (in_swing < end) {
+      window_sum_ += c;
+      for (int i = 0; i < Points; ++i) {
+        if (c(i) < window_min_(i)) window_min_(i) = c(i);
+        if (window_max_(i) < c(i)) window_max_(i) = c(i);
+      }
+      ++window_count_;
+      return;
+    }
+    window_done_ = true;  // the window is over: each swing cell's residual is its offset
+    if (window_count_ == 0) return;
+    for (int i = 0; i < Points; ++i) {
+      if (!(swing_mask & bit(i))) continue;
+      if (config_.swing_spread < window_max_(i) - window_min_(i)) continue;
+      apply(i, window_sum_(i) / Scalar(window_count_));
+      ++rezeroed_;
+    }
+    window_count_ = 0;
+    have_prev_ = false;  // this tick's correction changed: no step across it
+  }
+
+  void detect_step(const Forces& c, const Scalar& dt, const Scalar& weight, bool weight_valid) noexcept {
+    const Scalar sum = c.sum();
+    const Scalar a = dt / (config_.sum_time_constant + dt);
+    const Scalar sum_before = sum_lp_;
+    sum_lp_ = have_sum_ ? Scalar(sum_lp_ + a * (sum - sum_lp_)) : sum;
+    have_sum_ = true;
+    if (pending_ >= 0) {
+      pending_time_ += dt;
+      if (!(pending_time_ < config_.confirm_time)) {
+        const Scalar moved = sum_lp_ - pending_sum_;
+        if (abs_of(Scalar(moved - pending_delta_)) < config_.confirm_tolerance * abs_of(pending_delta_)) {
+          apply(pending_, pending_delta_);
+          ++steps_;
+          sum_lp_ -= pending_delta_;  // the corrected sum from now on
+        }
+        pending_ = -1;
+      }
+    } else if (have_prev_ && weight_valid) {
+      int best = 0;
+      Scalar best_change = Scalar(0);
+      for (int i = 0; i < Points; ++i) {
+        const Scalar d = abs_of(Scalar(c(i) - prev_(i)));
+        if (best_change < d) {
+          best_change = d;
+          best = i;
+        }
+      }
+      const Scalar threshold = step_threshold(weight);
+      bool alone = best_change > threshold;
+      for (int i = 0; i < Points && alone; ++i)
+        if (i != best && !(abs_of(Scalar(c(i) - prev_(i))) < config_.step_share * best_change)) alone = false;
+      if (alone) {
+        pending_ = best;
+        pending_delta_ = c(best) - prev_(best);
+        pending_sum_ = sum_before;
+        pending_time_ = Scalar(0);
+      }
+    }
+    prev_ = c;
+    have_prev_ = true;
+  }
+
+  Config config_{};
+  bool config_ok_ = true;
+  Forces offsets_ = Forces::Zero();
+  Forces tare_ = Forces::Zero();
+  Forces tare_sum_ = Forces::Zero();
+  int tare_count_[Points] = {};
+  Forces prev_ = Forces::Zero();
+  bool have_prev_ = false;
+  Scalar sum_lp_ = Scalar(0);
+  bool have_sum_ = false;
+  int pending_ = -1;
+  Scalar pending_delta_ = Scalar(0);
+  Scalar pending_sum_ = Scalar(0);
+  Scalar pending_time_ = Scalar(0);
+  Forces window_sum_ = Forces::Zero();
+  Forces window_min_ = Forces::Zero();
+  Forces window_max_ = Forces::Zero();
+  int window_count_ = 0;
+  bool window_done_ = false;
+  int steps_ = 0;
+  int rezeroed_ = 0;
+};
+
+}  // namespace poise
