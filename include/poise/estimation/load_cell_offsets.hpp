@@ -14,11 +14,14 @@
 ///    nothing, so the mean of its cells over a window in mid-swing is their offset (slow drift).
 ///    A window whose readings spread more than `swing_spread` (a scuff, a contact) is dropped.
 ///    Later in the air (until `air_end`, the start of the approach to the ground) a step of a
-///    swing cell is taken as an offset at once: it would otherwise fake a touchdown.
+///    swing cell that the force sum follows in the same tick is taken as an offset at once:
+///    it would otherwise fake a touchdown (a contact moves load off the support foot instead).
 /// 3. **Steps between swings**: the robot's weight does not change, so a one-tick change of one
-///    cell that no other cell shares, after which the force sum stays off by that change for
-///    `confirm_time`, is an offset of that cell. A transient (a contact spike of the
-///    simulator, an impact) leaves the sum where it was and is rejected.
+///    cell that the force sum shares (a load moving between cells leaves the sum alone), after
+///    which the sum stays off by that change for `confirm_time`, is an offset of that cell. A transient (a contact spike of the
+///    simulator, an impact) leaves the sum where it was and is rejected. Changes are taken over
+///    `step_window` ticks and up to four candidates are followed at once, so a transient that
+///    coincides with a step does not hide it.
 ///
 /// Offsets beyond `max_offset` are not applied: such a cell is a fault, left to the monitor.
 /// Units: N. Frames and cell order: docs/conventions.md (RO, RI, LI, LO).
@@ -43,10 +46,12 @@ struct LoadCellOffsetConfig {
   bool step_detection = true;           ///< source 3 on/off
   Scalar step_fraction = Scalar(0.02);  ///< a step is at least this fraction of the weight estimate ...
   Scalar min_step = Scalar(1.0);        ///< [N] ... and at least this
-  Scalar step_share = Scalar(0.25);     ///< the other cells change by less than this fraction of the step
+  Scalar step_share = Scalar(0.25);     ///< the sum's one-tick change matches the step within this fraction
   Scalar confirm_time = Scalar(0.1);    ///< [s] the sum must stay off this long, > 0
   Scalar confirm_tolerance = Scalar(0.35);  ///< accepted when |sum change - step| < this fraction of the step
-  Scalar sum_time_constant = Scalar(0.01);  ///< [s] low-pass of the force sum compared before and after, > 0
+  /// Steps are seen over this many ticks (>= 1): a contact transient of a few ticks that
+  /// coincides with a step then does not hide it.
+  int step_window = 8;
 
   ValidationReport validate() const noexcept {
     ValidationReport r;
@@ -62,7 +67,7 @@ struct LoadCellOffsetConfig {
     r.require(pos(confirm_time), "offsets.confirm_time", "must be finite and > 0");
     r.require(pos(confirm_tolerance) && confirm_tolerance < Scalar(1), "offsets.confirm_tolerance",
               "must be in (0, 1)");
-    r.require(pos(sum_time_constant), "offsets.sum_time_constant", "must be finite and > 0");
+    r.require(step_window >= 1 && step_window < 64, "offsets.step_window", "must be in 1..63");
     return r;
   }
 };
@@ -84,11 +89,7 @@ class LoadCellOffsets {
   /// Back to the tare (the learned offsets and any pending step are dropped).
   void reset() noexcept {
     offsets_ = tare_;
-    prev_.setZero();
-    have_prev_ = false;
-    sum_lp_ = Scalar(0);
-    have_sum_ = false;
-    pending_ = -1;
+    clear_history();
     window_count_ = 0;
     window_done_ = false;
     steps_ = rezeroed_ = 0;
@@ -128,9 +129,7 @@ class LoadCellOffsets {
     bool finite = true;
     for (int i = 0; i < Points; ++i) finite = finite && is_finite(c(i));
     if (!finite || !is_finite(dt) || !(dt > Scalar(0))) {  // no history across a bad reading
-      have_prev_ = false;
-      have_sum_ = false;
-      pending_ = -1;
+      clear_history();
       return;
     }
     rezero(c, swing_mask, in_swing);
@@ -138,10 +137,17 @@ class LoadCellOffsets {
     // step is an offset at once: waiting for the sum would let it fake a touchdown.
     const bool in_air = swing_mask != 0u && !(in_swing < Duration::from_seconds(config_.swing_settle)) &&
                         in_swing < air_end;
-    if (in_air && have_prev_ && weight_valid) {
+    if (in_air && history_count_ > 0 && weight_valid) {
+      const Forces& prev_ = history_[(head_ + config_.step_window) % (config_.step_window + 1)];  // last tick
+      // A contact moves load from the support foot (the sum stays); an offset adds to the sum.
       const Scalar threshold = step_threshold(weight);
+      Scalar stepped = Scalar(0);
+      for (int i = 0; i < Points; ++i)
+        if ((swing_mask & bit(i)) && threshold < abs_of(Scalar(c(i) - prev_(i)))) stepped += c(i) - prev_(i);
+      const Scalar sum_change = c.sum() - prev_.sum();
+      const bool follows = abs_of(Scalar(sum_change - stepped)) < config_.confirm_tolerance * abs_of(stepped);
       bool changed = false;
-      for (int i = 0; i < Points; ++i) {
+      for (int i = 0; i < Points && follows; ++i) {
         if (!(swing_mask & bit(i))) continue;
         const Scalar d = c(i) - prev_(i);
         if (threshold < abs_of(d)) {
@@ -152,8 +158,7 @@ class LoadCellOffsets {
       }
       if (changed) {
         correct(raw, c);
-        pending_ = -1;
-        have_sum_ = false;
+        clear_history();
       }
     }
     if (config_.step_detection) detect_step(c, dt, weight, weight_valid);
@@ -210,49 +215,79 @@ class LoadCellOffsets {
       ++rezeroed_;
     }
     window_count_ = 0;
-    have_prev_ = false;  // this tick's correction changed: no step across it
+    clear_history();  // the correction changed: no step across it
   }
 
+  void clear_history() noexcept {
+    history_count_ = 0;
+    head_ = 0;
+    for (Candidate& k : candidates_) k.cell = -1;
+  }
+
+  /// Step candidates: over the last `step_window` ticks one cell changed by d and the force
+  /// sum by about d. Each is confirmed when, `confirm_time` later, the sum still differs by
+  /// about d from the sum before the step.
   void detect_step(const Forces& c, const Scalar& dt, const Scalar& weight, bool weight_valid) noexcept {
-    const Scalar sum = c.sum();
-    const Scalar a = dt / (config_.sum_time_constant + dt);
-    const Scalar sum_before = sum_lp_;
-    sum_lp_ = have_sum_ ? Scalar(sum_lp_ + a * (sum - sum_lp_)) : sum;
-    have_sum_ = true;
-    if (pending_ >= 0) {
-      pending_time_ += dt;
-      if (!(pending_time_ < config_.confirm_time)) {
-        const Scalar moved = sum_lp_ - pending_sum_;
-        if (abs_of(Scalar(moved - pending_delta_)) < config_.confirm_tolerance * abs_of(pending_delta_)) {
-          apply(pending_, pending_delta_);
-          ++steps_;
-          sum_lp_ -= pending_delta_;  // the corrected sum from now on
-        }
-        pending_ = -1;
+    const int n = config_.step_window;
+    history_[head_] = c;
+    head_ = (head_ + 1) % (n + 1);
+    if (history_count_ < n + 1) ++history_count_;
+    // The oldest reading of the window (n ticks ago) is at head_ once the ring is full.
+    const bool full = history_count_ == n + 1;
+    const Forces& old = history_[head_];
+    for (Candidate& k : candidates_) {
+      if (k.cell < 0) continue;
+      k.time += dt;
+      if (k.time < config_.confirm_time) continue;
+      Scalar recent = Scalar(0);  // the sum over the window, averaged (contact noise)
+      for (int j = 0; j < history_count_; ++j) recent += history_[j].sum();
+      const Scalar after = recent / Scalar(history_count_);
+      const Scalar tol = config_.confirm_tolerance * abs_of(k.delta);
+      // Before: the sum agreed with the weight; after: it is off by the step (the weight does
+      // not change), and it moved by the step.
+      if (abs_of(Scalar(k.sum_before - weight)) < tol && abs_of(Scalar(after - weight - k.delta)) < tol &&
+          abs_of(Scalar(after - k.sum_before - k.delta)) < tol) {
+        apply(k.cell, k.delta);
+        ++steps_;
+        clear_history();  // the corrected readings change: start the history anew
+        return;
       }
-    } else if (have_prev_ && weight_valid) {
-      int best = 0;
-      Scalar best_change = Scalar(0);
-      for (int i = 0; i < Points; ++i) {
-        const Scalar d = abs_of(Scalar(c(i) - prev_(i)));
-        if (best_change < d) {
-          best_change = d;
-          best = i;
-        }
-      }
-      const Scalar threshold = step_threshold(weight);
-      bool alone = best_change > threshold;
-      for (int i = 0; i < Points && alone; ++i)
-        if (i != best && !(abs_of(Scalar(c(i) - prev_(i))) < config_.step_share * best_change)) alone = false;
-      if (alone) {
-        pending_ = best;
-        pending_delta_ = c(best) - prev_(best);
-        pending_sum_ = sum_before;
-        pending_time_ = Scalar(0);
+      k.cell = -1;
+    }
+    if (!weight_valid || history_count_ < 2) return;
+    // Over one tick (a step amid fast load changes) and over the whole window (a step amid a
+    // contact transient of a few ticks).
+    const Forces& last = history_[(head_ + n - 1) % (n + 1)];  // the previous tick
+    consider(c, last, weight);
+    if (full && n > 1) consider(c, old, weight);
+  }
+
+  void consider(const Forces& c, const Forces& old, const Scalar& weight) noexcept {
+    const Scalar sum_change = c.sum() - old.sum();
+    const Scalar threshold = step_threshold(weight);
+    int best = -1;
+    Scalar best_miss = Scalar(0);
+    for (int i = 0; i < Points; ++i) {
+      const Scalar d = c(i) - old(i);
+      if (!(threshold < abs_of(d))) continue;
+      const Scalar miss = abs_of(Scalar(sum_change - d));
+      if (!(miss < config_.step_share * abs_of(d))) continue;
+      if (best < 0 || miss < best_miss) {
+        best = i;
+        best_miss = miss;
       }
     }
-    prev_ = c;
-    have_prev_ = true;
+    if (best < 0) return;
+    int free_slot = -1;
+    const Scalar delta = c(best) - old(best);
+    for (int j = 0; j < max_candidates; ++j) {
+      const Candidate& k = candidates_[j];
+      // This step is being followed already (a later window sees the same change).
+      if (k.cell == best && abs_of(Scalar(k.delta - delta)) < config_.confirm_tolerance * abs_of(delta)) return;
+      if (k.cell < 0 && free_slot < 0) free_slot = j;
+    }
+    if (free_slot < 0) return;
+    candidates_[free_slot] = Candidate{best, delta, old.sum(), Scalar(0)};
   }
 
   Config config_{};
@@ -261,14 +296,18 @@ class LoadCellOffsets {
   Forces tare_ = Forces::Zero();
   Forces tare_sum_ = Forces::Zero();
   int tare_count_[Points] = {};
-  Forces prev_ = Forces::Zero();
-  bool have_prev_ = false;
-  Scalar sum_lp_ = Scalar(0);
-  bool have_sum_ = false;
-  int pending_ = -1;
-  Scalar pending_delta_ = Scalar(0);
-  Scalar pending_sum_ = Scalar(0);
-  Scalar pending_time_ = Scalar(0);
+  struct Candidate {
+    int cell = -1;              // -1: free slot
+    Scalar delta = Scalar(0);   // [N] the cell's change
+    Scalar sum_before = Scalar(0);  // [N] the force sum before it
+    Scalar time = Scalar(0);    // [s] since it was seen
+  };
+  static constexpr int max_candidates = 4;
+  static constexpr int max_window = 64;
+  Forces history_[max_window] = {};
+  int head_ = 0;
+  int history_count_ = 0;
+  Candidate candidates_[max_candidates] = {};
   Forces window_sum_ = Forces::Zero();
   Forces window_min_ = Forces::Zero();
   Forces window_max_ = Forces::Zero();

@@ -1,0 +1,139 @@
+// SPDX-License-Identifier: MIT
+// LoadCellOffsets (estimation/load_cell_offsets.hpp): tare, in-swing re-zeroing, steps in
+// the air and between swings. Inputs are hand-made force sequences; every expected offset
+// is the value the sequence was built with.
+#include <doctest/doctest.h>
+#include <poise/poise.hpp>
+
+#include <cmath>
+#include <limits>
+
+namespace {
+
+template <typename T>
+using Offsets = poise::LoadCellOffsets<T, 4>;
+template <typename T>
+using F = Eigen::Matrix<T, 4, 1>;
+
+poise::Duration ms(int n) { return poise::Duration::from_seconds(0.001 * n); }
+
+}  // namespace
+
+TEST_CASE_TEMPLATE("load-cell offsets: the tare is the mean of the readings in the air", T, float, double) {
+  Offsets<T> o;
+  F<T> a, b;
+  a << T(1.0), T(-0.5), T(2.0), T(0.25);
+  b << T(3.0), T(-1.5), T(2.0), T(0.75);
+  o.tare(a);
+  o.tare(b);
+  F<T> nan_reading = a;
+  nan_reading(2) = std::numeric_limits<T>::quiet_NaN();  // skipped for that cell only
+  o.tare(nan_reading);
+  // cells 0, 1, 3: mean of a, b, a; cell 2: mean of a, b
+  CHECK(double(o.offsets()(0)) == doctest::Approx((1.0 + 3.0 + 1.0) / 3.0));
+  CHECK(double(o.offsets()(1)) == doctest::Approx((-0.5 - 1.5 - 0.5) / 3.0));
+  CHECK(double(o.offsets()(2)) == doctest::Approx(2.0));
+  CHECK(double(o.offsets()(3)) == doctest::Approx((0.25 + 0.75 + 0.25) / 3.0));
+  F<T> raw, out;
+  raw << T(10), T(10), std::numeric_limits<T>::quiet_NaN(), T(10);
+  o.correct(raw, out);
+  CHECK(double(out(0)) == doctest::Approx(10.0 - 5.0 / 3.0));
+  CHECK(std::isnan(double(out(2))));  // non-finite passes through, for the monitor to flag
+  o.reset();                           // keeps the tare
+  CHECK(double(o.offsets()(2)) == doctest::Approx(2.0));
+  o.clear_tare();
+  CHECK(o.offsets().isZero(0));
+}
+
+TEST_CASE_TEMPLATE("load-cell offsets: the swing foot's cells are re-zeroed in mid-swing", T, float, double) {
+  Offsets<T> o;
+  const auto& c = o.config();
+  const std::uint32_t right = 0x3u;  // RO, RI in the air
+  const poise::Duration air_end = ms(1000);
+  F<T> raw;
+  raw << T(0.8), T(-0.6), T(24), T(25);  // the swing cells read their offsets
+  const int settle = int(std::lround(double(c.swing_settle) * 1000)), window = int(std::lround(double(c.swing_window) * 1000));
+  for (int k = 0; k <= settle + window + 1; ++k) o.update(raw, right, ms(k), air_end, T(0.001), T(49), true);
+  CHECK(double(o.offsets()(0)) == doctest::Approx(0.8).epsilon(1e-5));
+  CHECK(double(o.offsets()(1)) == doctest::Approx(-0.6).epsilon(1e-5));
+  CHECK(o.offsets()(2) == T(0));  // the support foot's cells are not touched
+  CHECK(o.offsets()(3) == T(0));
+  CHECK(o.rezeroed() == 2);
+  // A window in which a cell spreads more than swing_spread (a scuff) is dropped.
+  Offsets<T> p;
+  for (int k = 0; k <= settle + window + 1; ++k) {
+    F<T> r = raw;
+    if (k == settle + 10) r(0) += T(2) * c.swing_spread;
+    p.update(r, right, ms(k), ms(settle + 2), T(0.001), T(49), true);  // air_end before the scuff
+  }
+  CHECK(p.offsets()(0) == T(0));
+  CHECK(double(p.offsets()(1)) == doctest::Approx(-0.6).epsilon(1e-5));
+}
+
+TEST_CASE_TEMPLATE("load-cell offsets: a swing cell's step in the air is taken at once", T, float, double) {
+  Offsets<T> o;
+  const std::uint32_t left = 0xCu;  // LI, LO in the air
+  F<T> raw;
+  raw << T(24), T(25), T(0), T(0);
+  const int settle = int(std::lround(double(o.config().swing_settle) * 1000)) + 200;  // after the re-zero window
+  for (int k = 0; k < settle; ++k) o.update(raw, left, ms(k), ms(5000), T(0.001), T(49), true);
+  raw(3) = T(3);  // +3 N on LO in mid-air
+  o.update(raw, left, ms(settle), ms(5000), T(0.001), T(49), true);
+  CHECK(double(o.offsets()(3)) == doctest::Approx(3.0));
+  F<T> out;
+  o.correct(raw, out);
+  CHECK(std::fabs(double(out(3))) < 1e-6);  // the guard sees the foot unloaded
+}
+
+TEST_CASE_TEMPLATE("load-cell offsets: a step between swings is taken only if the force sum follows it", T, float,
+                   double) {
+  const T w = T(49);
+  auto run = [&](bool offset) {
+    Offsets<T> o;
+    F<T> raw;
+    raw << T(12), T(12), T(12.5), T(12.5);  // double support, sum = W
+    for (int k = 0; k < 100; ++k) o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+    raw(1) += T(3);  // RI +3 N in one tick, the others unchanged
+    for (int k = 0; k < 300; ++k) {
+      if (!offset && k == 5) raw(1) -= T(3);  // a transient: gone after 5 ms
+      o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+    }
+    return o;
+  };
+  const auto kept = run(true);
+  CHECK(double(kept.offsets()(1)) == doctest::Approx(3.0));
+  CHECK(kept.steps_detected() == 1);
+  const auto transient = run(false);
+  CHECK(transient.offsets()(1) == T(0));
+  CHECK(transient.steps_detected() == 0);
+  // A change shared by another cell (load moving from RI to LI) is not a step of one cell.
+  Offsets<T> o;
+  F<T> raw;
+  raw << T(12), T(12), T(12.5), T(12.5);
+  for (int k = 0; k < 100; ++k) o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+  raw(1) += T(3);
+  raw(2) -= T(3);
+  for (int k = 0; k < 300; ++k) o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+  CHECK(o.offsets().isZero(0));
+}
+
+TEST_CASE_TEMPLATE("load-cell offsets: invalid settings are named; beyond max_offset nothing is applied", T, float,
+                   double) {
+  poise::LoadCellOffsetConfig<T> c;
+  c.confirm_time = T(0);
+  c.step_share = T(1.5);
+  const auto r = c.validate();
+  CHECK(r.mentions("offsets.confirm_time"));
+  CHECK(r.mentions("offsets.step_share"));
+  Offsets<T> o;
+  F<T> big;
+  big << T(20), T(0), T(0), T(0);  // a 20 N "offset" is a fault, not an offset
+  o.tare(big);
+  o.reset();
+  F<T> raw;
+  raw << T(12), T(12), T(12.5), T(12.5);
+  for (int k = 0; k < 100; ++k) o.update(raw, 0u, ms(0), ms(0), T(0.001), T(49), true);
+  raw(0) += T(15);
+  for (int k = 0; k < 300; ++k) o.update(raw, 0u, ms(0), ms(0), T(0.001), T(49), true);
+  CHECK(double(o.offsets()(0)) == doctest::Approx(20.0));  // the tare, and the 15 N step refused (|35| > 10)
+}
