@@ -369,6 +369,9 @@ std::string stepping_cli_usage(const std::string& program) {
          "                          at 0 s on zero force) before the run\n"
          "  --latency TICKS         measurements reach the controller TICKS control periods\n"
          "                          (1 ms) late, 0..10000 (default 0)\n"
+         "  --model-latency TICKS   the latency the controller is told: the settings are\n"
+         "                          built for it (SteppingDesign::latency: the hips' PD),\n"
+         "                          0..50 (default 0; independent of --latency, the plant's)\n"
          "  --dropout P             each frame is lost with probability P, 0 <= P < 1: the\n"
          "                          controller gets the previous frame again, stale (needs\n"
          "                          --seed N > 0; default 0)\n"
@@ -587,6 +590,16 @@ SteppingCliParse parse_stepping_cli(int argc, const char* const* argv) {
           err = "--latency: \"" + v + "\" is not an integer in 0..10000";
         } else {
           o.scenario.latency_ticks = static_cast<int>(n);
+        }
+      } else if (arg == "--model-latency") {
+        std::string v;
+        unsigned long long n = 0;
+        if (!take(v)) {
+          err = "--model-latency: missing value (expected an integer number of ticks, 0..50)";
+        } else if (!parse_unsigned(v, n) || n > 50ULL) {
+          err = "--model-latency: \"" + v + "\" is not an integer in 0..50";
+        } else {
+          o.scenario.model_latency_ticks = static_cast<int>(n);
         }
       } else if (arg == "--dropout") {
         err = number({0.0, 1.0, false, "a probability, 0 <= P < 1"}, o.scenario.dropout);

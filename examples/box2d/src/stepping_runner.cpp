@@ -111,6 +111,8 @@ poise::LateralSteppingConfig<T> controller_config_for(const SteppingScenario& sc
   chain.half_stance = T(model.half_stance);
   poise::SteppingDesign<T> design;
   design.gain_rule = sc.gain_rule;
+  design.latency = T(sc.model_latency_ticks * sc.sim.dt);
+  design.control_period = T(sc.sim.dt);
   poise::LateralSteppingConfig<T> cfg = poise::make_stepping_config(chain, T(9.81), design);
   apply_configure(sc, cfg);
   if (kind == SteppingController::experiment && sc.experiment_ankle) {
@@ -332,6 +334,7 @@ SteppingSummary run_loop(const SteppingScenario& sc, SteppingController kind,
   out.faults = sc.faults;
   out.pushes = sc.pushes;
   out.latency_ticks = sc.latency_ticks;
+  out.model_latency_ticks = sc.model_latency_ticks;
   out.tare = sc.tare;
   out.dropout = sc.dropout;
   out.torque_limit = sc.torque_limit;
@@ -770,6 +773,7 @@ std::string SteppingScenario::validate() const {
   require(r, !(dropout > 0.0) || seed != 0, "dropout",
           "needs seed != 0 (seed 0 is the deterministic nominal run)");
   require(r, latency_ticks >= 0 && latency_ticks <= 10000, "latency_ticks", "must be in 0..10000");
+  require(r, model_latency_ticks >= 0 && model_latency_ticks <= 50, "model_latency_ticks", "must be in 0..50");
   if (torque_limit) {
     require(r, finite_positive(*torque_limit) && *torque_limit <= 1000.0, "torque_limit",
             "must be finite and in (0, 1000] N m");
@@ -1024,6 +1028,7 @@ std::string to_json(const SteppingSummary& s) {
   }
   out += s.pushes.empty() ? "]" : "\n  ]";
   o.integer("latency_ticks", s.latency_ticks);
+  o.integer("model_latency_ticks", s.model_latency_ticks);
   o.boolean("tare", s.tare);
   o.num("dropout", s.dropout);
   o.integer("dropped_frames", s.dropped_frames);

@@ -94,6 +94,14 @@ struct SteppingDesign {
   /// P_d / x_f [-] of the design's operating point (flat ground), in (0, 1).
   Scalar design_cop_fraction = Scalar(0.5);
   LinkInertia inertia = LinkInertia::uniform_rod;  ///< link inertias of the design model
+  /// [s] the measurement delay the robot is known to have (a sensor bus), >= 0: the hips'
+  /// PD is designed for it (below). (Predicting the joints forward by theta_dot * latency
+  /// instead was tried and did not help: docs/robustness.md.)
+  Scalar latency = Scalar(0);
+  /// [s] delay tolerated on top of `latency` without being told (untold bus delays), >= 0.
+  Scalar latency_margin = Scalar(0.003);
+  Scalar control_period = Scalar(0.001);  ///< [s] the loop's period (a hold of one period adds dt/2)
+  Scalar hip_phase_margin = Scalar(0.785398);  ///< [rad] (45 degrees) of the hips' PD loops with that delay
 };
 
 /// What the builder did with the gains of law (26).
@@ -258,6 +266,23 @@ LateralSteppingConfig<Scalar, Policies> make_stepping_config(
   ss.experiment.kd = S(2.0 * k.torque * k.time);
   ss.swing.hip_kp = S(200.0 * k.torque);
   ss.swing.hip_kd = S(5.0 * k.torque * k.time);
+  {
+    // The hips' PD drives a light leg: with the delay tau of the loop (latency, the margin,
+    // the hold of one period and the computation, 1.5 dt), the damping loop kd / I_leg keeps
+    // the phase margin PM (its crossover omega_c = kd / I_leg lags by omega_c tau: omega_c tau
+    // <= pi/2 - PM), and so does the stiffness loop, sqrt(kp / I_leg) <= omega_c. I_leg: the
+    // leg as a rod about the hip plus the foot at its end. (At 3 ms kd near 3 is needed:
+    // measured, kd 4 fell, 3 stood; docs/robustness.md.)
+    const double L = double(robot.leg_length), l = double(robot.leg_com);
+    const double inertia = double(robot.leg_mass) * ((L - l) * (L - l) + L * L / 12.0) +
+                           double(robot.foot_mass) * L * L;
+    const double tau = double(design.latency) + double(design.latency_margin) + 1.5 * double(design.control_period);
+    if (tau > 0.0 && inertia > 0.0) {
+      const double wc = (0.5 * 3.14159265358979323846 - double(design.hip_phase_margin)) / tau;
+      ss.swing.hip_kd = S(std::fmin(double(ss.swing.hip_kd), wc * inertia));
+      ss.swing.hip_kp = S(std::fmin(double(ss.swing.hip_kp), wc * wc * inertia));
+    }
+  }
   ss.swing.lift.height = Scalar(0.075) * robot.leg_length;
 
   // Phases: the guards of the shipped policies.

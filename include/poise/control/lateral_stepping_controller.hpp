@@ -175,13 +175,7 @@ class LateralSteppingController {
       cmd.phase = Phase::safe;
       return;
     }
-    Status st = sense(m, cmd);                        // 1
-    advance_phase(cmd);                               // 2
-    if (!control_ok_) return hold_last(st, cmd);
-    const bool entered = enter_phase(m);              // 2 (entry action of a new phase)
-    Vec4 tau;
-    st |= phase_torque(m, cmd, tau);                  // 3
-    blend_and_limit(entered, tau, st, cmd);           // 4
+    tick(m, cmd);
   }
 
   const Machine& phase_machine() const noexcept { return machine_; }
@@ -236,6 +230,16 @@ class LateralSteppingController {
   const DoubleSupportState<Scalar>* ds_state() const noexcept {
     if (const auto* b = std::get_if<BalanceShiftState<Scalar>>(&state_)) return b;
     return std::get_if<TouchdownState<Scalar>>(&state_);
+  }
+
+  void tick(const Measurement& m, Command& cmd) noexcept {
+    Status st = sense(m, cmd);                        // 1
+    advance_phase(cmd);                               // 2
+    if (!control_ok_) return hold_last(st, cmd);
+    const bool entered = enter_phase(m);              // 2 (entry action of a new phase)
+    Vec4 tau;
+    st |= phase_torque(m, cmd, tau);                  // 3
+    blend_and_limit(entered, tau, st, cmd);           // 4
   }
 
   // ---- stage 1: sense --------------------------------------------------------------------

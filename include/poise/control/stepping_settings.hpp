@@ -102,6 +102,7 @@ struct SensingSettings {
   Scalar max_dt = Scalar(0.05);          ///< [s] larger time steps are rejected. Robot-independent
   Scalar max_joint_angle = Scalar(6.3);  ///< [rad] |theta| beyond this is invalid input. Robot-independent
 
+
   ValidationReport validate() const noexcept {
     ValidationReport r;
     r.merge(cop.validate(), "sensing.");  // reported as sensing.cop.*

@@ -147,6 +147,9 @@ struct SteppingScenario {
   /// Measurements reach the controller this many control periods late (ring buffer; the
   /// first frame is repeated until enough have been taken), 0..10000.
   int latency_ticks = 0;
+  /// The latency the controller is told (sensing.latency = ticks * dt), 0..50; independent
+  /// of the plant's latency_ticks.
+  int model_latency_ticks = 0;
   /// Start-up tare: before the run the controller is given 200 readings of the robot held in
   /// the air (the measurement path's noise and the faults active at t = 0 on zero force),
   /// LateralSteppingController::tare.
@@ -283,6 +286,7 @@ struct SteppingSummary {
   double max_foot_drift_mm = 0.0;
   /// The controller's load-cell offsets at the end of the run [N], RO RI LI LO (replay: 0).
   bool tare = false;  ///< the start-up tare ran (SteppingScenario::tare)
+  int model_latency_ticks = 0;  ///< the latency the controller was told [ticks]
   std::array<double, 4> estimated_offsets_n{};
   int offset_steps_detected = 0;  ///< offsets taken from steps the force sum followed
   /// Final ankle positions minus the initial ones, max over both feet [mm] (in-place drift).
