@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT
 // The library's full controller update, LateralSteppingController<S>::update:
 // - FullTick/<S>: the balance configuration (bench_inputs.hpp) on the recorded balance trace:
-//   the tick the baselines (bench_baselines.cpp) implement too;
+//   the tick the baselines (bench_baselines.cpp) implement too (no load-cell offset estimation);
+// - FullTick_Offsets/double: the same with the offset estimation on (the library's default);
 // - FullTick_Stepping/<S>: the default (stepping) configuration on the recorded stepping
 //   trace, every phase and switch included.
 // Each iteration is one update on the next sample; at the end of a trace the controller is
@@ -18,11 +19,14 @@
 namespace {
 
 template <typename S>
-void bm_full_tick(benchmark::State& state, bool stepping) {
+void bm_full_tick(benchmark::State& state, bool stepping, bool offsets = false) {
   const auto trace = poise_bench::cast_trace<S>(stepping ? poise_bench::stepping_trace()
                                                          : poise_bench::balance_trace());
   poise::LateralSteppingConfig<S> config;
-  if (!stepping) config.phases.steps = 0;
+  if (!stepping) {  // poise_bench::balance_config(), in S
+    config.phases.steps = 0;
+    config.sensing.offsets.enabled = offsets;
+  }
   poise::LateralSteppingController<S> controller(config);
   if (!controller.valid()) {
     state.SkipWithError("invalid configuration");
@@ -46,6 +50,10 @@ void bm_balance(benchmark::State& state) {
   bm_full_tick<S>(state, false);
 }
 template <typename S>
+void bm_balance_offsets(benchmark::State& state) {
+  bm_full_tick<S>(state, false, true);
+}
+template <typename S>
 void bm_stepping(benchmark::State& state) {
   bm_full_tick<S>(state, true);
 }
@@ -56,6 +64,7 @@ namespace poise_bench {
 void register_full_tick_benchmarks() {
   benchmark::RegisterBenchmark("FullTick/double", bm_balance<double>);
   benchmark::RegisterBenchmark("FullTick/float", bm_balance<float>);
+  benchmark::RegisterBenchmark("FullTick_Offsets/double", bm_balance_offsets<double>);
   benchmark::RegisterBenchmark("FullTick_Stepping/double", bm_stepping<double>);
   benchmark::RegisterBenchmark("FullTick_Stepping/float", bm_stepping<float>);
 }

@@ -11,6 +11,9 @@ namespace poise_bench {
 poise::LateralSteppingConfig<double> balance_config() {
   poise::LateralSteppingConfig<double> c;
   c.phases.steps = 0;
+  // The baselines implement no load-cell offset estimation (it has no effect on this
+  // fault-free trace, but costs instructions): FullTick_Offsets measures the library with it.
+  c.sensing.offsets.enabled = false;
   return c;
 }
 

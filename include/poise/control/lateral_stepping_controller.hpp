@@ -145,6 +145,8 @@ class LateralSteppingController {
     machine_.reset();
     monitor_.reset();
     offsets_.reset();
+    filtered_.setZero();
+    have_filter_ = false;
     have_check_ = false;
     ds_law_.reset();
     ss_law_.reset();
@@ -271,6 +273,7 @@ class LateralSteppingController {
                       monitor_.weight_valid());
     }
     offsets_.correct(m.forces, forces_);
+    filter_forces(m);
     if (!m.stale || !have_check_) {
       monitor_.update(forces_, m.valid_mask, dt, step_, check_);
       have_check_ = true;
@@ -607,6 +610,21 @@ class LateralSteppingController {
     return f.down || (blind && t > ground_time);
   }
 
+  /// sensing.force_filter_hz: a first-order low-pass of each corrected reading; a non-finite
+  /// reading passes through (for the monitor) and leaves the filter's state as it was.
+  void filter_forces(const Measurement& m) noexcept {
+    const Scalar f = cfg().sensing.force_filter_hz;
+    if (!(f > Scalar(0)) || m.stale) return;
+    const Scalar tau = Scalar(1) / (Scalar(6.283185307179586) * f);
+    const Scalar a = have_filter_ ? Scalar(m.dt / (tau + m.dt)) : Scalar(1);
+    for (int i = 0; i < points; ++i) {
+      if (!is_finite(forces_(i))) continue;
+      filtered_(i) = is_finite(filtered_(i)) ? Scalar(filtered_(i) + a * (forces_(i) - filtered_(i))) : forces_(i);
+      forces_(i) = filtered_(i);
+    }
+    have_filter_ = true;
+  }
+
   /// The contact points of one foot, as a bit mask.
   static std::uint32_t foot_mask(int foot) noexcept {
     std::uint32_t mask = 0;
@@ -809,7 +827,9 @@ class LateralSteppingController {
   Model model_;
   // The state of a run.
   Offsets offsets_;
-  Forces forces_ = Forces::Zero();  // this tick's readings less the offsets
+  Forces forces_ = Forces::Zero();  // this tick's readings less the offsets (filtered)
+  Forces filtered_ = Forces::Zero();  // the low-pass state (sensing.force_filter_hz)
+  bool have_filter_ = false;
   Monitor monitor_;
   typename Monitor::Check check_{};
   bool have_check_ = false;

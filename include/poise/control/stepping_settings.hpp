@@ -99,6 +99,10 @@ struct SensingSettings {
   /// Load-cell offsets, estimated online and subtracted before the monitor (start-up tare,
   /// in-swing re-zeroing, steps that the force sum follows). See load_cell_offsets.hpp.
   LoadCellOffsetConfig<Scalar> offsets{};
+  /// [Hz] first-order low-pass of the corrected forces before the monitor and the CoP
+  /// (0: off). It delays the CoP by 1 / (2 pi f) (8 ms at 20 Hz), which the integral law
+  /// does not notice; it removes the falls of 2 N noise (docs/robustness.md). Robot-independent.
+  Scalar force_filter_hz = Scalar(20);
   Scalar max_dt = Scalar(0.05);          ///< [s] larger time steps are rejected. Robot-independent
   Scalar max_joint_angle = Scalar(6.3);  ///< [rad] |theta| beyond this is invalid input. Robot-independent
 
@@ -108,6 +112,7 @@ struct SensingSettings {
     r.merge(cop.validate(), "sensing.");  // reported as sensing.cop.*
     r.merge(sensors.validate(), "sensing.");
     r.merge(offsets.validate(), "sensing.");
+    r.require(detail::non_negative(force_filter_hz), "sensing.force_filter_hz", "must be finite and >= 0");
     r.require(detail::positive(max_dt), "sensing.max_dt", "must be finite and > 0");
     r.require(detail::positive(max_joint_angle), "sensing.max_joint_angle", "must be finite and > 0");
     return r;

@@ -46,6 +46,9 @@ struct LoadCellOffsetConfig {
   bool step_detection = true;           ///< source 3 on/off
   Scalar step_fraction = Scalar(0.02);  ///< a step is at least this fraction of the weight estimate ...
   Scalar min_step = Scalar(1.0);        ///< [N] ... and at least this
+  /// ... and at least this many times the cell's noise (the standard deviation of its one-tick
+  /// changes, estimated online): with noisy cells only steps well above the noise count.
+  Scalar noise_factor = Scalar(6);
   Scalar step_share = Scalar(0.25);     ///< the sum's one-tick change matches the step within this fraction
   Scalar confirm_time = Scalar(0.1);    ///< [s] the sum must stay off this long, > 0
   Scalar confirm_tolerance = Scalar(0.35);  ///< accepted when |sum change - step| < this fraction of the step
@@ -63,6 +66,7 @@ struct LoadCellOffsetConfig {
     r.require(pos(max_offset), "offsets.max_offset", "must be finite and > 0");
     r.require(nonneg(step_fraction), "offsets.step_fraction", "must be finite and >= 0");
     r.require(pos(min_step), "offsets.min_step", "must be finite and > 0");
+    r.require(nonneg(noise_factor), "offsets.noise_factor", "must be finite and >= 0");
     r.require(pos(step_share) && step_share < Scalar(1), "offsets.step_share", "must be in (0, 1)");
     r.require(pos(confirm_time), "offsets.confirm_time", "must be finite and > 0");
     r.require(pos(confirm_tolerance) && confirm_tolerance < Scalar(1), "offsets.confirm_tolerance",
@@ -90,6 +94,7 @@ class LoadCellOffsets {
   void reset() noexcept {
     offsets_ = tare_;
     clear_history();
+    noise_.setZero();
     window_count_ = 0;
     window_done_ = false;
     steps_ = rezeroed_ = 0;
@@ -140,17 +145,17 @@ class LoadCellOffsets {
     if (in_air && history_count_ > 0 && weight_valid) {
       const Forces& prev_ = history_[(head_ + config_.step_window) % (config_.step_window + 1)];  // last tick
       // A contact moves load from the support foot (the sum stays); an offset adds to the sum.
-      const Scalar threshold = step_threshold(weight);
       Scalar stepped = Scalar(0);
       for (int i = 0; i < Points; ++i)
-        if ((swing_mask & bit(i)) && threshold < abs_of(Scalar(c(i) - prev_(i)))) stepped += c(i) - prev_(i);
+        if ((swing_mask & bit(i)) && step_threshold(weight, i) < abs_of(Scalar(c(i) - prev_(i))))
+          stepped += c(i) - prev_(i);
       const Scalar sum_change = c.sum() - prev_.sum();
       const bool follows = abs_of(Scalar(sum_change - stepped)) < config_.confirm_tolerance * abs_of(stepped);
       bool changed = false;
       for (int i = 0; i < Points && follows; ++i) {
         if (!(swing_mask & bit(i))) continue;
         const Scalar d = c(i) - prev_(i);
-        if (threshold < abs_of(d)) {
+        if (step_threshold(weight, i) < abs_of(d)) {
           apply(i, d);
           ++steps_;
           changed = true;
@@ -176,6 +181,18 @@ class LoadCellOffsets {
   Scalar step_threshold(const Scalar& weight) const noexcept {
     return config_.step_fraction * weight > config_.min_step ? Scalar(config_.step_fraction * weight)
                                                              : config_.min_step;
+  }
+  /// Cell i's threshold: the fixed one, or noise_factor standard deviations of its one-tick
+  /// change (1.25 times the mean absolute change, for Gaussian noise), the larger.
+  Scalar step_threshold(const Scalar& weight, int i) const noexcept {
+    const Scalar fixed = step_threshold(weight);
+    const Scalar noisy = config_.noise_factor * Scalar(1.25) * noise_(i);
+    return fixed < noisy ? noisy : fixed;
+  }
+  /// Tracks each cell's mean absolute one-tick change (time constant 0.5 s).
+  void track_noise(const Forces& c, const Forces& prev, const Scalar& dt) noexcept {
+    const Scalar a = dt / (Scalar(0.5) + dt);
+    for (int i = 0; i < Points; ++i) noise_(i) += a * (abs_of(Scalar(c(i) - prev(i))) - noise_(i));
   }
 
   void apply(int i, const Scalar& delta) noexcept {
@@ -210,7 +227,11 @@ class LoadCellOffsets {
     if (window_count_ == 0) return;
     for (int i = 0; i < Points; ++i) {
       if (!(swing_mask & bit(i))) continue;
-      if (config_.swing_spread < window_max_(i) - window_min_(i)) continue;
+      // A scuff spreads the readings more than the cell's noise does (8 standard deviations
+      // cover the range of this many Gaussian samples).
+      const Scalar noise_spread = Scalar(8) * Scalar(1.25) * noise_(i);
+      const Scalar spread_limit = config_.swing_spread < noise_spread ? noise_spread : config_.swing_spread;
+      if (spread_limit < window_max_(i) - window_min_(i)) continue;
       apply(i, window_sum_(i) / Scalar(window_count_));
       ++rezeroed_;
     }
@@ -229,6 +250,7 @@ class LoadCellOffsets {
   /// about d from the sum before the step.
   void detect_step(const Forces& c, const Scalar& dt, const Scalar& weight, bool weight_valid) noexcept {
     const int n = config_.step_window;
+    if (history_count_ > 0) track_noise(c, history_[(head_ + n) % (n + 1)], dt);
     history_[head_] = c;
     head_ = (head_ + 1) % (n + 1);
     if (history_count_ < n + 1) ++history_count_;
@@ -264,12 +286,11 @@ class LoadCellOffsets {
 
   void consider(const Forces& c, const Forces& old, const Scalar& weight) noexcept {
     const Scalar sum_change = c.sum() - old.sum();
-    const Scalar threshold = step_threshold(weight);
     int best = -1;
     Scalar best_miss = Scalar(0);
     for (int i = 0; i < Points; ++i) {
       const Scalar d = c(i) - old(i);
-      if (!(threshold < abs_of(d))) continue;
+      if (!(step_threshold(weight, i) < abs_of(d))) continue;
       const Scalar miss = abs_of(Scalar(sum_change - d));
       if (!(miss < config_.step_share * abs_of(d))) continue;
       if (best < 0 || miss < best_miss) {
@@ -308,6 +329,7 @@ class LoadCellOffsets {
   int head_ = 0;
   int history_count_ = 0;
   Candidate candidates_[max_candidates] = {};
+  Forces noise_ = Forces::Zero();  // [N] mean absolute one-tick change of each cell
   Forces window_sum_ = Forces::Zero();
   Forces window_min_ = Forces::Zero();
   Forces window_max_ = Forces::Zero();
