@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: MIT
 // The library's full controller update, LateralSteppingController<S>::update:
 // - FullTick/<S>: the balance configuration (bench_inputs.hpp) on the recorded balance trace:
-//   the tick the baselines (bench_baselines.cpp) implement too (no load-cell offset estimation);
-// - FullTick_Offsets/double: the same with the offset estimation on (the library's default);
+//   the tick the baselines (bench_baselines.cpp) implement too (no load-cell offset estimation,
+//   no force low-pass);
+// - FullTick_Defaults/double: the same with both on (the library's defaults);
 // - FullTick_Stepping/<S>: the default (stepping) configuration on the recorded stepping
 //   trace, every phase and switch included.
 // Each iteration is one update on the next sample; at the end of a trace the controller is
@@ -19,13 +20,16 @@
 namespace {
 
 template <typename S>
-void bm_full_tick(benchmark::State& state, bool stepping, bool offsets = false) {
+void bm_full_tick(benchmark::State& state, bool stepping, bool defaults = false) {
   const auto trace = poise_bench::cast_trace<S>(stepping ? poise_bench::stepping_trace()
                                                          : poise_bench::balance_trace());
   poise::LateralSteppingConfig<S> config;
   if (!stepping) {  // poise_bench::balance_config(), in S
     config.phases.steps = 0;
-    config.sensing.offsets.enabled = offsets;
+    if (!defaults) {
+      config.sensing.offsets.enabled = false;
+      config.sensing.force_filter_hz = S(0);
+    }
   }
   poise::LateralSteppingController<S> controller(config);
   if (!controller.valid()) {
@@ -50,7 +54,7 @@ void bm_balance(benchmark::State& state) {
   bm_full_tick<S>(state, false);
 }
 template <typename S>
-void bm_balance_offsets(benchmark::State& state) {
+void bm_balance_defaults(benchmark::State& state) {
   bm_full_tick<S>(state, false, true);
 }
 template <typename S>
@@ -64,7 +68,7 @@ namespace poise_bench {
 void register_full_tick_benchmarks() {
   benchmark::RegisterBenchmark("FullTick/double", bm_balance<double>);
   benchmark::RegisterBenchmark("FullTick/float", bm_balance<float>);
-  benchmark::RegisterBenchmark("FullTick_Offsets/double", bm_balance_offsets<double>);
+  benchmark::RegisterBenchmark("FullTick_Defaults/double", bm_balance_defaults<double>);
   benchmark::RegisterBenchmark("FullTick_Stepping/double", bm_stepping<double>);
   benchmark::RegisterBenchmark("FullTick_Stepping/float", bm_stepping<float>);
 }

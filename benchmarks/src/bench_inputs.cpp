@@ -11,9 +11,10 @@ namespace poise_bench {
 poise::LateralSteppingConfig<double> balance_config() {
   poise::LateralSteppingConfig<double> c;
   c.phases.steps = 0;
-  // The baselines implement no load-cell offset estimation (it has no effect on this
-  // fault-free trace, but costs instructions): FullTick_Offsets measures the library with it.
+  // The baselines implement neither the load-cell offset estimation nor the force low-pass:
+  // FullTick_Defaults measures the library with both (its defaults).
   c.sensing.offsets.enabled = false;
+  c.sensing.force_filter_hz = 0.0;
   return c;
 }
 

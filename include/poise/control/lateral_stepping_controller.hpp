@@ -270,12 +270,12 @@ class LateralSteppingController {
       const Phase ph = machine_.phase();
       const std::uint32_t swing = is_single_support(ph) ? foot_mask(foot_index(other(machine_.support()))) : 0u;
       offsets_.update(m.forces, swing, machine_.phase_time(), model_.air_end(), m.dt, monitor_.weight(),
-                      monitor_.weight_valid());
+                      monitor_.weight_valid(), have_check_ ? check_.failed_mask : 0u);
     }
     offsets_.correct(m.forces, forces_);
-    filter_forces(m);
     if (!m.stale || !have_check_) {
       monitor_.update(forces_, m.valid_mask, dt, step_, check_);
+      filter_forces(m);  // the monitor checks the readings, the CoP sees them smoothed
       have_check_ = true;
     }
     cmd.sensor_status = check_.status;
@@ -610,17 +610,21 @@ class LateralSteppingController {
     return f.down || (blind && t > ground_time);
   }
 
-  /// sensing.force_filter_hz: a first-order low-pass of each corrected reading; a non-finite
-  /// reading passes through (for the monitor) and leaves the filter's state as it was.
+  /// sensing.force_filter_hz: a first-order low-pass of each point the monitor passed on to
+  /// the CoP (after its checks, reconstruction and hold).
   void filter_forces(const Measurement& m) noexcept {
     const Scalar f = cfg().sensing.force_filter_hz;
-    if (!(f > Scalar(0)) || m.stale) return;
+    if (!(f > Scalar(0)) || !is_finite(m.dt) || !(m.dt > Scalar(0))) return;
     const Scalar tau = Scalar(1) / (Scalar(6.283185307179586) * f);
     const Scalar a = have_filter_ ? Scalar(m.dt / (tau + m.dt)) : Scalar(1);
     for (int i = 0; i < points; ++i) {
-      if (!is_finite(forces_(i))) continue;
-      filtered_(i) = is_finite(filtered_(i)) ? Scalar(filtered_(i) + a * (forces_(i) - filtered_(i))) : forces_(i);
-      forces_(i) = filtered_(i);
+      // A point the monitor excluded (lost) restarts from its next value.
+      if (!((check_.valid_mask >> i) & 1u) || !is_finite(check_.forces(i))) {
+        filtered_(i) = Scalar(0);
+        continue;
+      }
+      filtered_(i) = filtered_(i) + a * (check_.forces(i) - filtered_(i));
+      check_.forces(i) = filtered_(i);
     }
     have_filter_ = true;
   }
@@ -827,7 +831,7 @@ class LateralSteppingController {
   Model model_;
   // The state of a run.
   Offsets offsets_;
-  Forces forces_ = Forces::Zero();  // this tick's readings less the offsets (filtered)
+  Forces forces_ = Forces::Zero();  // this tick's readings less the offsets
   Forces filtered_ = Forces::Zero();  // the low-pass state (sensing.force_filter_hz)
   bool have_filter_ = false;
   Monitor monitor_;

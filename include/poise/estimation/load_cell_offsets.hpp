@@ -23,7 +23,8 @@
 ///    `step_window` ticks and up to four candidates are followed at once, so a transient that
 ///    coincides with a step does not hide it.
 ///
-/// Offsets beyond `max_offset` are not applied: such a cell is a fault, left to the monitor.
+/// Offsets beyond `max_offset` are not applied: such a cell is a fault, left to the monitor;
+/// so are cells the monitor failed (`failed_mask`) and steps onto a zero reading (a dead cell).
 /// Units: N. Frames and cell order: docs/conventions.md (RO, RI, LI, LO).
 
 #include <poise/core/duration.hpp>
@@ -51,6 +52,10 @@ struct LoadCellOffsetConfig {
   Scalar noise_factor = Scalar(6);
   Scalar step_share = Scalar(0.25);     ///< the sum's one-tick change matches the step within this fraction
   Scalar confirm_time = Scalar(0.1);    ///< [s] the sum must stay off this long, > 0
+  /// [N] allowance, on top of confirm_tolerance, for the force sum's swing about the weight
+  /// while the robot moves, >= 0. Off by default: at 1.5 N nominal Box2D runs learned false
+  /// offsets of -1.75 N and fell (docs/robustness.md).
+  Scalar sum_swing = Scalar(0);
   Scalar confirm_tolerance = Scalar(0.35);  ///< accepted when |sum change - step| < this fraction of the step
   /// Steps are seen over this many ticks (>= 1): a contact transient of a few ticks that
   /// coincides with a step then does not hide it.
@@ -69,6 +74,7 @@ struct LoadCellOffsetConfig {
     r.require(nonneg(noise_factor), "offsets.noise_factor", "must be finite and >= 0");
     r.require(pos(step_share) && step_share < Scalar(1), "offsets.step_share", "must be in (0, 1)");
     r.require(pos(confirm_time), "offsets.confirm_time", "must be finite and > 0");
+    r.require(nonneg(sum_swing), "offsets.sum_swing", "must be finite and >= 0");
     r.require(pos(confirm_tolerance) && confirm_tolerance < Scalar(1), "offsets.confirm_tolerance",
               "must be in (0, 1)");
     r.require(step_window >= 1 && step_window < 64, "offsets.step_window", "must be in 1..63");
@@ -127,8 +133,9 @@ class LoadCellOffsets {
   /// double support), `in_swing`: how long it has been in the air; `weight`: the monitor's
   /// weight estimate (valid or not). Stale frames must not be passed.
   void update(const Forces& raw, std::uint32_t swing_mask, Duration in_swing, Duration air_end, const Scalar& dt,
-              const Scalar& weight, bool weight_valid) noexcept {
+              const Scalar& weight, bool weight_valid, std::uint32_t failed_mask = 0u) noexcept {
     if (!config_ok_ || !config_.enabled) return;
+    failed_ = failed_mask;
     Forces c;
     correct(raw, c);
     bool finite = true;
@@ -142,18 +149,22 @@ class LoadCellOffsets {
     // step is an offset at once: waiting for the sum would let it fake a touchdown.
     const bool in_air = swing_mask != 0u && !(in_swing < Duration::from_seconds(config_.swing_settle)) &&
                         in_swing < air_end;
-    if (in_air && history_count_ > 0 && weight_valid) {
+    // With a failed cell the sum misses that cell's load: no sum-based verdict then.
+    // (A swing cell reading its offset exactly constant in the air may be flagged stuck: only
+    // the support foot's failures count here.)
+    if (in_air && history_count_ > 0 && weight_valid && (failed_ & ~swing_mask) == 0u) {
       const Forces& prev_ = history_[(head_ + config_.step_window) % (config_.step_window + 1)];  // last tick
       // A contact moves load from the support foot (the sum stays); an offset adds to the sum.
       Scalar stepped = Scalar(0);
       for (int i = 0; i < Points; ++i)
-        if ((swing_mask & bit(i)) && step_threshold(weight, i) < abs_of(Scalar(c(i) - prev_(i))))
+        if ((swing_mask & bit(i)) && !(abs_of(raw(i)) < config_.min_step) &&
+            step_threshold(weight, i) < abs_of(Scalar(c(i) - prev_(i))))
           stepped += c(i) - prev_(i);
       const Scalar sum_change = c.sum() - prev_.sum();
       const bool follows = abs_of(Scalar(sum_change - stepped)) < config_.confirm_tolerance * abs_of(stepped);
       bool changed = false;
       for (int i = 0; i < Points && follows; ++i) {
-        if (!(swing_mask & bit(i))) continue;
+        if (!(swing_mask & bit(i)) || abs_of(raw(i)) < config_.min_step) continue;
         const Scalar d = c(i) - prev_(i);
         if (step_threshold(weight, i) < abs_of(d)) {
           apply(i, d);
@@ -226,6 +237,8 @@ class LoadCellOffsets {
     window_done_ = true;  // the window is over: each swing cell's residual is its offset
     if (window_count_ == 0) return;
     for (int i = 0; i < Points; ++i) {
+      // A failed swing cell is re-zeroed too: a constant reading in the air is what an offset
+      // looks like (max_offset bounds it; a cell stuck at a load is refused there).
       if (!(swing_mask & bit(i))) continue;
       // A scuff spreads the readings more than the cell's noise does (8 standard deviations
       // cover the range of this many Gaussian samples).
@@ -261,13 +274,21 @@ class LoadCellOffsets {
       if (k.cell < 0) continue;
       k.time += dt;
       if (k.time < config_.confirm_time) continue;
+      // While the monitor fails a cell the sum misses that cell's load: wait (its brief
+      // verdicts on contact transients pass), and give up after twice the confirm time.
+      if (failed_ != 0u) {
+        if (!(k.time < Scalar(2) * config_.confirm_time)) k.cell = -1;
+        continue;
+      }
       Scalar recent = Scalar(0);  // the sum over the window, averaged (contact noise)
       for (int j = 0; j < history_count_; ++j) recent += history_[j].sum();
       const Scalar after = recent / Scalar(history_count_);
       const Scalar tol = config_.confirm_tolerance * abs_of(k.delta);
-      // Before: the sum agreed with the weight; after: it is off by the step (the weight does
-      // not change), and it moved by the step.
-      if (abs_of(Scalar(k.sum_before - weight)) < tol && abs_of(Scalar(after - weight - k.delta)) < tol &&
+      // It moved by the step and stayed; before, the sum agreed with the weight, and after it
+      // is off by the step (the weight does not change), both up to the sum's dynamic swing
+      // while the robot moves (sum_swing).
+      const Scalar tol_w = tol + config_.sum_swing;
+      if (abs_of(Scalar(k.sum_before - weight)) < tol_w && abs_of(Scalar(after - weight - k.delta)) < tol_w &&
           abs_of(Scalar(after - k.sum_before - k.delta)) < tol) {
         apply(k.cell, k.delta);
         ++steps_;
@@ -276,7 +297,7 @@ class LoadCellOffsets {
       }
       k.cell = -1;
     }
-    if (!weight_valid || history_count_ < 2) return;
+    if (!weight_valid || history_count_ < 2 || failed_ != 0u) return;
     // Over one tick (a step amid fast load changes) and over the whole window (a step amid a
     // contact transient of a few ticks).
     const Forces& last = history_[(head_ + n - 1) % (n + 1)];  // the previous tick
@@ -290,7 +311,9 @@ class LoadCellOffsets {
     Scalar best_miss = Scalar(0);
     for (int i = 0; i < Points; ++i) {
       const Scalar d = c(i) - old(i);
-      if (!(step_threshold(weight, i) < abs_of(d))) continue;
+      if ((failed_ & bit(i)) || !(step_threshold(weight, i) < abs_of(d))) continue;
+      // A step onto a zero raw reading is a dead cell (or an unplugged one): the monitor's.
+      if (abs_of(Scalar(c(i) + offsets_(i))) < config_.min_step) continue;
       const Scalar miss = abs_of(Scalar(sum_change - d));
       if (!(miss < config_.step_share * abs_of(d))) continue;
       if (best < 0 || miss < best_miss) {
@@ -330,6 +353,7 @@ class LoadCellOffsets {
   int history_count_ = 0;
   Candidate candidates_[max_candidates] = {};
   Forces noise_ = Forces::Zero();  // [N] mean absolute one-tick change of each cell
+  std::uint32_t failed_ = 0u;      // cells the monitor failed on the previous tick
   Forces window_sum_ = Forces::Zero();
   Forces window_min_ = Forces::Zero();
   Forces window_max_ = Forces::Zero();
