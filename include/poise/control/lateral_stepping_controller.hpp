@@ -274,8 +274,8 @@ class LateralSteppingController {
     }
     offsets_.correct(m.forces, forces_);
     if (!m.stale || !have_check_) {
+      filter_forces(m);
       monitor_.update(forces_, m.valid_mask, dt, step_, check_);
-      filter_forces(m);  // the monitor checks the readings, the CoP sees them smoothed
       have_check_ = true;
     }
     cmd.sensor_status = check_.status;
@@ -610,21 +610,27 @@ class LateralSteppingController {
     return f.down || (blind && t > ground_time);
   }
 
-  /// sensing.force_filter_hz: a first-order low-pass of each point the monitor passed on to
-  /// the CoP (after its checks, reconstruction and hold).
+  /// sensing.force_filter_hz: a first-order low-pass of each corrected reading, before the
+  /// monitor (whose verdicts then do not fire on noise). A non-finite reading passes through
+  /// (for the monitor) and leaves the state as it was; the output snaps to a constant input
+  /// once within 1 mN, so a dead or stuck cell still reads exactly constant (the monitor's
+  /// stuck check), after about 10 time constants.
   void filter_forces(const Measurement& m) noexcept {
     const Scalar f = cfg().sensing.force_filter_hz;
     if (!(f > Scalar(0)) || !is_finite(m.dt) || !(m.dt > Scalar(0))) return;
     const Scalar tau = Scalar(1) / (Scalar(6.283185307179586) * f);
-    const Scalar a = have_filter_ ? Scalar(m.dt / (tau + m.dt)) : Scalar(1);
+    const Scalar a = m.dt / (tau + m.dt);
     for (int i = 0; i < points; ++i) {
-      // A point the monitor excluded (lost) restarts from its next value.
-      if (!((check_.valid_mask >> i) & 1u) || !is_finite(check_.forces(i))) {
-        filtered_(i) = Scalar(0);
-        continue;
+      const Scalar x = forces_(i);
+      if (!is_finite(x)) continue;
+      if (!have_filter_) {
+        filtered_(i) = x;
+      } else {
+        filtered_(i) += a * (x - filtered_(i));
+        const Scalar d = filtered_(i) - x;
+        if (d < Scalar(1e-3) && Scalar(-1e-3) < d) filtered_(i) = x;
       }
-      filtered_(i) = filtered_(i) + a * (check_.forces(i) - filtered_(i));
-      check_.forces(i) = filtered_(i);
+      forces_(i) = filtered_(i);
     }
     have_filter_ = true;
   }
