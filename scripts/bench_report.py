@@ -111,15 +111,14 @@ def main():
     L.append("with feedforward, Jacobian, load-aware split of eq. (38), blend, limits) replayed on a")
     L.append("recorded 20 s Box2D balance trace; the baselines implement the same tick on the same")
     L.append("inputs (`benchmarks/baselines/`; `tests/baselines` checks they give the same torques).")
-    L.append("The baselines have no load-cell offset estimation and no force low-pass, so `FullTick`")
-    L.append("runs with `sensing.offsets.enabled = false` and `sensing.force_filter_hz = 0`;")
-    L.append("`FullTick_Defaults` is the same tick with both on (the library's defaults).")
+    L.append("`FullTick_RealRobot` is the same tick with the opt-in load-cell offset estimation and")
+    L.append("the 20 Hz force low-pass on (docs/robustness.md); the baselines implement neither.")
     L.append("`FullTick_Stepping` is the default stepping controller on a recorded 60 s stepping")
     L.append("trace (every phase and switch).")
     L.append("")
     L.append("| benchmark | median [ns] | CPU median [ns] | ticks per 1 ms budget |")
     L.append("|---|---:|---:|---:|")
-    for n in ["FullTick/double", "FullTick/float", "FullTick_Defaults/double", "FullTick_Stepping/double",
+    for n in ["FullTick/double", "FullTick/float", "FullTick_RealRobot/double", "FullTick_Stepping/double",
               "FullTick_Stepping/float", "FullTick_HandWritten/double", "FullTick_Naive/double"]:
         r = row(n)
         if r:

@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: MIT
 // The library's full controller update, LateralSteppingController<S>::update:
 // - FullTick/<S>: the balance configuration (bench_inputs.hpp) on the recorded balance trace:
-//   the tick the baselines (bench_baselines.cpp) implement too (no load-cell offset estimation,
-//   no force low-pass);
-// - FullTick_Defaults/double: the same with both on (the library's defaults);
+//   the tick the baselines (bench_baselines.cpp) implement too;
+// - FullTick_RealRobot/double: the same with the opt-in load-cell offset estimation and the
+//   20 Hz force low-pass on;
 // - FullTick_Stepping/<S>: the default (stepping) configuration on the recorded stepping
 //   trace, every phase and switch included.
 // Each iteration is one update on the next sample; at the end of a trace the controller is
@@ -20,15 +20,16 @@
 namespace {
 
 template <typename S>
-void bm_full_tick(benchmark::State& state, bool stepping, bool defaults = false) {
+void bm_full_tick(benchmark::State& state, bool stepping, bool real_robot = false) {
   const auto trace = poise_bench::cast_trace<S>(stepping ? poise_bench::stepping_trace()
                                                          : poise_bench::balance_trace());
   poise::LateralSteppingConfig<S> config;
   if (!stepping) {  // poise_bench::balance_config(), in S
     config.phases.steps = 0;
-    if (!defaults) {
-      config.sensing.offsets.enabled = false;
-      config.sensing.force_filter_hz = S(0);
+    config.limits.safe_hold = poise::SafeHold::joint;  // as the baselines
+    if (real_robot) {  // the opt-in estimators of docs/robustness.md
+      config.sensing.offsets.enabled = true;
+      config.sensing.force_filter_hz = S(20);
     }
   }
   poise::LateralSteppingController<S> controller(config);
@@ -54,7 +55,7 @@ void bm_balance(benchmark::State& state) {
   bm_full_tick<S>(state, false);
 }
 template <typename S>
-void bm_balance_defaults(benchmark::State& state) {
+void bm_balance_real_robot(benchmark::State& state) {
   bm_full_tick<S>(state, false, true);
 }
 template <typename S>
@@ -68,7 +69,7 @@ namespace poise_bench {
 void register_full_tick_benchmarks() {
   benchmark::RegisterBenchmark("FullTick/double", bm_balance<double>);
   benchmark::RegisterBenchmark("FullTick/float", bm_balance<float>);
-  benchmark::RegisterBenchmark("FullTick_Defaults/double", bm_balance_defaults<double>);
+  benchmark::RegisterBenchmark("FullTick_RealRobot/double", bm_balance_real_robot<double>);
   benchmark::RegisterBenchmark("FullTick_Stepping/double", bm_stepping<double>);
   benchmark::RegisterBenchmark("FullTick_Stepping/float", bm_stepping<float>);
 }

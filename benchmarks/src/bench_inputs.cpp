@@ -11,10 +11,11 @@ namespace poise_bench {
 poise::LateralSteppingConfig<double> balance_config() {
   poise::LateralSteppingConfig<double> c;
   c.phases.steps = 0;
-  // The baselines implement neither the load-cell offset estimation nor the force low-pass:
-  // FullTick_Defaults measures the library with both (its defaults).
+  // The baselines implement neither the load-cell offset estimation nor the force low-pass
+  // (both off by default; FullTick_RealRobot measures the library with both on).
   c.sensing.offsets.enabled = false;
   c.sensing.force_filter_hz = 0.0;
+  c.limits.safe_hold = poise::SafeHold::joint;  // the baselines' safe state is the joint hold
   return c;
 }
 

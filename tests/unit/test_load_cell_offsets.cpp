@@ -17,10 +17,20 @@ using F = Eigen::Matrix<T, 4, 1>;
 
 poise::Duration ms(int n) { return poise::Duration::from_seconds(0.001 * n); }
 
+/// The estimator with its online estimation on (it is opt in).
+template <typename T>
+Offsets<T> enabled() {
+  Offsets<T> o;
+  poise::LoadCellOffsetConfig<T> c;
+  c.enabled = true;
+  o.set_config(c);
+  return o;
+}
+
 }  // namespace
 
 TEST_CASE_TEMPLATE("load-cell offsets: the tare is the mean of the readings in the air", T, float, double) {
-  Offsets<T> o;
+  auto o = enabled<T>();
   F<T> a, b;
   a << T(1.0), T(-0.5), T(2.0), T(0.25);
   b << T(3.0), T(-1.5), T(2.0), T(0.75);
@@ -46,7 +56,7 @@ TEST_CASE_TEMPLATE("load-cell offsets: the tare is the mean of the readings in t
 }
 
 TEST_CASE_TEMPLATE("load-cell offsets: the swing foot's cells are re-zeroed in mid-swing", T, float, double) {
-  Offsets<T> o;
+  auto o = enabled<T>();
   const auto& c = o.config();
   const std::uint32_t right = 0x3u;  // RO, RI in the air
   const poise::Duration air_end = ms(1000);
@@ -60,7 +70,7 @@ TEST_CASE_TEMPLATE("load-cell offsets: the swing foot's cells are re-zeroed in m
   CHECK(o.offsets()(3) == T(0));
   CHECK(o.rezeroed() == 2);
   // A window in which a cell spreads more than swing_spread (a scuff) is dropped.
-  Offsets<T> p;
+  auto p = enabled<T>();
   for (int k = 0; k <= settle + window + 1; ++k) {
     F<T> r = raw;
     if (k == settle + 10) r(0) += T(2) * c.swing_spread;
@@ -71,7 +81,7 @@ TEST_CASE_TEMPLATE("load-cell offsets: the swing foot's cells are re-zeroed in m
 }
 
 TEST_CASE_TEMPLATE("load-cell offsets: a swing cell's step in the air is taken at once", T, float, double) {
-  Offsets<T> o;
+  auto o = enabled<T>();
   const std::uint32_t left = 0xCu;  // LI, LO in the air
   F<T> raw;
   raw << T(24), T(25), T(0), T(0);
@@ -89,7 +99,7 @@ TEST_CASE_TEMPLATE("load-cell offsets: a step between swings is taken only if th
                    double) {
   const T w = T(49);
   auto run = [&](bool offset) {
-    Offsets<T> o;
+    auto o = enabled<T>();
     F<T> raw;
     raw << T(12), T(12), T(12.5), T(12.5);  // double support, sum = W
     for (int k = 0; k < 100; ++k) o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
@@ -107,7 +117,7 @@ TEST_CASE_TEMPLATE("load-cell offsets: a step between swings is taken only if th
   CHECK(transient.offsets()(1) == T(0));
   CHECK(transient.steps_detected() == 0);
   // A change shared by another cell (load moving from RI to LI) is not a step of one cell.
-  Offsets<T> o;
+  auto o = enabled<T>();
   F<T> raw;
   raw << T(12), T(12), T(12.5), T(12.5);
   for (int k = 0; k < 100; ++k) o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
@@ -125,7 +135,7 @@ TEST_CASE_TEMPLATE("load-cell offsets: invalid settings are named; beyond max_of
   const auto r = c.validate();
   CHECK(r.mentions("offsets.confirm_time"));
   CHECK(r.mentions("offsets.step_share"));
-  Offsets<T> o;
+  auto o = enabled<T>();
   F<T> big;
   big << T(20), T(0), T(0), T(0);  // a 20 N "offset" is a fault, not an offset
   o.tare(big);

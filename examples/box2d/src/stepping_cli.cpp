@@ -364,6 +364,9 @@ std::string stepping_cli_usage(const std::string& program) {
          "                          until the end (spike: 0.005 s); T before the end of\n"
          "                          --duration. E.g. dead:RO@4.5, bias=-3:LI@2:10,\n"
          "                          spike=+300:RO@9.4:0.002\n"
+         "  --real-robot            the opt-in real-robot estimators: load-cell offset\n"
+         "                          estimation, a 20 Hz force low-pass, the hips designed\n"
+         "                          for 3 ms of untold latency (docs/robustness.md)\n"
          "  --tare                  start-up tare: the controller is given 200 readings of\n"
          "                          the robot held in the air (noise and the faults active\n"
          "                          at 0 s on zero force) before the run\n"
@@ -578,6 +581,9 @@ SteppingCliParse parse_stepping_cli(int argc, const char* const* argv) {
             o.scenario.pushes.push_back(*p);
           }
         }
+      } else if (arg == "--real-robot") {
+        err = flag_only();
+        o.scenario.real_robot = true;
       } else if (arg == "--tare") {
         err = flag_only();
         o.scenario.tare = true;

@@ -113,7 +113,12 @@ poise::LateralSteppingConfig<T> controller_config_for(const SteppingScenario& sc
   design.gain_rule = sc.gain_rule;
   design.latency = T(sc.model_latency_ticks * sc.sim.dt);
   design.control_period = T(sc.sim.dt);
+  if (sc.real_robot) design.latency_margin = T(0.003);
   poise::LateralSteppingConfig<T> cfg = poise::make_stepping_config(chain, T(9.81), design);
+  if (sc.real_robot) {
+    cfg.sensing.offsets.enabled = true;
+    cfg.sensing.force_filter_hz = T(20);
+  }
   apply_configure(sc, cfg);
   if (kind == SteppingController::experiment && sc.experiment_ankle) {
     const auto& e = *sc.experiment_ankle;
@@ -336,6 +341,7 @@ SteppingSummary run_loop(const SteppingScenario& sc, SteppingController kind,
   out.latency_ticks = sc.latency_ticks;
   out.model_latency_ticks = sc.model_latency_ticks;
   out.tare = sc.tare;
+  out.real_robot = sc.real_robot;
   out.dropout = sc.dropout;
   out.torque_limit = sc.torque_limit;
   // The measurement path: noise from the main stream (after the initial sway angle, as
@@ -1030,6 +1036,7 @@ std::string to_json(const SteppingSummary& s) {
   o.integer("latency_ticks", s.latency_ticks);
   o.integer("model_latency_ticks", s.model_latency_ticks);
   o.boolean("tare", s.tare);
+  o.boolean("real_robot", s.real_robot);
   o.num("dropout", s.dropout);
   o.integer("dropped_frames", s.dropped_frames);
   o.key("torque_limit_nm");

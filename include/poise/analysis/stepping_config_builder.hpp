@@ -99,7 +99,10 @@ struct SteppingDesign {
   /// instead was tried and did not help: docs/robustness.md.)
   Scalar latency = Scalar(0);
   /// [s] delay tolerated on top of `latency` without being told (untold bus delays), >= 0.
-  Scalar latency_margin = Scalar(0.003);
+  /// 0 by default (the shipped gains); 0.003 s is the real-robot choice of
+  /// docs/robustness.md (it lowers the hips' damping and the robot steps with 3 ticks on flat
+  /// ground, not yet on slopes).
+  Scalar latency_margin = Scalar(0);
   Scalar control_period = Scalar(0.001);  ///< [s] the loop's period (a hold of one period adds dt/2)
   Scalar hip_phase_margin = Scalar(0.785398);  ///< [rad] (45 degrees) of the hips' PD loops with that delay
 };

@@ -177,7 +177,13 @@ class LateralSteppingController {
       cmd.phase = Phase::safe;
       return;
     }
-    tick(m, cmd);
+    Status st = sense(m, cmd);                        // 1
+    advance_phase(cmd);                               // 2
+    if (!control_ok_) return hold_last(st, cmd);
+    const bool entered = enter_phase(m);              // 2 (entry action of a new phase)
+    Vec4 tau;
+    st |= phase_torque(m, cmd, tau);                  // 3
+    blend_and_limit(entered, tau, st, cmd);           // 4
   }
 
   const Machine& phase_machine() const noexcept { return machine_; }
@@ -232,16 +238,6 @@ class LateralSteppingController {
   const DoubleSupportState<Scalar>* ds_state() const noexcept {
     if (const auto* b = std::get_if<BalanceShiftState<Scalar>>(&state_)) return b;
     return std::get_if<TouchdownState<Scalar>>(&state_);
-  }
-
-  void tick(const Measurement& m, Command& cmd) noexcept {
-    Status st = sense(m, cmd);                        // 1
-    advance_phase(cmd);                               // 2
-    if (!control_ok_) return hold_last(st, cmd);
-    const bool entered = enter_phase(m);              // 2 (entry action of a new phase)
-    Vec4 tau;
-    st |= phase_torque(m, cmd, tau);                  // 3
-    blend_and_limit(entered, tau, st, cmd);           // 4
   }
 
   // ---- stage 1: sense --------------------------------------------------------------------
@@ -335,15 +331,15 @@ class LateralSteppingController {
     cmd.time = time_.seconds<Scalar>();
   }
 
-  /// The load the touchdown guard sees in single support: the swing foot's load, but no more
-  /// than the support foot has lost since the swing foot was in the air (the weight does not
+  /// The load the touchdown guard sees in single support: the swing foot's load, but (with
+  /// sensing.offsets.enabled) no more than the support foot has lost since the swing foot was in the air (the weight does not
   /// change: a real contact moves load from one foot to the other, a cell offset on the swing
   /// foot does not). Before that reference exists, the swing foot's load alone.
   Scalar touchdown_load() noexcept {
     const int swing = foot_index(other(machine_.support()));
     const Scalar own = swing_load(swing);
     auto* s = std::get_if<StepState<Scalar>>(&state_);
-    if (s == nullptr || !is_single_support(machine_.phase())) return own;
+    if (!cfg().sensing.offsets.enabled || s == nullptr || !is_single_support(machine_.phase())) return own;
     const int support = 1 - swing;
     const Duration t = machine_.phase_time();
     const bool in_air = !(t < Duration::from_seconds(cfg().sensing.offsets.swing_settle)) && t < model_.air_end();
