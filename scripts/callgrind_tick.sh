@@ -14,7 +14,8 @@
 # tick's and the ratio library / hand-written. The stepping trace has no hand-written figure:
 # the baseline implements the balance configuration only (phase.steps = 0, no stepping
 # phases). Same binary + same inputs = same count, whatever else the machine is doing.
-# The two implementations' torque checksums are compared (they must agree: tests/baselines);
+# The two implementations' torque checksums are compared (they must agree to rounding,
+# relative 1e-12: tests/baselines);
 # a mismatch is reported on stderr and in the JSON ("checksums_equal": false).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -65,8 +66,11 @@ for trace in balance stepping; do
   if [ "${trace}" = balance ]; then
     count "${trace}" hand-written 'poise_bench::counted_hand_written_tick*'
     ratio="$(awk -v a="${lib_total}" -v b="${total}" 'BEGIN { printf "%.3f", a / b }')"
+    # Equal to rounding: the library solves the split in closed form, the baseline by LDL^T
+    # (tests/baselines allows 1e-9 N m per torque); a relative 1e-12 on the sum.
     same=true
-    if [ -z "${lib_sum}" ] || [ "${lib_sum}" != "${checksum}" ]; then
+    if [ -z "${lib_sum}" ] || ! awk -v a="${lib_sum}" -v b="${checksum}" \
+        'BEGIN { d = a - b; if (d < 0) d = -d; m = (a < 0 ? -a : a); exit !(d <= 1e-12 * (m > 1 ? m : 1)) }'; then
       same=false
       echo "callgrind_tick.sh: warning: the torque checksums differ (library ${lib_sum}, hand-written" \
         "${checksum}): the baseline no longer computes the library's tick (see tests/baselines)" >&2
