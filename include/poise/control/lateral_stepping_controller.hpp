@@ -404,8 +404,7 @@ class LateralSteppingController {
   /// The safe state: from single support the swing foot is put down first; from double
   /// support the hold starts at once.
   void enter_safe(const Measurement& m) noexcept {
-    SafeState<Scalar> f;
-    f.posture = m.theta;
+    SafeState<Scalar> f;  // the held posture is captured when both feet are down (start_safe_hold)
     if (const auto* s = std::get_if<StepState<Scalar>>(&state_)) {
       const bool left = machine_.support() == Side::left;
       f.landing = true;
@@ -640,11 +639,7 @@ class LateralSteppingController {
   }
 
   /// Every contact point of the foot passed the sensor checks this tick.
-  bool foot_readable(int foot) const noexcept {
-    for (int i = 0; i < points; ++i)
-      if (Geometry::foot_of(i) == foot && ((check_.failed_mask >> i) & 1u)) return false;
-    return true;
-  }
+  bool foot_readable(int foot) const noexcept { return (check_.failed_mask & foot_mask(foot)) == 0u; }
 
   /// Law (17) on the support ankle (CoP form), limited to what the support foot can carry.
   Scalar support_ankle_law(const SupportJoints<Scalar>& q, const SupportJoints<Scalar>& qd, const Scalar& q_ref,
