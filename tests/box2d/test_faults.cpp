@@ -421,6 +421,21 @@ TEST_SUITE("faults_flat") {
   TEST_CASE("stuck LI, single support, flat") { fault_scenario(FaultKind::stuck, 2, true, 0.0); }
   TEST_CASE("spike +200 N LO, double support, flat") { fault_scenario(FaultKind::spike, 3, false, 0.0); }
   TEST_CASE("spike +200 N LO, single support, flat") { fault_scenario(FaultKind::spike, 3, true, 0.0); }
+  // A cell dying under the foot about to lift, late in the shift, while it carries less than
+  // the monitor's consistency band (4.4 N of 50 N at 3.0 s): it moved the measured CoP 14 mm
+  // toward the support foot, the foot lifted early and the robot fell back onto it at 3.75 s
+  // (docs/robustness.md, "A dead cell under a loaded foot"). Now the cell is failed after
+  // stuck_ticks / 5 ticks and its load rebuilt from the weight; the lift-off waits for that.
+  TEST_CASE("dead RO under the unloading foot late in the shift, flat") {
+    SteppingScenario sc = base(0.0, 3.0);
+    sc.faults.push_back(SensorFault::with_defaults(FaultKind::dead, 0, 3.0));
+    check_contract("dead RO @3.0 (late shift to the left, slope 0.0)", run_stepping(sc));
+  }
+  TEST_CASE("dead LI under the unloading foot late in the shift, flat") {
+    SteppingScenario sc = base(0.0, 8.0);
+    sc.faults.push_back(SensorFault::with_defaults(FaultKind::dead, 2, 8.0));
+    check_contract("dead LI @8.0 (late shift to the right, slope 0.0)", run_stepping(sc));
+  }
 }
 
 TEST_SUITE("faults_slope") {

@@ -55,6 +55,36 @@ TEST_CASE_TEMPLATE("load-cell offsets: the tare is the mean of the readings in t
   CHECK(o.offsets().isZero(0));
 }
 
+TEST_CASE_TEMPLATE("load-cell offsets: active only when enabled or tared (else correct() is the identity)", T,
+                   float, double) {
+  Offsets<T> off;  // default settings: the online estimation is off
+  CHECK_FALSE(off.active());
+  F<T> raw;
+  raw << T(1.25), T(-0.5), std::numeric_limits<T>::quiet_NaN(), T(7.0);
+  F<T> out;
+  off.correct(raw, out);  // what the controller skips while inactive: the readings as they are
+  CHECK(out(0) == raw(0));
+  CHECK(out(1) == raw(1));
+  CHECK(std::isnan(out(2)));
+  CHECK(out(3) == raw(3));
+  F<T> air;
+  air << T(0.5), T(0.0), T(0.0), T(0.0);
+  off.tare(air);
+  CHECK(off.active());  // a tare offsets even with the estimation off
+  off.correct(raw, out);
+  CHECK(out(0) == T(0.75));
+  off.clear_tare();
+  CHECK_FALSE(off.active());
+  CHECK(enabled<T>().active());
+  poise::LoadCellOffsetConfig<T> bad;
+  bad.enabled = true;
+  bad.max_offset = T(-1);  // invalid: the estimation does nothing, so inactive
+  Offsets<T> invalid;
+  invalid.set_config(bad);
+  CHECK_FALSE(bad.validate().ok());
+  CHECK_FALSE(invalid.active());
+}
+
 TEST_CASE_TEMPLATE("load-cell offsets: the swing foot's cells are re-zeroed in mid-swing", T, float, double) {
   auto o = enabled<T>();
   const auto& c = o.config();

@@ -159,3 +159,58 @@ TEST_CASE_TEMPLATE("controller: torque limits hold whatever the input", T, float
     }
   }
 }
+
+TEST_CASE_TEMPLATE("controller: a cell dying under a loaded foot is failed and rebuilt from the weight", T, float,
+                   double) {
+  // The monitor's own dead-cell verdict needs the sum below the weight by its band (10 % of
+  // W); a cell carrying less dies unseen. The controller fails it for the monitor after
+  // stuck_ticks / 5 ticks of a zero reading matched by the sum's deficit, and the CoP is the
+  // one of the true forces again (hand formula: sum F_i x_i / sum F_i, eq. 18).
+  poise::LateralSteppingConfig<T> c;
+  poise::LateralSteppingController<T> ctl(c);
+  poise_examples::ScriptedPlant<T> plant(c);
+  typename poise::LateralSteppingController<T>::Command cmd;
+  for (int k = 0; k < 2000; ++k) cmd = ctl.update(plant.measure(cmd));  // into the first shift
+  REQUIRE(cmd.phase == Phase::shift_to_left);
+  auto m = plant.measure(cmd);
+  const double lost = double(m.forces(0));  // RO, on the right foot that unloads
+  REQUIRE(lost > 2.0 * double(c.sensing.sensors.min_band));
+  double total = 0.0;
+  for (int i = 0; i < 4; ++i) total += double(m.forces(i));
+  REQUIRE(lost < double(c.sensing.sensors.band_fraction) * total);  // below the monitor's band
+  const auto& geo = ctl.estimator().geometry();
+  const int confirm = c.sensing.sensors.stuck_ticks / 5;
+  int failed_at = -1;
+  double cop_true = 0.0, cop_dead = 0.0, cop_seen = 0.0;
+  for (int k = 0; k < confirm + 5; ++k) {
+    m = plant.measure(cmd);
+    double num = 0.0, den = 0.0, num_dead = 0.0, den_dead = 0.0;
+    for (int i = 0; i < 4; ++i) {
+      num += double(m.forces(i)) * double(geo.position(i));
+      den += double(m.forces(i));
+      if (i != 0) {
+        num_dead += double(m.forces(i)) * double(geo.position(i));
+        den_dead += double(m.forces(i));
+      }
+    }
+    cop_true = num / den;
+    cop_dead = num_dead / den_dead;
+    m.forces(0) = T(0);  // dead
+    cmd = ctl.update(m);
+    cop_seen = double(cmd.cop);
+    if (failed_at < 0 && (cmd.failed_points & 1u)) failed_at = k;
+    if (k == 0) CHECK(cop_seen == doctest::Approx(cop_dead).epsilon(1e-4));  // not yet failed: off
+    CHECK(cmd.phase == Phase::shift_to_left);
+  }
+  // Failed on the confirm-th tick of the zero reading (its first tick counts as one).
+  CHECK(failed_at == confirm - 1);
+  CHECK(poise::has(cmd.sensor_status, poise::Status::reconstructed));
+  // The monitor's weight follows the sum to within its learning; the CoP is the true one
+  // to 0.05 mm (the dead reading moved it by (x_RO - P) F_RO / (W - F_RO), about 10 mm).
+  CHECK(std::abs(cop_dead - cop_true) > 5e-3);
+  CHECK(std::abs(cop_seen - cop_true) < 5e-5);
+  // The cell reads again: released at once.
+  m = plant.measure(cmd);
+  cmd = ctl.update(m);
+  CHECK((cmd.failed_points & 1u) == 0u);
+}

@@ -160,6 +160,10 @@ class LateralSteppingController {
     blend_offset_.setZero();
     blending_ = false;
     restart_blend_ = false;
+    lift_off_wait_ = 0;
+    zero_mask_ = dead_mask_ = 0;
+    before_zero_.setZero();
+    for (int& n : dead_ticks_) n = 0;
   }
 
   /// One control tick: noexcept, allocation-free, fixed-size.
@@ -262,17 +266,23 @@ class LateralSteppingController {
 
     // Offsets: learned from fresh frames (the swing foot's cells in single support), then
     // subtracted. Per-sensor validation; a stale frame repeats the previous verdict.
-    if (!m.stale && dt_ok) {
-      const Phase ph = machine_.phase();
-      const std::uint32_t swing = is_single_support(ph) ? foot_mask(foot_index(other(machine_.support()))) : 0u;
-      offsets_.update(m.forces, swing, machine_.phase_time(), model_.air_end(), m.dt, monitor_.weight(),
-                      monitor_.weight_valid(), have_check_ ? check_.failed_mask : 0u);
+    // Without estimation and tare every offset is 0: the readings pass as they are.
+    if (offsets_.active()) {
+      if (!m.stale && dt_ok) {
+        const Phase ph = machine_.phase();
+        const std::uint32_t swing = is_single_support(ph) ? foot_mask(foot_index(other(machine_.support()))) : 0u;
+        offsets_.update(m.forces, swing, machine_.phase_time(), model_.air_end(), m.dt, monitor_.weight(),
+                        monitor_.weight_valid(), have_check_ ? check_.failed_mask : 0u);
+      }
+      offsets_.correct(m.forces, forces_);
+    } else {
+      forces_ = m.forces;
     }
-    offsets_.correct(m.forces, forces_);
     if (!m.stale || !have_check_) {
       filter_forces(m);
-      monitor_.update(forces_, m.valid_mask, dt, step_, check_);
+      monitor_.update(forces_, m.valid_mask & ~dead_mask_, dt, step_, check_);
       have_check_ = true;
+      if (!m.stale) track_dead_cells(m);
     }
     cmd.sensor_status = check_.status;
     cmd.failed_points = check_.failed_mask;
@@ -297,7 +307,7 @@ class LateralSteppingController {
   void advance_phase(Command& cmd) noexcept {
     GuardInput<Scalar> gi;
     gi.cop = est_.cop;
-    gi.cop_valid = cop_ok_;
+    gi.cop_valid = cop_ok_ && !lift_off_suspect();
     gi.swing_load = touchdown_load();
     gi.total_load = est_.total_force;
     gi.input_valid = control_ok_ && sensors_ok_;  // sensor_lost latches safe like bad input
@@ -317,6 +327,103 @@ class LateralSteppingController {
     cmd.phase = machine_.phase();
     cmd.support = machine_.support();
     cmd.steps_completed = machine_.steps_completed();
+  }
+
+  /// A cell that drops to zero under a loaded foot (docs/robustness.md, "A dead cell under a
+  /// loaded foot"). The monitor's own dead-cell verdict needs the force sum below the weight
+  /// by its consistency band (10 % of W), so a cell carrying less than that dies unseen, and
+  /// its lost load moves the measured CoP: under the foot about to lift, 4 N of 50 N moved it
+  /// 14 mm, past the lift-off threshold. Here, per cell, from the raw readings (before the
+  /// low-pass, which would turn the step into a slow decay): a cell whose reading is inside
+  /// the monitor's zero band, while another cell of its foot carries load, and whose last
+  /// reading before that (less its offset) is matched by the sum's deficit below the weight
+  /// (within half of it, and above the monitor's minimum band), on stuck_ticks / 5 fresh ticks
+  /// in a row, is failed for the monitor (its caller mask): the monitor then reconstructs its
+  /// load from the weight (eq. 19). It is released when its reading leaves the zero band. At
+  /// most one cell, and only while no other cell has failed (the reconstruction must be
+  /// unique). Cost while no cell reads zero: one pass over the readings.
+  void track_dead_cells(const Measurement& m) noexcept {
+    const SensorMonitorConfig<Scalar>& sc = cfg().sensing.sensors;
+    if (!sc.enabled) {
+      zero_mask_ = dead_mask_ = 0;
+      return;
+    }
+    const Scalar band = sc.zero_band;
+    std::uint32_t zm = 0;
+    for (int i = 0; i < points; ++i) {
+      const Scalar r = m.forces(i);
+      zm |= std::uint32_t((r < Scalar(0) ? Scalar(-r) : r) <= band) << i;  // NaN: not zero
+    }
+    zero_mask_ = zm;
+    dead_mask_ &= zm;  // a failed cell that reads again is released
+    if (zm == 0u) {
+      before_zero_ = m.forces;
+      return;
+    }
+    const Scalar w = monitor_.weight();
+    const bool w_ok = monitor_.weight_valid();
+    const std::uint32_t failed = check_.failed_mask & ~dead_mask_;  // the monitor's own verdicts
+    Scalar sum = Scalar(0);
+    for (int i = 0; i < points; ++i)
+      if (!((check_.failed_mask >> i) & 1u)) sum += check_.forces(i);
+    const Scalar deficit = w - sum;
+    const int confirm = sc.stuck_ticks / 5 > 1 ? sc.stuck_ticks / 5 : 1;
+    for (int i = 0; i < points; ++i) {
+      const std::uint32_t b = std::uint32_t{1} << i;
+      if (!(zero_mask_ & b)) {
+        before_zero_(i) = m.forces(i);
+        dead_ticks_[i] = 0;
+        continue;
+      }
+      if (dead_mask_ & b) continue;
+      bool foot_loaded = false;
+      for (int j = 0; j < points; ++j)
+        if (j != i && Geometry::foot_of(j) == Geometry::foot_of(i) && !((check_.failed_mask >> j) & 1u) &&
+            band < check_.forces(j))
+          foot_loaded = true;
+      const Scalar lost = before_zero_(i) - offsets_.offsets()(i);
+      const bool consistent = w_ok && foot_loaded && failed == 0u && dead_mask_ == 0u && sc.min_band < deficit &&
+                              !(deficit < Scalar(0.5) * lost) && !(Scalar(1.5) * lost < deficit);
+      dead_ticks_[i] = consistent ? dead_ticks_[i] + 1 : 0;
+      if (dead_ticks_[i] >= confirm) {
+        dead_mask_ |= b;
+        dead_ticks_[i] = 0;
+      }
+    }
+  }
+
+  /// A lift-off cannot be undone. In a shift, a cell of the foot about to lift that reads
+  /// zero (raw, inside the monitor's zero band) while another cell of that foot still carries
+  /// load may be a dead cell not yet failed (track_dead_cells needs stuck_ticks / 5 ticks):
+  /// its lost load moves the measured CoP toward the support foot and a lift-off on it comes
+  /// too early. While so, the CoP does not count for the switch guards (they wait; see
+  /// GuardInput::cop_valid), for at most stuck_ticks / 5 + 1 ticks: by then the cell is failed
+  /// (its load reconstructed, the CoP right again), or the zero reading was a foot on its
+  /// edge and the shift goes on as before. Nominal lift-offs are not delayed: both cells of
+  /// the unloading foot still carry a part of its load then.
+  bool lift_off_suspect() noexcept {
+    const Phase ph = machine_.phase();
+    if (zero_mask_ == 0u || !(ph == Phase::shift_to_left || ph == Phase::shift_to_right)) {
+      lift_off_wait_ = 0;
+      return false;
+    }
+    const int foot = foot_index(other(machine_.support()));
+    const Scalar band = cfg().sensing.sensors.zero_band;
+    bool zero = false, loaded = false;
+    for (int i = 0; i < points; ++i) {
+      if (Geometry::foot_of(i) != foot || ((check_.failed_mask >> i) & 1u)) continue;
+      if ((zero_mask_ >> i) & 1u) zero = true;
+      else if (band < check_.forces(i)) loaded = true;
+    }
+    if (!(zero && loaded)) {
+      lift_off_wait_ = 0;
+      return false;
+    }
+    const int stuck = cfg().sensing.sensors.stuck_ticks;
+    const int limit = (stuck / 5 > 1 ? stuck / 5 : 1) + 1;
+    if (lift_off_wait_ >= limit) return false;
+    ++lift_off_wait_;
+    return true;
   }
 
   /// Bad input or time step: hold the last valid torques (finite); the safety guard latches
@@ -506,19 +613,30 @@ class LateralSteppingController {
     cmd.swing_position.setZero();
   }
 
+  /// The phase's torque, always finite.
   Status phase_torque(const Measurement& m, Command& cmd, Vec4& tau) noexcept {
     clear_phase_diagnostics(cmd);
     if (DoubleSupportState<Scalar>* d = ds_state()) {
-      double_support_torque(*d, m, cmd, tau);
+      double_support_torque(*d, m, cmd, tau);  // finite: the allocator's solve guarantees it
       return Status::ok;
     }
+    Status st = Status::ok;
     if (auto* s = std::get_if<StepState<Scalar>>(&state_)) {
       step_torque(*s, m, cmd, tau);
-      return Status::ok;
+    } else {
+      if (auto* f = std::get_if<SafeState<Scalar>>(&state_)) safe_torque(*f, m, cmd, tau);
+      else tau.setZero();  // (unreachable: enter_phase built the phase's state)
+      st = Status::safe_state;
     }
-    if (auto* f = std::get_if<SafeState<Scalar>>(&state_)) safe_torque(*f, m, cmd, tau);
-    else tau.setZero();  // (unreachable: enter_phase built the phase's state)
-    return Status::safe_state;
+    // A non-finite joint-space torque (huge finite rates times the gains) must not reach the
+    // blend offset (internal state).
+    for (int i = 0; i < 4; ++i) {
+      if (!is_finite(tau(i))) {
+        tau(i) = Scalar(0);
+        st |= Status::non_finite_input;
+      }
+    }
+    return st;
   }
 
   void safe_torque(SafeState<Scalar>& f, const Measurement& m, Command& cmd, Vec4& tau) noexcept {
@@ -779,15 +897,8 @@ class LateralSteppingController {
   }
 
   // ---- stage 4: blend and limit ----------------------------------------------------------
+  /// `tau`: the phase's torque, finite (phase_torque).
   void blend_and_limit(bool entered, Vec4& tau, Status st, Command& cmd) noexcept {
-    // A non-finite phase torque (huge finite rates times the gains) must not reach the blend
-    // offset (internal state).
-    for (int i = 0; i < 4; ++i) {
-      if (!is_finite(tau(i))) {
-        tau(i) = Scalar(0);
-        st |= Status::non_finite_input;
-      }
-    }
     if ((entered || restart_blend_) && have_last_) {
       blend_offset_ = last_tau_ - tau;  // this tick's torque equals the last one
       blend_start_ = time_;
@@ -803,8 +914,8 @@ class LateralSteppingController {
         blending_ = false;
       }
     }
-    // The one torque clamp of the tick. No NaN reaches it: the phase torque was checked
-    // above and the blend adds a finite offset times a weight in (0, 1], which can at most
+    // The one torque clamp of the tick. No NaN reaches it: the phase torque is finite
+    // (phase_torque) and the blend adds a finite offset times a weight in (0, 1], which can at most
     // overflow to +-inf; the clamp bounds that too.
     for (int i = 0; i < 4; ++i) {
       const Scalar lim = cfg().limits.torque(i);
@@ -846,6 +957,11 @@ class LateralSteppingController {
   Scalar phi_ = Scalar(0);
   Scalar phi_dot_ = Scalar(0);
   bool control_ok_ = false, sensors_ok_ = false, cop_ok_ = false, integrate_ = false;
+  int lift_off_wait_ = 0;  ///< ticks the shift guard has waited on a suspect zero reading
+  std::uint32_t zero_mask_ = 0;  ///< cells whose raw reading is inside the zero band (this frame)
+  std::uint32_t dead_mask_ = 0;  ///< cells track_dead_cells failed (given to the monitor as unusable)
+  Forces before_zero_ = Forces::Zero();  ///< each cell's last raw reading outside the zero band [N]
+  int dead_ticks_[points] = {};  ///< consecutive ticks a cell's dead-cell test held
   typename Allocator::Workspace workspace_{};
   // History for the bumpless switches.
   bool have_last_ = false;

@@ -81,7 +81,10 @@ struct GuardInput {
   Duration phase_time{};
   Scalar time_in_phase = Scalar(0);  ///< [s] the same, as a scalar (computed, not summed)
   Scalar cop = Scalar(0);            ///< [m] total CoP, +x toward the left foot
-  bool cop_valid = false;            ///< the CoP was computed from a loaded, valid reading
+  /// The CoP was computed from a loaded, valid reading. The composed controller also sets it
+  /// false in a shift while a cell of the foot about to lift reads zero under load (a dead
+  /// cell not yet confirmed; at most for the monitor's stuck time): a switch guard waits then.
+  bool cop_valid = false;
   Side support = Side::right;        ///< support side of the current or next single support
   Scalar swing_load = Scalar(0);     ///< [N] normal force on the swing foot
   Scalar total_load = Scalar(0);     ///< [N] total normal force

@@ -99,6 +99,11 @@ class LoadCellOffsets {
   }
   const Config& config() const noexcept { return config_; }
 
+  /// True when correct() can change a reading: the estimation is enabled (and its
+  /// configuration valid) or a tare was taken. Otherwise every offset is 0, correct() is the
+  /// identity and update() does nothing, so a caller may skip both.
+  bool active() const noexcept { return (config_ok_ && config_.enabled) || tared_; }
+
   /// Back to the tare (the learned offsets and any pending step are dropped).
   void reset() noexcept {
     offsets_ = tare_;
@@ -117,6 +122,7 @@ class LoadCellOffsets {
         tare_sum_(i) += raw(i);
         ++tare_count_[i];
         tare_(i) = tare_sum_(i) / Scalar(tare_count_[i]);
+        tared_ = true;
       }
     offsets_ = tare_;
   }
@@ -124,6 +130,7 @@ class LoadCellOffsets {
     tare_.setZero();
     tare_sum_.setZero();
     for (int& c : tare_count_) c = 0;
+    tared_ = false;
     offsets_.setZero();
   }
 
@@ -343,6 +350,7 @@ class LoadCellOffsets {
   Forces tare_ = Forces::Zero();
   Forces tare_sum_ = Forces::Zero();
   int tare_count_[Points] = {};
+  bool tared_ = false;  ///< a finite tare reading was taken (since construction or clear_tare)
   struct Candidate {
     int cell = -1;              // -1: free slot
     Scalar delta = Scalar(0);   // [N] the cell's change

@@ -327,8 +327,8 @@ class SensorMonitor {
       }
       st |= hold ? Status::cop_held : Status::sensor_lost;
       if (!hold) st |= Status::point_excluded;
+      out.held_time = held_time_.seconds<Scalar>();  // 0 (from Check()) in the other branches
     }
-    out.held_time = held_time_.seconds<Scalar>();
 
     // History: accepted values, weight estimate, previous raw readings.
     for (int i = 0; i < Points; ++i) {
