@@ -80,19 +80,57 @@ TEST_CASE_TEMPLATE("load-cell offsets: the swing foot's cells are re-zeroed in m
   CHECK(double(p.offsets()(1)) == doctest::Approx(-0.6).epsilon(1e-5));
 }
 
-TEST_CASE_TEMPLATE("load-cell offsets: a swing cell's step in the air is taken at once", T, float, double) {
+TEST_CASE_TEMPLATE("load-cell offsets: a swing cell's step in the air is taken once it has lasted step_window ticks",
+                   T, float, double) {
   auto o = enabled<T>();
+  const int n = o.config().step_window;
+  REQUIRE(n == 8);
   const std::uint32_t left = 0xCu;  // LI, LO in the air
   F<T> raw;
   raw << T(24), T(25), T(0), T(0);
   const int settle = int(std::lround(double(o.config().swing_settle) * 1000)) + 200;  // after the re-zero window
   for (int k = 0; k < settle; ++k) o.update(raw, left, ms(k), ms(5000), T(0.001), T(49), true);
-  raw(3) = T(3);  // +3 N on LO in mid-air
-  o.update(raw, left, ms(settle), ms(5000), T(0.001), T(49), true);
+  raw(3) = T(3);  // +3 N on LO in mid-air: the sum follows (49 -> 52 N)
+  // The step tick and the next n - 2: not yet (the mean over fewer than n ticks).
+  for (int k = 0; k < n - 1; ++k) {
+    o.update(raw, left, ms(settle + k), ms(5000), T(0.001), T(49), true);
+    CHECK(o.offsets()(3) == T(0));
+  }
+  o.update(raw, left, ms(settle + n - 1), ms(5000), T(0.001), T(49), true);  // the n-th tick
   CHECK(double(o.offsets()(3)) == doctest::Approx(3.0));
+  CHECK(o.steps_detected() == 1);
   F<T> out;
   o.correct(raw, out);
   CHECK(std::fabs(double(out(3))) < 1e-6);  // the guard sees the foot unloaded
+}
+
+TEST_CASE_TEMPLATE("load-cell offsets: a touchdown's impact before the approach is not an offset", T, float, double) {
+  // The readings of a Box2D run (1.5x the model's mass on 0.2 rad) where the swing foot came
+  // down 75 ms before the approach: both swing cells and the force sum jump together for two
+  // ticks. Taken at once, LI's +4.9 N became an offset and the robot fell 3 s later.
+  auto o = enabled<T>();
+  const std::uint32_t left = 0xCu;  // LI, LO in the air
+  F<T> raw;
+  raw << T(43.6), T(31.3), T(0.7), T(0);  // 74.9 N: the weight estimate
+  const T w = raw.sum();
+  const int settle = int(std::lround(double(o.config().swing_settle) * 1000)) + 200;
+  int k = 0;
+  for (; k < settle; ++k) o.update(raw, left, ms(k), ms(5000), T(0.001), w, true);
+  const T impact[3][4] = {{T(42.2), T(31.1), T(5.6), T(15.3)},   // +4.9 and +15.3 N, the sum +20 N
+                          {T(40.1), T(30.6), T(4.6), T(4.5)},
+                          {T(38.3), T(29.7), T(0.7), T(0)}};
+  for (const auto& r : impact) {
+    F<T> f;
+    f << r[0], r[1], r[2], r[3];
+    o.update(f, left, ms(k), ms(5000), T(0.001), w, true);
+    ++k;
+  }
+  for (int j = 0; j < 300; ++j, ++k) o.update(raw, left, ms(k), ms(5000), T(0.001), w, true);
+  // LI read 0.7 N in the air over the re-zero window (0.25-0.40 s into the swing): that is
+  // its offset; the impact's +4.9 N is not added, nor LO's +15.3 N.
+  CHECK(double(o.offsets()(2)) == doctest::Approx(0.7).epsilon(1e-5));
+  CHECK(o.offsets()(3) == T(0));
+  CHECK(o.steps_detected() == 0);
 }
 
 TEST_CASE_TEMPLATE("load-cell offsets: a step between swings is taken only if the force sum follows it", T, float,

@@ -14,8 +14,10 @@
 ///    nothing, so the mean of its cells over a window in mid-swing is their offset (slow drift).
 ///    A window whose readings spread more than `swing_spread` (a scuff, a contact) is dropped.
 ///    Later in the air (until `air_end`, the start of the approach to the ground) a step of a
-///    swing cell that the force sum follows in the same tick is taken as an offset at once:
-///    it would otherwise fake a touchdown (a contact moves load off the support foot instead).
+///    swing cell that the force sum follows in the same tick (a contact moves load off the
+///    support foot instead) is taken as an offset once the cell and the sum have stayed off by
+///    it, on average, over `step_window` ticks: a foot that touches down before the approach
+///    (a robot heavier than its model sags lower) raises both for a few ticks of impact only.
 /// 3. **Steps between swings**: the robot's weight does not change, so a one-tick change of one
 ///    cell that the force sum shares (a load moving between cells leaves the sum alone), after
 ///    which the sum stays off by that change for `confirm_time`, is an offset of that cell. A transient (a contact spike of the
@@ -61,7 +63,8 @@ struct LoadCellOffsetConfig {
   Scalar sum_swing = Scalar(0);
   Scalar confirm_tolerance = Scalar(0.35);  ///< accepted when |sum change - step| < this fraction of the step
   /// Steps are seen over this many ticks (>= 1): a contact transient of a few ticks that
-  /// coincides with a step then does not hide it.
+  /// coincides with a step then does not hide it, and a step in the air must last this long
+  /// (1: taken on the tick it is seen).
   int step_window = 8;
 
   ValidationReport validate() const noexcept {
@@ -149,7 +152,8 @@ class LoadCellOffsets {
     }
     rezero(c, swing_mask, in_swing);
     // In the air (after the settle time, before the approach to the ground) a swing cell's
-    // step is an offset at once: waiting for the sum would let it fake a touchdown.
+    // step that the sum follows is an offset once it has stayed for step_window ticks (not
+    // the between-swings confirm_time: the touchdown comes sooner).
     const bool in_air = swing_mask != 0u && !(in_swing < Duration::from_seconds(config_.swing_settle)) &&
                         in_swing < air_end;
     // With a failed cell the sum misses that cell's load: no sum-based verdict then.
@@ -160,16 +164,44 @@ class LoadCellOffsets {
       // A contact moves load from the support foot (the sum stays); an offset adds to the sum.
       Scalar stepped = Scalar(0);
       for (int i = 0; i < Points; ++i)
-        if ((swing_mask & bit(i)) && !(abs_of(raw(i)) < config_.min_step) &&
+        if ((swing_mask & bit(i)) && !(air_pending_ & bit(i)) && !(abs_of(raw(i)) < config_.min_step) &&
             step_threshold(weight, i) < abs_of(Scalar(c(i) - prev_(i))))
           stepped += c(i) - prev_(i);
       const Scalar sum_change = c.sum() - prev_.sum();
       const bool follows = abs_of(Scalar(sum_change - stepped)) < config_.confirm_tolerance * abs_of(stepped);
-      bool changed = false;
       for (int i = 0; i < Points && follows; ++i) {
-        if (!(swing_mask & bit(i)) || abs_of(raw(i)) < config_.min_step) continue;
+        if (!(swing_mask & bit(i)) || (air_pending_ & bit(i)) || abs_of(raw(i)) < config_.min_step) continue;
         const Scalar d = c(i) - prev_(i);
-        if (step_threshold(weight, i) < abs_of(d)) {
+        if (step_threshold(weight, i) < abs_of(d)) {  // a candidate: it must stay (below)
+          air_delta_(i) = d;
+          air_base_(i) = prev_(i);
+          air_base_sum_(i) = prev_.sum();
+          air_step_sum_(i) = stepped;  // the sum follows all of this tick's steps
+          air_acc_(i) = Scalar(0);
+          air_acc_sum_(i) = Scalar(0);
+          air_n_[i] = 0;
+          air_pending_ |= bit(i);
+        }
+      }
+      // An offset stays; a touchdown's impact (the foot down before the approach, e.g. a
+      // heavier robot than the model sags lower) also raises a swing cell and the sum
+      // together, but for a few ticks only. Over step_window ticks from the step, the cell's
+      // mean and the sum's mean must both still be off by the step.
+      bool changed = false;
+      for (int i = 0; i < Points; ++i) {
+        if (!(air_pending_ & bit(i))) continue;
+        air_acc_(i) += c(i);
+        air_acc_sum_(i) += c.sum();
+        if (++air_n_[i] < config_.step_window) continue;
+        const Scalar n = Scalar(air_n_[i]);
+        const Scalar d = air_delta_(i);
+        const Scalar tol = config_.confirm_tolerance * abs_of(d);
+        const bool stayed = abs_of(Scalar(air_acc_(i) / n - air_base_(i) - d)) < tol &&
+                            abs_of(Scalar(air_acc_sum_(i) / n - air_base_sum_(i) - air_step_sum_(i))) <
+                                config_.confirm_tolerance * abs_of(air_step_sum_(i));
+        air_pending_ &= ~bit(i);
+        air_n_[i] = 0;
+        if (stayed) {
           apply(i, d);
           ++steps_;
           changed = true;
@@ -179,6 +211,8 @@ class LoadCellOffsets {
         correct(raw, c);
         clear_history();
       }
+    } else {
+      clear_air_pending();
     }
     if (config_.step_detection) detect_step(c, dt, weight, weight_valid);
   }
@@ -259,6 +293,11 @@ class LoadCellOffsets {
     history_count_ = 0;
     head_ = 0;
     for (Candidate& k : candidates_) k.cell = -1;
+    clear_air_pending();
+  }
+  void clear_air_pending() noexcept {
+    air_pending_ = 0u;
+    for (int& n : air_n_) n = 0;
   }
 
   /// Step candidates: over the last `step_window` ticks one cell changed by d and the force
@@ -356,6 +395,15 @@ class LoadCellOffsets {
   int history_count_ = 0;
   Candidate candidates_[max_candidates] = {};
   Forces noise_ = Forces::Zero();  // [N] mean absolute one-tick change of each cell
+  // In-air step candidates (source 2's steps), one per cell, awaiting step_window ticks.
+  std::uint32_t air_pending_ = 0u;
+  int air_n_[Points] = {};          // ticks accumulated since the step (0: none pending)
+  Forces air_delta_ = Forces::Zero();     // [N] the step
+  Forces air_base_ = Forces::Zero();      // [N] the cell before it
+  Forces air_base_sum_ = Forces::Zero();  // [N] the force sum before it
+  Forces air_step_sum_ = Forces::Zero();  // [N] the swing cells' steps of that tick, summed
+  Forces air_acc_ = Forces::Zero();       // [N] sum of the cell's readings since
+  Forces air_acc_sum_ = Forces::Zero();   // [N] sum of the force sums since
   std::uint32_t failed_ = 0u;      // cells the monitor failed on the previous tick
   Forces window_sum_ = Forces::Zero();
   Forces window_min_ = Forces::Zero();
