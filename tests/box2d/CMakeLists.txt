@@ -53,11 +53,10 @@ foreach(robot wide_stance wide_feet heavy small)
   set_tests_properties(box2d_family_${robot} PROPERTIES LABELS box2d TIMEOUT 300
                        PASS_REGULAR_EXPRESSION "test cases: +1 \\| +1 passed \\| +0 failed")
 endforeach()
-# Fault scenarios that still fall (doctest should_fail: this entry passes while they fall and
-# fails once one of them stands; see test_faults.cpp). `ctest -L known_failure -V` shows
-# their outcome rows.
-add_test(NAME box2d_faults_known_falls COMMAND poise_box2d_stepping_tests --test-suite=faults_known_falls)
-set_tests_properties(box2d_faults_known_falls PROPERTIES LABELS "box2d;known_failure" TIMEOUT 300)
+# Fault scenarios that still fall go into a doctest suite faults_known_falls as should_fail
+# cases, with an entry here (LABELS "box2d;known_failure"; it passes while they fall and
+# fails once one stands). None at present: the four +5 N bias scenarios stand since the
+# load-cell offset estimation became the default and are in faults_flat / faults_slope.
 
 if(TARGET poise_lateral_stepping)
   foreach(mode help bad summary plot_missing outputs)

@@ -421,6 +421,12 @@ TEST_SUITE("faults_flat") {
   TEST_CASE("stuck LI, single support, flat") { fault_scenario(FaultKind::stuck, 2, true, 0.0); }
   TEST_CASE("spike +200 N LO, double support, flat") { fault_scenario(FaultKind::spike, 3, false, 0.0); }
   TEST_CASE("spike +200 N LO, single support, flat") { fault_scenario(FaultKind::spike, 3, true, 0.0); }
+  // The +5 N bias is below the monitor's jump threshold max(2 N, 0.2 W) = 10 N at its onset,
+  // so the monitor does not see it (docs/robustness.md). These two fell (a known-fall
+  // should_fail) until the load-cell offset estimation became the default: it takes the
+  // bias as an offset (a step the force sum follows, or the swing foot's re-zeroing).
+  TEST_CASE("bias +5 N RI, double support, flat") { fault_scenario(FaultKind::bias, 1, false, 0.0); }
+  TEST_CASE("bias +5 N RI, single support, flat") { fault_scenario(FaultKind::bias, 1, true, 0.0); }
 }
 
 TEST_SUITE("faults_slope") {
@@ -434,28 +440,9 @@ TEST_SUITE("faults_slope") {
   TEST_CASE("spike +200 N RI, single support, slope 0.1") {
     fault_scenario(FaultKind::spike, 1, true, kSlope);
   }
-}
-
-// KNOWN FALLS. The same contract, but these scenarios still fall with the controller: they
-// are marked should_fail, so the CTest entry box2d_faults_known_falls (labels box2d and
-// known_failure) passes while every one of them falls and FAILS as soon as one passes (then
-// move that scenario to the suites above).
-// All four are the +5 N bias: below the monitor's jump threshold max(2 N, 0.2 W) = 10 N at
-// its onset, so not detectable by design (docs/robustness.md, "a persistent 5 N bias"); the
-// integral law regulates the biased CoP and the robot falls a few steps later.
-TEST_SUITE("faults_known_falls") {
-  TEST_CASE("KNOWN FALL: bias +5 N RI, double support, flat" * doctest::should_fail()) {
-    fault_scenario(FaultKind::bias, 1, false, 0.0);
-  }
-  TEST_CASE("KNOWN FALL: bias +5 N RI, single support, flat" * doctest::should_fail()) {
-    fault_scenario(FaultKind::bias, 1, true, 0.0);
-  }
-  TEST_CASE("KNOWN FALL: bias +5 N LI, double support, slope 0.1" * doctest::should_fail()) {
-    fault_scenario(FaultKind::bias, 2, false, kSlope);
-  }
-  TEST_CASE("KNOWN FALL: bias +5 N LI, single support, slope 0.1" * doctest::should_fail()) {
-    fault_scenario(FaultKind::bias, 2, true, kSlope);
-  }
+  // Known falls until the offset estimation became the default (see faults_flat).
+  TEST_CASE("bias +5 N LI, double support, slope 0.1") { fault_scenario(FaultKind::bias, 2, false, kSlope); }
+  TEST_CASE("bias +5 N LI, single support, slope 0.1") { fault_scenario(FaultKind::bias, 2, true, kSlope); }
 }
 
 TEST_SUITE("disturbances") {

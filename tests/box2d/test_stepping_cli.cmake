@@ -28,7 +28,7 @@ if(MODE STREQUAL "help")
   foreach(flag --slope --slope-schedule --duration --controller --mass-scale --body-mass
                --leg-mass --foot-half-width --stance --seed --csv --csv-every --summary --plot
                --noise --force-noise --fault --latency --dropout --push --torque-limit
-               --experiment-ankle --replay-feedforward --name --scalar)
+               --experiment-ankle --replay-feedforward --name --scalar --ideal-sensors --real-robot)
     string(FIND "${OUT}" "${flag}" at)
     if(at LESS 0)
       message(FATAL_ERROR "--help does not mention ${flag}")
@@ -120,6 +120,9 @@ elseif(MODE STREQUAL "bad")
     "--plot=>--plot|a|--plot|b"
     "--name=>--name|a|--name|b"
     "--help=>--help|-h"
+    "--ideal-sensors=>--ideal-sensors|--ideal-sensors"
+    # --real-robot is the default now (accepted, no effect): not with --ideal-sensors
+    "--ideal-sensors=>--real-robot|--ideal-sensors"
     # a --fault or --push at or after the end (also of the default 120 s)
     "--fault=>--fault|dead:RO@120"
     "--fault=>--duration|5|--fault|dead:RO@5"

@@ -93,6 +93,11 @@ void check(bool ok, const char* what) {
 template <typename T>
 void run(const char* name) {
   poise::LateralSteppingConfig<T> cfg;
+  // The force low-pass off (20 Hz by default): it spreads the one-tick +300 N spikes below
+  // into tails of about 40 ticks, and the scripted plant's support cells read exactly
+  // constant, so the monitor took them as stuck and the safe state came at 4.3 s, before
+  // the branches below were reached. The offset estimation stays on.
+  cfg.sensing.force_filter_hz = T(0);
   poise::LateralSteppingController<T> ctl(cfg);  // construction may allocate (it does not today)
   check(ctl.valid(), "default configuration is valid");
   poise_examples::ScriptedPlant<T> plant(cfg);

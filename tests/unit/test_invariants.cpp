@@ -1003,6 +1003,7 @@ TEST_CASE_TEMPLATE("regression: huge finite joint rates at the switch to single 
   using Ctl = poise::LateralSteppingController<T>;
   auto c = poise_fuzz::base_config<T>(3);  // fast stepping: debounce 1, no dwell
   c.single_support.swing.hip_kd = T(50);
+  c.sensing.force_filter_hz = T(0);  // the CoP crosses the threshold on the tick it is given
   Ctl ctl(c);
   REQUIRE(ctl.valid());
   typename Ctl::Measurement m;

@@ -17,7 +17,8 @@ using F = Eigen::Matrix<T, 4, 1>;
 
 poise::Duration ms(int n) { return poise::Duration::from_seconds(0.001 * n); }
 
-/// The estimator with its online estimation on (it is opt in).
+/// The estimator with its online estimation on (the default; set here so that the tests do
+/// not depend on it).
 template <typename T>
 Offsets<T> enabled() {
   Offsets<T> o;
@@ -28,6 +29,22 @@ Offsets<T> enabled() {
 }
 
 }  // namespace
+
+TEST_CASE("load-cell offsets: the estimation is on by default, off leaves the readings as they are") {
+  CHECK(poise::LoadCellOffsetConfig<double>{}.enabled);
+  Offsets<double> o;
+  poise::LoadCellOffsetConfig<double> c;
+  c.enabled = false;
+  o.set_config(c);
+  F<double> raw;
+  raw << 24.0, 25.0, 0.0, 0.0;
+  for (int k = 0; k < 600; ++k) {
+    if (k == 400) raw(3) = 3.0;  // a step in the air that the sum follows: ignored when off
+    o.update(raw, 0xCu, ms(k), ms(5000), 0.001, 49.0, true);
+  }
+  CHECK(o.offsets().isZero(0));
+  CHECK(o.rezeroed() == 0);
+}
 
 TEST_CASE_TEMPLATE("load-cell offsets: the tare is the mean of the readings in the air", T, float, double) {
   auto o = enabled<T>();

@@ -41,6 +41,9 @@ void run_into_single_support(Ctl<T>& ctl, poise_examples::ScriptedPlant<T>& plan
 TEST_CASE_TEMPLATE("safe state entered in single support: the swing foot is put down, then law (26) holds",
                    T, float, double) {
   typename Ctl<T>::Config c;
+  // The contact below is counted, and the CoP calculated, on the readings as given: no
+  // low-pass lag (20 Hz by default).
+  c.sensing.force_filter_hz = T(0);
   Ctl<T> ctl(c);
   REQUIRE(ctl.valid());
   poise_examples::ScriptedPlant<T> plant(c, /*swing_time=*/100.0);  // the foot never lands by itself

@@ -49,7 +49,18 @@ TEST_CASE("builder: the reference robot gets the shipped defaults") {
   CHECK(c.single_support.law.kd == doctest::Approx(d.single_support.law.kd).epsilon(1e-12));
   CHECK(c.single_support.law.kf == doctest::Approx(d.single_support.law.kf).epsilon(1e-12));
   CHECK(c.single_support.swing.hip_kp == doctest::Approx(d.single_support.swing.hip_kp).epsilon(1e-12));
-  CHECK(c.single_support.swing.hip_kd == doctest::Approx(d.single_support.swing.hip_kd).epsilon(1e-12));
+  // The hips' kd: LateralSteppingConfig's 5 capped for the default 3 ms untold latency (next
+  // test case); with no margin it is the default.
+  CHECK(c.single_support.swing.hip_kd == doctest::Approx(3.4674).epsilon(1e-4));
+  poise::SteppingDesign<double> ideal;
+  ideal.latency_margin = 0.0;
+  const auto c0 = poise::make_stepping_config(ref, 9.81, ideal);
+  CHECK(c0.single_support.swing.hip_kd == doctest::Approx(d.single_support.swing.hip_kd).epsilon(1e-12));
+  CHECK(c0.single_support.swing.hip_kp == doctest::Approx(d.single_support.swing.hip_kp).epsilon(1e-12));
+  // The real-robot estimators are the default: offset estimation on, the 20 Hz low-pass.
+  CHECK(c.sensing.offsets.enabled);
+  CHECK(c.sensing.force_filter_hz == doctest::Approx(d.sensing.force_filter_hz).epsilon(1e-12));
+  CHECK(d.sensing.force_filter_hz == 20.0);
   for (int i = 0; i < 4; ++i) CHECK(c.limits.torque(i) == doctest::Approx(d.limits.torque(i)).epsilon(1e-12));
   CHECK(c.double_support.split.torque_scale == doctest::Approx(1.0).epsilon(1e-12));
   // Law (26): the poles the tuned gains (40, 5, 600) give this robot, placed again.
@@ -59,6 +70,30 @@ TEST_CASE("builder: the reference robot gets the shipped defaults") {
   CHECK(c.double_support.law.kd == doctest::Approx(5.0).epsilon(1e-5));
   CHECK(c.double_support.law.kf == doctest::Approx(600.0).epsilon(1e-5));
   CHECK(c.double_support.law.tau_limit == doctest::Approx(12.0).epsilon(1e-12));
+}
+
+TEST_CASE("builder: the hips' PD for the default 3 ms untold latency; the low-pass in pendulum time") {
+  // Reference leg: I = m ((L - l)^2 + L^2 / 12) + m_f L^2 = 1.25 (0.01 + 0.04 / 12) + 0.08 * 0.04
+  // = 0.0198667 kg m^2. Loop delay tau = 3 ms + 1.5 * 1 ms = 4.5 ms; a 45 degree phase margin
+  // puts the crossover at omega_c = (pi / 4) / tau = 174.53 1/s: kd <= omega_c I = 3.4674,
+  // kp <= omega_c^2 I = 605.2 (above 200: not capped).
+  const Params ref = poise::stepping_reference_robot<double>();
+  const auto c = poise::make_stepping_config(ref);
+  CHECK(c.single_support.swing.hip_kd == doctest::Approx(0.0198667 * 174.533).epsilon(1e-4));
+  CHECK(c.single_support.swing.hip_kp == doctest::Approx(200.0).epsilon(1e-12));
+  // 6 ms of margin: tau = 7.5 ms, omega_c = 104.72 1/s: kd 2.0804, kp <= 217.9, still 200.
+  poise::SteppingDesign<double> slow;
+  slow.latency_margin = 0.006;
+  const auto c6 = poise::make_stepping_config(ref, 9.81, slow);
+  CHECK(c6.single_support.swing.hip_kd == doctest::Approx(0.0198667 * 104.720).epsilon(1e-4));
+  CHECK(c6.single_support.swing.hip_kp == doctest::Approx(200.0).epsilon(1e-12));
+  // The force low-pass is 20 Hz / s_t: L = 0.25 m gives s_t = sqrt(0.25 / 0.2) = 1.1180,
+  // 17.889 Hz; under g = 9.81 / 4 on the reference s_t = 2, 10 Hz.
+  Params p = ref;
+  p.leg_length = 0.25;
+  p.leg_com = 0.125;
+  CHECK(poise::make_stepping_config(p).sensing.force_filter_hz == doctest::Approx(17.8885).epsilon(1e-4));
+  CHECK(poise::make_stepping_config(ref, 9.81 / 4.0).sensing.force_filter_hz == doctest::Approx(10.0).epsilon(1e-12));
 }
 
 TEST_CASE("builder: law (26) by coefficient matching, independent of Ackermann") {

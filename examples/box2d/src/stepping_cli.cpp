@@ -364,9 +364,11 @@ std::string stepping_cli_usage(const std::string& program) {
          "                          until the end (spike: 0.005 s); T before the end of\n"
          "                          --duration. E.g. dead:RO@4.5, bias=-3:LI@2:10,\n"
          "                          spike=+300:RO@9.4:0.002\n"
-         "  --real-robot            the opt-in real-robot estimators: load-cell offset\n"
-         "                          estimation, a 20 Hz force low-pass, the hips designed\n"
-         "                          for 3 ms of untold latency (docs/robustness.md)\n"
+         "  --ideal-sensors         turn off the estimators for a real robot's sensors that\n"
+         "                          are on by default: load-cell offset estimation, the\n"
+         "                          20 Hz force low-pass, the hips designed for 3 ms of\n"
+         "                          untold latency (docs/robustness.md)\n"
+         "  --real-robot            accepted, no effect: those estimators are the default\n"
          "  --tare                  start-up tare: the controller is given 200 readings of\n"
          "                          the robot held in the air (noise and the faults active\n"
          "                          at 0 s on zero force) before the run\n"
@@ -581,9 +583,11 @@ SteppingCliParse parse_stepping_cli(int argc, const char* const* argv) {
             o.scenario.pushes.push_back(*p);
           }
         }
-      } else if (arg == "--real-robot") {
+      } else if (arg == "--real-robot") {  // the default since the estimators are (no-op)
         err = flag_only();
-        o.scenario.real_robot = true;
+      } else if (arg == "--ideal-sensors") {
+        err = flag_only();
+        o.scenario.ideal_sensors = true;
       } else if (arg == "--tare") {
         err = flag_only();
         o.scenario.tare = true;
@@ -720,6 +724,10 @@ SteppingCliParse parse_stepping_cli(int argc, const char* const* argv) {
     if (o.scenario.scalar == SteppingScalar::single_precision &&
         o.scenario.controller == SteppingController::replay) {
       result.error = "--scalar float: the replay controller is a joint PD in double (use --controller cop or experiment)";
+      return result;
+    }
+    if (given.count("--real-robot") != 0 && o.scenario.ideal_sensors) {
+      result.error = "--real-robot and --ideal-sensors contradict each other (the real-robot estimators are the default)";
       return result;
     }
     // Faults and pushes at or after the end would silently never happen.

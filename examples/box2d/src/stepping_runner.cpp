@@ -77,9 +77,9 @@ std::string recording_key(const SteppingScenario& sc) {
   // The controller's model (the flat run's settings are built from it) and gain rule.
   const poise::ClosedChainParams<double> m = controller_model(sc.robot, sc.model);
   char model_buf[512];
-  std::snprintf(model_buf, sizeof model_buf, " | %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %d", m.body_mass,
+  std::snprintf(model_buf, sizeof model_buf, " | %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %d %d", m.body_mass,
                 m.leg_mass, m.foot_mass, m.leg_length, m.leg_com, m.half_hip_width, m.half_foot_width,
-                m.half_stance, static_cast<int>(sc.gain_rule));
+                m.half_stance, static_cast<int>(sc.gain_rule), sc.ideal_sensors ? 1 : 0);
   return std::string(buf) + model_buf;
 }
 
@@ -113,11 +113,13 @@ poise::LateralSteppingConfig<T> controller_config_for(const SteppingScenario& sc
   design.gain_rule = sc.gain_rule;
   design.latency = T(sc.model_latency_ticks * sc.sim.dt);
   design.control_period = T(sc.sim.dt);
-  if (sc.real_robot) design.latency_margin = T(0.003);
+  // The library's defaults include the estimators for a real robot's sensors; --ideal-sensors
+  // turns the three off (the settings before they became the default).
+  if (sc.ideal_sensors) design.latency_margin = T(0);
   poise::LateralSteppingConfig<T> cfg = poise::make_stepping_config(chain, T(9.81), design);
-  if (sc.real_robot) {
-    cfg.sensing.offsets.enabled = true;
-    cfg.sensing.force_filter_hz = T(20);
+  if (sc.ideal_sensors) {
+    cfg.sensing.offsets.enabled = false;
+    cfg.sensing.force_filter_hz = T(0);
   }
   apply_configure(sc, cfg);
   if (kind == SteppingController::experiment && sc.experiment_ankle) {
@@ -341,7 +343,7 @@ SteppingSummary run_loop(const SteppingScenario& sc, SteppingController kind,
   out.latency_ticks = sc.latency_ticks;
   out.model_latency_ticks = sc.model_latency_ticks;
   out.tare = sc.tare;
-  out.real_robot = sc.real_robot;
+  out.ideal_sensors = sc.ideal_sensors;
   out.dropout = sc.dropout;
   out.torque_limit = sc.torque_limit;
   // The measurement path: noise from the main stream (after the initial sway angle, as
@@ -1036,7 +1038,8 @@ std::string to_json(const SteppingSummary& s) {
   o.integer("latency_ticks", s.latency_ticks);
   o.integer("model_latency_ticks", s.model_latency_ticks);
   o.boolean("tare", s.tare);
-  o.boolean("real_robot", s.real_robot);
+  o.boolean("real_robot", !s.ideal_sensors);  // the estimators were on (now the default)
+  o.boolean("ideal_sensors", s.ideal_sensors);
   o.num("dropout", s.dropout);
   o.integer("dropped_frames", s.dropped_frames);
   o.key("torque_limit_nm");

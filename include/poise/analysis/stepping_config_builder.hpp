@@ -25,13 +25,14 @@
 /// | law (26) limits | 12 N m s_T | 12 N m |
 /// | law (17) (K_p, K_d, K_f), limits | (100 s_T, 2 s_T s_t, 300 s_W / s_t), 2 N m s_A | (100, 2, 300), 2 |
 /// | experiment ankle (kp, kd) | (100 s_T, 2 s_T s_t) | (100, 2) |
-/// | swing hips (kp, kd) | (200 s_T, 5 s_T s_t) | (200, 5) |
+/// | swing hips (kp, kd) | (200 s_T, 5 s_T s_t), capped for the loop delay (below) | (200, 3.47) |
 /// | lift height | 0.075 L | 0.015 m |
 /// | touchdown force threshold | 1.5 N s_W (2.96 % of W) | 1.5 N |
 /// | safety min_total_load | 2 N s_W | 2 N |
 /// | landing min_load | 4 N s_W | 4 N |
 /// | CoP min_force, min_foot_force | 2 N s_W, 0.5 N s_W | 2, 0.5 N |
 /// | monitor min_weight | 2 N s_W | 2 N |
+/// | force low-pass | 20 Hz / s_t (the same lag in pendulum time) | 20 Hz |
 /// | split torque_scale, load_epsilon | 1 N m s_T, 0.5 N s_W | 1 N m, 0.5 N |
 /// | joint torque limits RA, RH, LH, LA | 2 N m s_A, 8 N m s_T, 8 N m s_T, 2 N m s_A | 2, 8, 8, 2 |
 /// | safe hold (kp, kd) | (30 s_T, 1 s_T s_t) | (30, 1) |
@@ -45,7 +46,9 @@
 /// uncertainty and the impact, not the robot's size); the swing ankle's PD (the foot's
 /// inertia and its actuator, which the chain model does not describe); the swing width gain;
 /// the sensor properties (CoP negative tolerance and range, every SensorMonitor threshold
-/// except min_weight: noise, offsets, range are the load cells'); the split's weights.
+/// except min_weight: noise, offsets, range are the load cells'; the offset estimation's
+/// thresholds in N, its step fraction being of the measured weight already); the split's
+/// weights.
 ///
 /// Off the hot path: called once, before the controller is built. It does not allocate.
 /// The gain design is done in double (design_pole_placement is for real scalars) and
@@ -99,10 +102,10 @@ struct SteppingDesign {
   /// instead was tried and did not help: docs/robustness.md.)
   Scalar latency = Scalar(0);
   /// [s] delay tolerated on top of `latency` without being told (untold bus delays), >= 0.
-  /// 0 by default (the shipped gains); 0.003 s is the real-robot choice of
-  /// docs/robustness.md (it lowers the hips' damping and the robot steps with 3 ticks on flat
-  /// ground, not yet on slopes).
-  Scalar latency_margin = Scalar(0);
+  /// 0.003 s by default (three periods of the default 1 ms loop, docs/robustness.md): the
+  /// hips' kd is capped at 3.47 instead of 5 on the reference robot. 0: the hips' PD as
+  /// tuned for an ideal loop (kd 5).
+  Scalar latency_margin = Scalar(0.003);
   Scalar control_period = Scalar(0.001);  ///< [s] the loop's period (a hold of one period adds dt/2)
   Scalar hip_phase_margin = Scalar(0.785398);  ///< [rad] (45 degrees) of the hips' PD loops with that delay
 };
@@ -229,6 +232,9 @@ LateralSteppingConfig<Scalar, Policies> make_stepping_config(
   c.sensing.cop.min_force = S(2.0 * k.weight);
   c.sensing.cop.min_foot_force = S(0.5 * k.weight);
   c.sensing.sensors.min_weight = S(2.0 * k.weight);
+  // The force low-pass delays the CoP by 1 / (2 pi f): the same fraction of the pendulum
+  // time the CoP loops run at.
+  c.sensing.force_filter_hz = S(20.0 / k.time);
 
   // Double support: law (26).
   bool designed = false;

@@ -100,10 +100,10 @@ struct SensingSettings {
   /// in-swing re-zeroing, steps that the force sum follows). See load_cell_offsets.hpp.
   LoadCellOffsetConfig<Scalar> offsets{};
   /// [Hz] first-order low-pass of the corrected forces before the monitor and the CoP
-  /// (0: off, the default; opt in with 20 Hz on noisy cells). It delays the CoP by
-  /// 1 / (2 pi f) (8 ms at 20 Hz); with it 2 N noise made 4 of 25 runs fall instead of most
-  /// (docs/robustness.md). Robot-independent.
-  Scalar force_filter_hz = Scalar(0);
+  /// (0: off). 20 Hz by default: it delays the CoP by 1 / (2 pi f) (8 ms at 20 Hz); with it
+  /// 2 N noise made 4 of 25 runs fall instead of most (docs/robustness.md). Relative:
+  /// make_stepping_config sets 20 Hz / s_t (the same lag in units of the pendulum time).
+  Scalar force_filter_hz = Scalar(20);
   Scalar max_dt = Scalar(0.05);          ///< [s] larger time steps are rejected. Robot-independent
   Scalar max_joint_angle = Scalar(6.3);  ///< [rad] |theta| beyond this is invalid input. Robot-independent
 

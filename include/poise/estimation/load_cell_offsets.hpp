@@ -41,10 +41,10 @@ namespace poise {
 
 template <typename Scalar>
 struct LoadCellOffsetConfig {
-  /// Off by default (opt in: "Load-cell offsets, noise, latency and the safe state" in
-  /// docs/robustness.md has what it does and where it still fails). Off: readings pass
-  /// through, less the tare if one was taken.
-  bool enabled = false;
+  /// On by default ("Load-cell offsets, noise, latency and the safe state" in
+  /// docs/robustness.md has what it does and where it still fails). Off (ideal cells): the
+  /// readings pass through, less the tare if one was taken.
+  bool enabled = true;
   Scalar swing_settle = Scalar(0.25);   ///< [s] into single support before the swing foot's cells are averaged
   Scalar swing_window = Scalar(0.15);   ///< [s] averaging window, > 0
   Scalar swing_spread = Scalar(1.5);    ///< [N] max - min of a cell in the window above which the window is dropped

@@ -150,9 +150,10 @@ struct SteppingScenario {
   /// The latency the controller is told (SteppingDesign::latency = ticks * dt), 0..50;
   /// independent of the plant's latency_ticks.
   int model_latency_ticks = 0;
-  /// The opt-in real-robot estimators (docs/robustness.md): load-cell offset estimation,
-  /// the 20 Hz force low-pass and a 3 ms untold-latency margin in the hips' design.
-  bool real_robot = false;
+  /// Turns off the estimators for a real robot's sensors that the library uses by default
+  /// (docs/robustness.md): load-cell offset estimation, the 20 Hz force low-pass and the
+  /// 3 ms untold-latency margin in the hips' design (demo: --ideal-sensors).
+  bool ideal_sensors = false;
   /// Start-up tare: before the run the controller is given 200 readings of the robot held in
   /// the air (the measurement path's noise and the faults active at t = 0 on zero force),
   /// LateralSteppingController::tare.
@@ -289,7 +290,7 @@ struct SteppingSummary {
   double max_foot_drift_mm = 0.0;
   /// The controller's load-cell offsets at the end of the run [N], RO RI LI LO (replay: 0).
   bool tare = false;  ///< the start-up tare ran (SteppingScenario::tare)
-  bool real_robot = false;  ///< SteppingScenario::real_robot
+  bool ideal_sensors = false;  ///< SteppingScenario::ideal_sensors
   int model_latency_ticks = 0;  ///< the latency the controller was told [ticks]
   std::array<double, 4> estimated_offsets_n{};
   int offset_steps_detected = 0;  ///< offsets taken from steps the force sum followed
