@@ -165,8 +165,11 @@ TEST_CASE_TEMPLATE("controller: a cell dying under a loaded foot is failed and r
   // The monitor's own dead-cell verdict needs the sum below the weight by its band (10 % of
   // W); a cell carrying less dies unseen. The controller fails it for the monitor after
   // stuck_ticks / 5 ticks of a zero reading matched by the sum's deficit, and the CoP is the
-  // one of the true forces again (hand formula: sum F_i x_i / sum F_i, eq. 18).
+  // one of the true forces again (hand formula: sum F_i x_i / sum F_i, eq. 18). The force
+  // low-pass is off here (it would spread the drop over its time constant and the counts
+  // below are in ticks of the unfiltered sum).
   poise::LateralSteppingConfig<T> c;
+  c.sensing.force_filter_hz = T(0);
   poise::LateralSteppingController<T> ctl(c);
   poise_examples::ScriptedPlant<T> plant(c);
   typename poise::LateralSteppingController<T>::Command cmd;

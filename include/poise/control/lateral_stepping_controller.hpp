@@ -392,12 +392,27 @@ class LateralSteppingController {
     }
   }
 
+  /// How long the lift-off waits on a suspect zero reading [ticks]: track_dead_cells'
+  /// confirmation (stuck_ticks / 5 ticks), plus three time constants of the force low-pass
+  /// (sensing.force_filter_hz), through which the sum's deficit appears, plus one.
+  int lift_off_wait_limit() const noexcept {
+    const int stuck = cfg().sensing.sensors.stuck_ticks;
+    int ticks = (stuck / 5 > 1 ? stuck / 5 : 1) + 1;
+    const Scalar f = cfg().sensing.force_filter_hz;
+    const Scalar dt = step_.template seconds<Scalar>();
+    if (f > Scalar(0) && dt > Scalar(0)) {
+      const Scalar lag = Scalar(3) / (Scalar(6.283185307179586) * f * dt);  // 3 tau / dt
+      ticks += lag < Scalar(1000) ? static_cast<int>(value_of(lag)) + 1 : 1000;
+    }
+    return ticks;
+  }
+
   /// A lift-off cannot be undone. In a shift, a cell of the foot about to lift that reads
   /// zero (raw, inside the monitor's zero band) while another cell of that foot still carries
   /// load may be a dead cell not yet failed (track_dead_cells needs stuck_ticks / 5 ticks):
   /// its lost load moves the measured CoP toward the support foot and a lift-off on it comes
   /// too early. While so, the CoP does not count for the switch guards (they wait; see
-  /// GuardInput::cop_valid), for at most stuck_ticks / 5 + 1 ticks: by then the cell is failed
+  /// GuardInput::cop_valid), for at most lift_off_wait_limit() ticks: by then the cell is failed
   /// (its load reconstructed, the CoP right again), or the zero reading was a foot on its
   /// edge and the shift goes on as before. Nominal lift-offs are not delayed: both cells of
   /// the unloading foot still carry a part of its load then.
@@ -419,9 +434,7 @@ class LateralSteppingController {
       lift_off_wait_ = 0;
       return false;
     }
-    const int stuck = cfg().sensing.sensors.stuck_ticks;
-    const int limit = (stuck / 5 > 1 ? stuck / 5 : 1) + 1;
-    if (lift_off_wait_ >= limit) return false;
+    if (lift_off_wait_ >= lift_off_wait_limit()) return false;
     ++lift_off_wait_;
     return true;
   }
