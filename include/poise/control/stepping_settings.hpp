@@ -95,7 +95,12 @@ struct SensingSettings {
   CopEstimatorConfig<Scalar> cop{};
   /// Per-sensor validation before the CoP (stuck, spike, range; one missing point rebuilt
   /// from the weight estimate; hold, then sensor_lost -> safe state). See sensor_monitor.hpp.
-  SensorMonitorConfig<Scalar> sensors{};
+  /// Its change_tolerance is 1e-4 N here (the monitor's own default is 0.01 N): the stuck
+  /// check needs other cells "changing", and after the low-pass a live cell changes by
+  /// a |x - y| per tick, which in a slow shift stays below 0.01 N (no stuck verdict then: a
+  /// cell stuck at 4 N made the robot fall); a live filtered cell changes by at least
+  /// a * 1 mN (the low-pass snaps within 1 mN), 1.2e-4 N at 20 Hz and 1 kHz, a stuck one by 0.
+  SensorMonitorConfig<Scalar> sensors = filtered_monitor();
   /// Load-cell offsets, estimated online and subtracted before the monitor (start-up tare,
   /// in-swing re-zeroing, steps that the force sum follows). See load_cell_offsets.hpp.
   LoadCellOffsetConfig<Scalar> offsets{};
@@ -107,6 +112,12 @@ struct SensingSettings {
   Scalar max_dt = Scalar(0.05);          ///< [s] larger time steps are rejected. Robot-independent
   Scalar max_joint_angle = Scalar(6.3);  ///< [rad] |theta| beyond this is invalid input. Robot-independent
 
+
+  static SensorMonitorConfig<Scalar> filtered_monitor() noexcept {
+    SensorMonitorConfig<Scalar> c;
+    c.change_tolerance = Scalar(1e-4);
+    return c;
+  }
 
   ValidationReport validate() const noexcept {
     ValidationReport r;
