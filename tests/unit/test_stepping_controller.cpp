@@ -175,8 +175,17 @@ TEST_CASE_TEMPLATE("controller: a cell dying under a loaded foot is failed and r
   typename poise::LateralSteppingController<T>::Command cmd;
   for (int k = 0; k < 2000; ++k) cmd = ctl.update(plant.measure(cmd));  // into the first shift
   REQUIRE(cmd.phase == Phase::shift_to_left);
+  // On into the shift until RO (on the right foot, which unloads) carries less than 80 % of
+  // the monitor's band: the monitor alone would not see it die.
   auto m = plant.measure(cmd);
-  const double lost = double(m.forces(0));  // RO, on the right foot that unloads
+  const auto sum_of = [](const auto& f) { return double(f(0)) + double(f(1)) + double(f(2)) + double(f(3)); };
+  for (int k = 0; k < 5000 && double(m.forces(0)) > 0.8 * double(c.sensing.sensors.band_fraction) * sum_of(m.forces);
+       ++k) {
+    cmd = ctl.update(m);
+    m = plant.measure(cmd);
+  }
+  REQUIRE(cmd.phase == Phase::shift_to_left);
+  const double lost = double(m.forces(0));
   REQUIRE(lost > 2.0 * double(c.sensing.sensors.min_band));
   double total = 0.0;
   for (int i = 0; i < 4; ++i) total += double(m.forces(i));
@@ -205,15 +214,16 @@ TEST_CASE_TEMPLATE("controller: a cell dying under a loaded foot is failed and r
     if (k == 0) CHECK(cop_seen == doctest::Approx(cop_dead).epsilon(1e-4));  // not yet failed: off
     CHECK(cmd.phase == Phase::shift_to_left);
   }
-  // Failed on the confirm-th tick of the zero reading (its first tick counts as one).
-  CHECK(failed_at == confirm - 1);
+  // Confirmed on the confirm-th tick of the zero reading (its first tick counts as one),
+  // after that tick's monitor run: failed for the monitor from the next tick on.
+  CHECK(failed_at == confirm);
   CHECK(poise::has(cmd.sensor_status, poise::Status::reconstructed));
-  // The monitor's weight follows the sum to within its learning; the CoP is the true one
-  // to 0.05 mm (the dead reading moved it by (x_RO - P) F_RO / (W - F_RO), about 10 mm).
+  // The rebuilt load is W - (the others), W the monitor's low-passed weight: the CoP is the
+  // true one to 0.25 mm (the dead reading moved it by (x_RO - P) F_RO / (W - F_RO), over 5 mm).
   CHECK(std::abs(cop_dead - cop_true) > 5e-3);
-  CHECK(std::abs(cop_seen - cop_true) < 5e-5);
-  // The cell reads again: released at once.
-  m = plant.measure(cmd);
-  cmd = ctl.update(m);
+  CHECK(std::abs(cop_seen - cop_true) < 2.5e-4);
+  // The cell reads again: released by that tick, so the next monitor run uses it.
+  cmd = ctl.update(plant.measure(cmd));
+  cmd = ctl.update(plant.measure(cmd));
   CHECK((cmd.failed_points & 1u) == 0u);
 }
