@@ -161,7 +161,7 @@ class LateralSteppingController {
     blending_ = false;
     restart_blend_ = false;
     lift_off_wait_ = 0;
-    zero_mask_ = dead_mask_ = 0;
+    zero_mask_ = dead_mask_ = loaded_mask_ = 0;
     before_zero_.setZero();
     for (int& n : dead_ticks_) n = 0;
   }
@@ -364,10 +364,14 @@ class LateralSteppingController {
     const bool w_ok = monitor_.weight_valid();
     const std::uint32_t failed = check_.failed_mask & ~dead_mask_;  // the monitor's own verdicts
     Scalar sum = Scalar(0);
-    for (int i = 0; i < points; ++i)
-      if (!((check_.failed_mask >> i) & 1u)) sum += check_.forces(i);
+    loaded_mask_ = 0;  // cells the monitor passes that carry load
+    for (int i = 0; i < points; ++i) {
+      if ((check_.failed_mask >> i) & 1u) continue;
+      sum += check_.forces(i);
+      if (band < check_.forces(i)) loaded_mask_ |= std::uint32_t{1} << i;
+    }
     const Scalar deficit = w - sum;
-    const int confirm = sc.stuck_ticks / 5 > 1 ? sc.stuck_ticks / 5 : 1;
+    const int confirm = dead_confirm_ticks();
     for (int i = 0; i < points; ++i) {
       const std::uint32_t b = std::uint32_t{1} << i;
       if (!(zero_mask_ & b)) {
@@ -376,11 +380,7 @@ class LateralSteppingController {
         continue;
       }
       if (dead_mask_ & b) continue;
-      bool foot_loaded = false;
-      for (int j = 0; j < points; ++j)
-        if (j != i && Geometry::foot_of(j) == Geometry::foot_of(i) && !((check_.failed_mask >> j) & 1u) &&
-            band < check_.forces(j))
-          foot_loaded = true;
+      const bool foot_loaded = (loaded_mask_ & foot_mask(Geometry::foot_of(i)) & ~b) != 0u;
       const Scalar lost = before_zero_(i) - offsets_.offsets()(i);
       const bool consistent = w_ok && foot_loaded && failed == 0u && dead_mask_ == 0u && sc.min_band < deficit &&
                               !(deficit < Scalar(0.5) * lost) && !(Scalar(1.5) * lost < deficit);
@@ -392,12 +392,18 @@ class LateralSteppingController {
     }
   }
 
+  /// Fresh ticks a dead-cell test must hold: stuck_ticks / 5, at least 1 (the monitor's own
+  /// count of low-sum ticks for a zero verdict).
+  int dead_confirm_ticks() const noexcept {
+    const int stuck = cfg().sensing.sensors.stuck_ticks;
+    return stuck / 5 > 1 ? stuck / 5 : 1;
+  }
+
   /// How long the lift-off waits on a suspect zero reading [ticks]: track_dead_cells'
-  /// confirmation (stuck_ticks / 5 ticks), plus three time constants of the force low-pass
+  /// confirmation, plus three time constants of the force low-pass
   /// (sensing.force_filter_hz), through which the sum's deficit appears, plus one.
   int lift_off_wait_limit() const noexcept {
-    const int stuck = cfg().sensing.sensors.stuck_ticks;
-    int ticks = (stuck / 5 > 1 ? stuck / 5 : 1) + 1;
+    int ticks = dead_confirm_ticks() + 1;
     const Scalar f = cfg().sensing.force_filter_hz;
     const Scalar dt = step_.template seconds<Scalar>();
     if (f > Scalar(0) && dt > Scalar(0)) {
@@ -422,14 +428,10 @@ class LateralSteppingController {
       lift_off_wait_ = 0;
       return false;
     }
-    const int foot = foot_index(other(machine_.support()));
-    const Scalar band = cfg().sensing.sensors.zero_band;
-    bool zero = false, loaded = false;
-    for (int i = 0; i < points; ++i) {
-      if (Geometry::foot_of(i) != foot || ((check_.failed_mask >> i) & 1u)) continue;
-      if ((zero_mask_ >> i) & 1u) zero = true;
-      else if (band < check_.forces(i)) loaded = true;
-    }
+    // Masks of this frame (track_dead_cells): cells of the lifting foot not failed.
+    const std::uint32_t foot = foot_mask(foot_index(other(machine_.support()))) & ~check_.failed_mask;
+    const bool zero = (zero_mask_ & foot) != 0u;
+    const bool loaded = (loaded_mask_ & ~zero_mask_ & foot) != 0u;
     if (!(zero && loaded)) {
       lift_off_wait_ = 0;
       return false;
@@ -973,6 +975,7 @@ class LateralSteppingController {
   int lift_off_wait_ = 0;  ///< ticks the shift guard has waited on a suspect zero reading
   std::uint32_t zero_mask_ = 0;  ///< cells whose raw reading is inside the zero band (this frame)
   std::uint32_t dead_mask_ = 0;  ///< cells track_dead_cells failed (given to the monitor as unusable)
+  std::uint32_t loaded_mask_ = 0;  ///< cells the monitor passes that carry load (valid while zero_mask_ != 0)
   Forces before_zero_ = Forces::Zero();  ///< each cell's last raw reading outside the zero band [N]
   int dead_ticks_[points] = {};  ///< consecutive ticks a cell's dead-cell test held
   typename Allocator::Workspace workspace_{};
