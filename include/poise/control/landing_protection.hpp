@@ -132,4 +132,44 @@ struct LandingProtection {
   }
 };
 
+/// The swing foot between its first contact and double support (single support): the hip
+/// torque of that leg such that the foot's sideways force stays within the friction cone,
+/// |H| <= ratio * V (ratio = a fraction of the assumed Coulomb coefficient mu).
+///
+/// In the air H = 0 whatever the model says (on a slope, or with a mass mismatch, the leg
+/// weight term of SidewaysForceModel is off), so H is estimated as its change since the
+/// last unloaded tick, whose torques `tau_air` held the leg with H = 0:
+///   H ~ g_A (tau_A - tau_A,air) + g_H (tau_H - tau_H,air) + offset(V) - offset(0)
+/// (the leg-weight term cancels; offset(V) - offset(0) = +-tan(theta_A) V: a leg tilted by
+/// theta_A that takes load V pushes its foot sideways by V tan(theta_A) unless its torques
+/// change). When |H| exceeds ratio * V the leg's hip torque is moved (its gain g_H = +-1 /
+/// (L cos theta_A)) to put H on the cone's edge; the ankle torque is left as it is. Returns
+/// the hip torque; `limited` tells whether it was moved.
+template <typename Scalar>
+Scalar friction_limited_hip_torque(const SidewaysForceModel<Scalar>& model, const Eigen::Matrix<Scalar, 4, 1>& theta,
+                                   int foot, const Eigen::Matrix<Scalar, 4, 1>& tau,
+                                   const Eigen::Matrix<Scalar, 4, 1>& tau_air, const Scalar& load,
+                                   const Scalar& ratio, bool* limited = nullptr) noexcept {
+  const int k = foot == 0 ? 0 : 1;
+  const int a = k == 0 ? right_ankle : left_ankle;
+  const int h = k == 0 ? right_hip : left_hip;
+  if (limited != nullptr) *limited = false;
+  const Scalar v = load > Scalar(0) ? load : Scalar(0);
+  Eigen::Matrix<Scalar, 2, 1> loaded = Eigen::Matrix<Scalar, 2, 1>::Zero();
+  loaded(k) = v;
+  const SidewaysForceMap<Scalar> on = model.map(theta, loaded);
+  const SidewaysForceMap<Scalar> off = model.map(theta, Eigen::Matrix<Scalar, 2, 1>::Zero());
+  const Scalar gh = on.gain(k, h);
+  const Scalar hs = on.gain(k, a) * (tau(a) - tau_air(a)) + gh * (tau(h) - tau_air(h)) + (on.offset(k) - off.offset(k));
+  const Scalar bound = (ratio > Scalar(0) ? ratio : Scalar(0)) * v;
+  Scalar target = hs;
+  if (bound < hs) target = bound;
+  else if (hs < Scalar(-bound)) target = Scalar(-bound);
+  if (target == hs || !(gh != Scalar(0)) || !is_finite(hs)) return tau(h);
+  const Scalar out = tau(h) + (target - hs) / gh;
+  if (!is_finite(out)) return tau(h);
+  if (limited != nullptr) *limited = true;
+  return out;
+}
+
 }  // namespace poise

@@ -211,7 +211,7 @@ class LateralSteppingController {
     if (const auto* d = ds_state()) {
       if (!is_finite(d->ramp.start) || !is_finite(d->ramp.target) || !is_finite(d->ramp.duration)) return false;
     } else if (const auto* s = std::get_if<StepState<Scalar>>(&state_)) {
-      if (!all_finite(s->swing_start) || !is_finite(s->swing_integral) || !all_finite(s->contact_tau) ||
+      if (!all_finite(s->swing_start) || !is_finite(s->swing_integral) || !all_finite(s->contact_tau) || !all_finite(s->air_tau) ||
           !is_finite(s->contact_cop) || !is_finite(s->q0.support_ankle) || !is_finite(s->q0.support_hip) ||
           !is_finite(s->q0.swing_hip) || !is_finite(s->q0.swing_ankle))
         return false;
@@ -891,7 +891,8 @@ class LateralSteppingController {
       const Scalar blend = cosine_blend(Scalar(t / sw.lift.rise_time));
       target(0) = s.swing_start(0) + (nominal - s.swing_start(0)) * blend + s.swing_integral;
       target(1) = s.swing_start(1) + sw.lift.value(t);
-      s.swing_integral += sw.width_gain * (nominal - pose.swing_ankle(0)) * m.dt;
+      // After the rise only: the integral is for the steady error at landing, not the transit.
+      if (!(t < sw.lift.rise_time)) s.swing_integral += sw.width_gain * (nominal - pose.swing_ankle(0)) * m.dt;
       const Scalar lim = robot.half_foot_width;
       s.swing_integral = clamp_abs(s.swing_integral, lim);
       kin.swing_ik(q.support_ankle, target, hs_ref, hw_ref);
@@ -909,6 +910,20 @@ class LateralSteppingController {
     cmd.swing_position = pose.swing_ankle;
     swing_leg_torques(q, qd, pose, hs_ref, hw_ref, tq);
     tau = from_support(tq, left);
+    // Landing: from the first contact of the approach on, the swing foot's sideways force is
+    // kept within the friction cone, relative to the last unloaded tick's torques (H = 0).
+    const int wf = 1 - sf;
+    const Scalar v = swing_load(wf);
+    // Touched: a load above the landing protection's min_load (a fraction of the weight that
+    // load-cell noise does not reach in the air) once the foot is surely past its flight.
+    if (!(time_ - s.t0 < model_.air_end()) && cfg().double_support.landing.min_load < v) s.touched = true;
+    if (!s.touched && !(cfg().sensing.cop.min_foot_force < v) && all_finite(tau)) {
+      s.air_tau = tau;
+      s.air_valid = true;
+    } else if (s.touched && s.air_valid) {
+      tau(wf == 0 ? right_hip : left_hip) = friction_limited_hip_torque(
+          model_.allocator().force_model(), m.theta, wf, tau, s.air_tau, v, sw.landing_friction_use * sw.friction_coefficient);
+    }
   }
 
   // ---- stage 4: blend and limit ----------------------------------------------------------

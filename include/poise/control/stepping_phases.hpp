@@ -11,7 +11,7 @@
 /// | StartupState | before the first good tick | none |
 /// | BalanceShiftState | balance, shift_to_left, shift_to_right | CoP reference ramp P_d(t), landing protection |
 /// | TouchdownState | touchdown_hold | the same, started from the last sample before contact |
-/// | StepState | single_left, single_right | start posture, swing-foot start and integral, touchdown sample |
+/// | StepState | single_left, single_right | start posture, swing-foot start and integral, touchdown sample, last air torques |
 /// | SafeState | safe | swing-foot landing (entered in single support), then the double-support hold |
 
 #include <poise/control/phase_machine.hpp>
@@ -71,6 +71,13 @@ struct StepState {
   /// offset on the swing foot adds load there but takes none off the support foot.
   Scalar support_air_load = Scalar(0);
   int support_air_ticks = 0;
+  /// The torques of the last tick the swing foot was unloaded before its touchdown (H = 0
+  /// then), once there was one (`air_valid`): the reference of the landing friction limit,
+  /// which acts from the touchdown on (`touched`: a load above landing.min_load after the
+  /// flight; bounces included).
+  Eigen::Matrix<Scalar, 4, 1> air_tau = Eigen::Matrix<Scalar, 4, 1>::Zero();
+  bool air_valid = false;
+  bool touched = false;
 };
 
 /// Safe state (latched). Entered in single support, it first puts the swing foot down

@@ -203,7 +203,10 @@ struct SwingSettings {
   /// Joint-space variant: support-hip extension profile [rad] (paper: 0.9 rad, 5 s, 5 s on
   /// the real robot; smaller for the simulated one).
   UpHoldDown<Scalar> hip_extension{Scalar(0.12), Scalar(0.6), Scalar(0.5), Scalar(0.6)};
-  Scalar width_gain = Scalar(2.0);  ///< [1/s] integral on the swing foot's sideways error. Robot-independent
+  /// [1/s] integral on the swing foot's sideways error, >= 0. Robot-independent: a time
+  /// constant (125 ms) well inside the swing's lowering (0.6 s), so the foot lands where it
+  /// should; with 2 / s it landed 30-40 um off on 0.15 rad, every step (docs/robustness.md).
+  Scalar width_gain = Scalar(8.0);
   Scalar hip_kp = Scalar(200);      ///< [N m/rad] hip PD. Relative: ~ W L
   Scalar hip_kd = Scalar(5);        ///< [N m s/rad]. Relative: ~ W L sqrt(L / g)
   bool hip_gravity_compensation = true;  ///< the paper's "nonlinear compensation" of the hips
@@ -211,6 +214,16 @@ struct SwingSettings {
   /// actuator are not in the model (re-tune for your foot)
   Scalar ankle_kp = Scalar(2);
   Scalar ankle_kd = Scalar(0.05);   ///< [N m s/rad] (keep below 2 I_foot / dt). As ankle_kp
+  /// mu [-] the foot/ground Coulomb coefficient the controller assumes (the same assumption
+  /// as the load-aware split's friction_coefficient), > 0.
+  Scalar friction_coefficient = Scalar(1);
+  /// [-] in [0, 1]: from the swing foot's touchdown (a load above double_support.landing.
+  /// min_load once its flight is over) until the touchdown guard ends single support
+  /// (bounces included), its sideways force is kept
+  /// within landing_friction_use * mu * V (friction_limited_hip_torque,
+  /// landing_protection.hpp): the swing hip's push no longer slides the lightly loaded foot.
+  /// 0 keeps H at its air value (zero). Robot-independent (a fraction of the friction cone).
+  Scalar landing_friction_use = Scalar(0.5);
 };
 
 /// Single support: law (17) on the support ankle (or the experiment variant) and the swing.
@@ -255,6 +268,10 @@ struct SingleSupportSettings {
     r.require(non_negative(swing.hip_kd), "single_support.swing.hip_kd", "must be finite and >= 0");
     r.require(non_negative(swing.ankle_kp), "single_support.swing.ankle_kp", "must be finite and >= 0");
     r.require(non_negative(swing.ankle_kd), "single_support.swing.ankle_kd", "must be finite and >= 0");
+    r.require(positive(swing.friction_coefficient), "single_support.swing.friction_coefficient",
+              "must be finite and > 0");
+    r.require(non_negative(swing.landing_friction_use) && !(Scalar(1) < swing.landing_friction_use),
+              "single_support.swing.landing_friction_use", "must be in [0, 1]");
     return r;
   }
 };
