@@ -55,7 +55,8 @@ const SteppingSummary& flat_cop() {
   return flat;
 }
 
-/// 120 s on a constant slope: no fall, >= 20 steps, CoP RMS <= 3 mm, lean = alpha +- 0.02.
+/// 120 s on a constant slope: no fall, >= 20 steps, CoP RMS <= 3 mm, feet within 2 mm of their
+/// start, lean = alpha +- 0.02.
 void check_slope(double alpha) {
   const SteppingSummary& flat = flat_cop();
   REQUIRE_MESSAGE(flat.error.empty(), flat.error);
@@ -69,6 +70,9 @@ void check_slope(double alpha) {
   CHECK(s.steps_observed == s.steps_completed);
   CHECK(s.steps_right_support + s.steps_left_support == s.steps_completed);
   CHECK(s.cop_tracking_rms_mm <= 3.0);
+  // In place: each foot within 2 mm of where it started (docs/robustness.md, "Foot drift over
+  // 600 s"; 3.8 mm on +-0.2 rad in 120 s before the landing friction limit).
+  CHECK(s.max_foot_drift_mm <= 2.0);
   const double lean = s.mean_phi_rad - flat.mean_phi_rad;
   CAPTURE(lean);
   CHECK(std::fabs(lean - alpha) <= 0.02);

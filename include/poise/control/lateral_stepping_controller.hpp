@@ -146,6 +146,7 @@ class LateralSteppingController {
     monitor_.reset();
     offsets_.reset();
     filtered_.setZero();
+    unfiltered_.setZero();
     have_filter_ = false;
     have_check_ = false;
     ds_law_.reset();
@@ -279,6 +280,7 @@ class LateralSteppingController {
       forces_ = m.forces;
     }
     if (!m.stale || !have_check_) {
+      unfiltered_ = forces_;  // the landing friction limit needs the load without the low-pass's lag
       filter_forces(m);
       monitor_.update(forces_, m.valid_mask & ~dead_mask_, dt, step_, check_);
       have_check_ = true;
@@ -487,6 +489,21 @@ class LateralSteppingController {
       any = true;
     }
     return any ? good : est_.foot_force(foot);
+  }
+
+  /// A foot's load for the landing friction limit: its cells' readings less their offsets
+  /// before the force low-pass (whose lag, 8 ms at 20 Hz, let the landing foot slide before
+  /// the limit acted: docs/robustness.md, "Foot drift over 600 s"), negative readings as 0;
+  /// with a failed cell on that foot, swing_load (the monitor's reconstruction).
+  Scalar landing_load(int foot) const noexcept {
+    Scalar v = Scalar(0);
+    for (int i = 0; i < points; ++i) {
+      if (Geometry::foot_of(i) != foot) continue;
+      if ((check_.failed_mask >> i) & 1u) return swing_load(foot);
+      const Scalar r = unfiltered_(i);
+      if (Scalar(0) < r) v += r;
+    }
+    return v;
   }
 
   /// Runs the entry action when the machine is in a phase whose state is not built yet (a
@@ -913,7 +930,7 @@ class LateralSteppingController {
     // Landing: from the first contact of the approach on, the swing foot's sideways force is
     // kept within the friction cone, relative to the last unloaded tick's torques (H = 0).
     const int wf = 1 - sf;
-    const Scalar v = swing_load(wf);
+    const Scalar v = landing_load(wf);
     // Touched: a load above the landing protection's min_load (a fraction of the weight that
     // load-cell noise does not reach in the air) once the foot is surely past its flight.
     if (!(time_ - s.t0 < model_.air_end()) && cfg().double_support.landing.min_load < v) s.touched = true;
@@ -971,6 +988,7 @@ class LateralSteppingController {
   Offsets offsets_;
   Forces forces_ = Forces::Zero();  // this tick's readings less the offsets
   Forces filtered_ = Forces::Zero();  // the low-pass state (sensing.force_filter_hz)
+  Forces unfiltered_ = Forces::Zero();  // this frame's readings less offsets, before the low-pass
   bool have_filter_ = false;
   Monitor monitor_;
   typename Monitor::Check check_{};
