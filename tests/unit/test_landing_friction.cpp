@@ -105,12 +105,16 @@ TEST_CASE("landing friction: the result puts the model's H change on the cone's 
   const Vec4<double> theta = tilted<double>();
   Vec4<double> air, tau;
   air << 0.01, 0.5, 0.45, -0.01;
-  tau << 0.03, 0.9, 0.1, 0.02;
+  // By hand (gains +-6.25, V tan = +-2.25 at V = 3 N): right 6.25 (0.02 + 0.4) + 2.25 = 4.875,
+  // left -6.25 (0.03 + 0.45) - 2.25 = -5.25; both beyond ratio V = 1.2 N, so both are limited.
+  tau << 0.03, 0.9, 0.9, 0.02;
   for (int foot = 0; foot < 2; ++foot) {
     const double v = 3.0, ratio = 0.4;
     Vec4<double> out = tau;
     const int hip = foot == 0 ? poise::right_hip : poise::left_hip;
-    out(hip) = poise::friction_limited_hip_torque(m, theta, foot, tau, air, v, ratio);
+    bool limited = false;
+    out(hip) = poise::friction_limited_hip_torque(m, theta, foot, tau, air, v, ratio, &limited);
+    CHECK(limited);
     Eigen::Vector2d load = Eigen::Vector2d::Zero();
     load(foot) = v;
     const double dh = m.force(theta, out, load)(foot) - m.force(theta, air, Eigen::Vector2d::Zero())(foot);
