@@ -340,3 +340,63 @@ TEST_CASE("sensor monitor: disabled passes through; validate names fields") {
   CHECK(r.mentions("sensors.min_jump"));
   CHECK(r.mentions("sensors.hold_time"));
 }
+
+TEST_CASE("sensor monitor: smoothed readings, with the unfiltered ones for the one-reading tests") {
+  // W = 50 N on four cells (20, 10, 10, 10 N) with seeded 1 N noise, smoothed as the composed
+  // controller does (first order, 20 Hz, dt = 1 ms: a = dt / (tau + dt) = 0.11163). Cell 0
+  // dies at tick k0: its unfiltered reading is exactly 0 from then on.
+  // By hand, with `fresh`: after n ticks the smoothed cell reads 20 (1 - a)^n, so the smoothed
+  // sum is below W - band (band = 0.1 W = 5 N) from n = 3 (0.75 = (1 - a)^2.43); the jump test's
+  // step is then 0 - 20 (1 - a)^2 = -15.8 N, beyond the 10 N threshold (0.2 W): failed within
+  // a few ticks, noise aside. Without it (the smoothed readings only), the step per tick is
+  // a 20 (1 - a)^(n-1) <= 2.2 N (no jump), and the smoothed reading is constant only once it
+  // snaps to 0 within 1 mN, n > ln(2e4) / -ln(1 - a) = 83.7, then needs stuck_ticks (100)
+  // unchanged ticks: no verdict for at least 150 ticks.
+  using Mon = poise::SensorMonitor<double, 4>;
+  const double a = 0.001 / (1.0 / (2.0 * 3.141592653589793 * 20.0) + 0.001);
+  CHECK(a == doctest::Approx(0.11163).epsilon(1e-4));
+  const Eigen::Vector4d load(20.0, 10.0, 10.0, 10.0);
+  const int k0 = 3000;
+  auto run = [&](bool with_fresh, int& failed_at, double& rebuilt) {
+    Mon m;
+    std::mt19937_64 rng(11);
+    std::normal_distribution<double> noise(0.0, 1.0);
+    Eigen::Vector4d smooth = load;
+    failed_at = -1;
+    rebuilt = -1.0;
+    for (int k = 0; k < k0 + 400; ++k) {
+      Eigen::Vector4d fresh;
+      for (int i = 0; i < 4; ++i) fresh(i) = load(i) + noise(rng);
+      if (k >= k0) fresh(0) = 0.0;
+      for (int i = 0; i < 4; ++i) {
+        smooth(i) += a * (fresh(i) - smooth(i));
+        if (std::abs(smooth(i) - fresh(i)) < 1e-3) smooth(i) = fresh(i);  // as filter_forces
+      }
+      Mon::Check c;
+      if (with_fresh) {
+        m.update(smooth, fresh, 0xFu, 0.001, poise::Duration::from_seconds(0.001), c);
+      } else {
+        m.update(smooth, 0xFu, 0.001, poise::Duration::from_seconds(0.001), c);
+      }
+      if (k < k0) {
+        REQUIRE(c.failed_mask == 0u);  // 1 N of noise trips neither test
+      } else if (failed_at < 0 && (c.failed_mask & 1u)) {
+        failed_at = k - k0;
+        if (c.reconstructed == 0) rebuilt = c.forces(0);
+      }
+    }
+  };
+  int fresh_at = 0, smooth_at = 0;
+  double fresh_rebuilt = 0.0, smooth_rebuilt = 0.0;
+  run(true, fresh_at, fresh_rebuilt);
+  run(false, smooth_at, smooth_rebuilt);
+  CAPTURE(fresh_at);
+  CAPTURE(smooth_at);
+  // Ticks counted from k0 = 0: the third tick is 2 (noise may move it by one); the smoothed
+  // only: the snap at tick 83 (the 84th), then 100 unchanged ticks: 183.
+  CHECK(fresh_at >= 1);
+  CHECK(fresh_at <= 3);
+  CHECK(fresh_rebuilt == doctest::Approx(20.0).epsilon(0.1));  // W - the others: 50 - 30 N
+  CHECK(smooth_at >= 175);
+  CHECK(smooth_at <= 190);
+}

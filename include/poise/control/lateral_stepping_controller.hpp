@@ -280,9 +280,11 @@ class LateralSteppingController {
       forces_ = m.forces;
     }
     if (!m.stale || !have_check_) {
-      unfiltered_ = forces_;  // the landing friction limit needs the load without the low-pass's lag
+      // Before the low-pass: the landing friction limit's load, and the monitor's tests on one
+      // reading (a dead cell's step, a stuck cell's constant value), which the filter blunts.
+      unfiltered_ = forces_;
       filter_forces(m);
-      monitor_.update(forces_, m.valid_mask & ~dead_mask_, dt, step_, check_);
+      monitor_.update(forces_, unfiltered_, m.valid_mask & ~dead_mask_, dt, step_, check_);
       have_check_ = true;
       if (!m.stale) track_dead_cells(m);
     }
@@ -756,7 +758,9 @@ class LateralSteppingController {
   }
 
   /// sensing.force_filter_hz: a first-order low-pass of each corrected reading, before the
-  /// monitor (whose verdicts then do not fire on noise). A non-finite reading passes through
+  /// monitor, whose consistency checks, reconstruction and output then do not follow the
+  /// noise (its tests on one reading take the unfiltered readings too: SensorMonitor::update
+  /// with `fresh`). A non-finite reading passes through
   /// (for the monitor) and leaves the state as it was; the output snaps to a constant input
   /// once within 1 mN, so a dead or stuck cell still reads exactly constant (the monitor's
   /// stuck check), after about 10 time constants.

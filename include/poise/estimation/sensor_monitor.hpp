@@ -185,6 +185,20 @@ class SensorMonitor {
   /// composed controller converts dt once a tick): `step` must be Duration::from_seconds(dt)
   /// for a finite dt > 0 and Duration() otherwise.
   void update(const Forces& raw, std::uint32_t caller_mask, const Scalar& dt, Duration step, Check& out) noexcept {
+    update(raw, raw, caller_mask, dt, step, out);
+  }
+
+  /// The same for smoothed readings: `raw` are the readings the monitor checks for
+  /// consistency with the weight, passes on and reconstructs from (e.g. after a low-pass),
+  /// `fresh` the same readings before the smoothing, for the tests on one reading that a
+  /// low-pass blunts (a dead cell's step to zero becomes a decay over several time constants,
+  /// and a stuck cell's constant reading shows only once the filter has settled): the range
+  /// test (both must be in range), each reading's change since the last tick (the stuck test),
+  /// the zero band of a dead cell's verdict and the jump test's step against the last accepted
+  /// value. Noise in `fresh` does not trip them: it changes the readings (no stuck verdict)
+  /// and a jump needs both a step above the jump threshold and the smoothed sum off the weight.
+  void update(const Forces& raw, const Forces& fresh, std::uint32_t caller_mask, const Scalar& dt, Duration step,
+              Check& out) noexcept {
     out = Check();
     if (!config_.enabled) {
       out.forces = raw;
@@ -210,8 +224,10 @@ class SensorMonitor {
     Scalar sum_raw = Scalar(0);
     for (int i = 0; i < Points; ++i) {
       const Scalar r = raw(i);
-      finite[i] = is_finite(r);
-      const bool in_range = finite[i] && !(r < Scalar(-config_.negative_limit)) && !(config_.max_force < r);
+      const Scalar rf = fresh(i);
+      finite[i] = is_finite(r) && is_finite(rf);
+      const bool in_range = finite[i] && !(r < Scalar(-config_.negative_limit)) && !(config_.max_force < r) &&
+                            !(rf < Scalar(-config_.negative_limit)) && !(config_.max_force < rf);
       if (!in_range) {
         out.range_mask |= bit(i);
         st |= Status::sensor_fault | (finite[i] ? Status::ok : Status::non_finite_input);
@@ -219,7 +235,7 @@ class SensorMonitor {
         usable |= bit(i);
         sum_raw += r;
       }
-      change[i] = in_range && have_prev_ ? abs_of(Scalar(r - prev_raw_(i))) : Scalar(0);
+      change[i] = in_range && have_prev_ ? abs_of(Scalar(rf - prev_raw_(i))) : Scalar(0);
       if (change[i] > config_.change_tolerance) ++changed_points;
     }
     const bool sum_off = w_ok && abs_of(Scalar(sum_raw - weight_)) > band;
@@ -239,7 +255,7 @@ class SensorMonitor {
         const Scalar recon = Scalar(weight_ - (sum_raw - r));
         if (!w_ok || !(band < abs_of(Scalar(r - recon)))) jump_[i] = false;
       } else if (sum_off && (carried & ~bit(i)) == 0u && ever_accepted_[i]) {
-        const Scalar d = r - accepted_(i);
+        const Scalar d = fresh(i) - accepted_(i);
         if ((d > Scalar(0)) == sum_high && abs_of(d) > jump_th) jump_[i] = true;
       }
     }
@@ -259,7 +275,7 @@ class SensorMonitor {
         changing_count_[i] = 0;
         continue;
       }
-      const Scalar r = raw(i);
+      const Scalar r = fresh(i);
       if (!have_prev_ || change[i] > config_.stuck_tolerance) {
         same_count_[i] = 0;
         changing_count_[i] = 0;
@@ -336,7 +352,7 @@ class SensorMonitor {
         accepted_(i) = raw(i);
         ever_accepted_[i] = true;
       }
-      prev_raw_(i) = finite[i] ? raw(i) : Scalar(0);
+      prev_raw_(i) = finite[i] ? fresh(i) : Scalar(0);
     }
     have_prev_ = true;
     // Warm-up (the first weight_warmup seconds of loaded ticks): W follows the sum with a
