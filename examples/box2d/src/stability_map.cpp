@@ -188,8 +188,8 @@ std::string StabilityMapConfig::validate() const {
     require(std::isfinite(v) && v >= 0.0 && v <= 100.0, "noise_levels", "each in [0, 100] N");
   require(!fault_classes.empty(), "fault_classes", "must not be empty");
   for (const std::string& c : fault_classes) {
-    require(c == "none" || parse_fault_kind(c).has_value(), "fault_classes",
-            "each none, dead, stuck, bias, spike or nan");
+    require(c == "none" || c == "offset" || c == "drift" || parse_fault_kind(c).has_value(), "fault_classes",
+            "each none, dead, stuck, bias, spike, nan, offset or drift");
   }
   require(std::isfinite(fault_window_start) && std::isfinite(fault_window_end) && fault_window_start >= 0.0 &&
               fault_window_start <= fault_window_end,
@@ -224,7 +224,15 @@ EpisodeSpec sample_episode(const StabilityMapConfig& c, long long index) {
   const double push_mag = std::round(1000.0 * uniform(c.push_min, c.push_max)) / 1000.0;
   const double push_sign = unit(rng) < 0.5 ? -1.0 : 1.0;
   const double push_time = std::round(1000.0 * uniform(c.fault_window_start, c.fault_window_end)) / 1000.0;
-  if (e.fault_class != "none") {
+  if (e.fault_class == "offset") {
+    SensorFault f = SensorFault::with_defaults(FaultKind::bias, corner, fault_time);
+    f.magnitude = bias_sign * StabilityMapConfig::offset_magnitude;
+    e.fault = f;
+  } else if (e.fault_class == "drift") {
+    SensorFault f = SensorFault::with_defaults(FaultKind::drift, corner, fault_time);
+    f.magnitude = bias_sign * StabilityMapConfig::drift_rate;
+    e.fault = f;
+  } else if (e.fault_class != "none") {
     SensorFault f = SensorFault::with_defaults(*parse_fault_kind(e.fault_class), corner, fault_time);
     if (f.kind == FaultKind::bias) f.magnitude *= bias_sign;  // +-default_bias
     e.fault = f;
@@ -719,7 +727,9 @@ std::string stability_report(const StabilityMapResult& r, const StabilityMapConf
   o << "} N; fault class uniform in {";
   for (std::size_t i = 0; i < c.fault_classes.size(); ++i) o << (i ? ", " : "") << c.fault_classes[i];
   o << "} on a uniform corner from t ~ U(" << format_number(c.fault_window_start) << ", " << format_number(c.fault_window_end)
-    << ") s (dead, stuck, bias +-" << format_number(SensorFault::default_bias) << " N until the end; spike +"
+    << ") s (dead, stuck, bias +-" << format_number(SensorFault::default_bias) << " N, offset +-"
+    << format_number(StabilityMapConfig::offset_magnitude) << " N, drift +-" << format_number(StabilityMapConfig::drift_rate)
+    << " N/s until the end; spike +"
     << format_number(SensorFault::default_spike) << " N for " << format_number(1e3 * SensorFault::default_spike_duration)
     << " ms); one push with probability "
     << format_number(c.push_probability) << ", |impulse| ~ U(" << format_number(c.push_min) << ", " << format_number(c.push_max)

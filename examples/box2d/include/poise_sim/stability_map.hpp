@@ -41,9 +41,14 @@ struct StabilityMapConfig {
   double mass_scale_min = 0.7;  ///< mass_scale ~ U(min, max) (plant only)
   double mass_scale_max = 1.5;
   std::vector<double> noise_levels{0.0, 0.5, 1.0};  ///< [N] load-cell noise std, uniform choice
-  /// Fault classes, uniform choice: "none", "dead", "stuck", "bias", "spike" (corner uniform;
-  /// start ~ U(fault_window); dead/stuck/bias until the end, bias +-5 N, spike +200 N 5 ms).
-  std::vector<std::string> fault_classes{"none", "none", "dead", "stuck", "bias", "spike"};
+  /// Fault classes, uniform choice: "none", "dead", "stuck", "bias", "spike", "nan", and the
+  /// load-cell errors of a real robot: "offset" (a constant +-offset_magnitude, the target
+  /// matrix's +-3 N) and "drift" (a ramping offset of +-drift_rate), random sign (corner
+  /// uniform; start ~ U(fault_window); all until the end except spike: bias +-5 N, spike
+  /// +200 N for 5 ms).
+  std::vector<std::string> fault_classes{"none", "none", "dead", "stuck", "bias", "spike", "offset", "drift"};
+  static constexpr double offset_magnitude = 3.0;  ///< [N] of the "offset" class
+  static constexpr double drift_rate = 0.05;       ///< [N/s] of the "drift" class
   double fault_window_start = 2.0;  ///< [s]
   double fault_window_end = 12.0;   ///< [s]
   double push_probability = 0.5;    ///< one push with this probability
