@@ -283,8 +283,12 @@ class LateralSteppingController {
       // Before the low-pass: the landing friction limit's load, and the monitor's tests on one
       // reading (a dead cell's step, a stuck cell's constant value), which the filter blunts.
       unfiltered_ = forces_;
-      filter_forces(m);
-      monitor_.update(forces_, unfiltered_, m.valid_mask & ~dead_mask_, dt, step_, check_);
+      const std::uint32_t usable = m.valid_mask & ~dead_mask_;
+      if (filter_forces(m)) {
+        monitor_.update(forces_, unfiltered_, usable, dt, step_, check_);
+      } else {
+        monitor_.update(forces_, usable, dt, step_, check_);  // no low-pass: one set of readings
+      }
       have_check_ = true;
       if (!m.stale) track_dead_cells(m);
     }
@@ -760,13 +764,12 @@ class LateralSteppingController {
   /// sensing.force_filter_hz: a first-order low-pass of each corrected reading, before the
   /// monitor, whose consistency checks, reconstruction and output then do not follow the
   /// noise (its tests on one reading take the unfiltered readings too: SensorMonitor::update
-  /// with `fresh`). A non-finite reading passes through
-  /// (for the monitor) and leaves the state as it was; the output snaps to a constant input
-  /// once within 1 mN, so a dead or stuck cell still reads exactly constant (the monitor's
-  /// stuck check), after about 10 time constants.
-  void filter_forces(const Measurement& m) noexcept {
+  /// with `fresh`). A non-finite reading passes through (for the monitor) and leaves the
+  /// state as it was; the output snaps to a constant input once within 1 mN. Returns whether
+  /// it filtered (force_filter_hz > 0 and a valid dt).
+  bool filter_forces(const Measurement& m) noexcept {
     const Scalar f = cfg().sensing.force_filter_hz;
-    if (!(f > Scalar(0)) || !is_finite(m.dt) || !(m.dt > Scalar(0))) return;
+    if (!(f > Scalar(0)) || !is_finite(m.dt) || !(m.dt > Scalar(0))) return false;
     const Scalar tau = Scalar(1) / (Scalar(6.283185307179586) * f);
     const Scalar a = m.dt / (tau + m.dt);
     for (int i = 0; i < points; ++i) {
@@ -782,6 +785,7 @@ class LateralSteppingController {
       forces_(i) = filtered_(i);
     }
     have_filter_ = true;
+    return true;
   }
 
   /// The contact points of one foot, as a bit mask.

@@ -145,6 +145,8 @@ class SensorMonitor {
     warmup_ = Duration::threshold(c.weight_warmup);  // the limits as Durations, once
     hold_limit_ = Duration::threshold(c.hold_time);
     relearn_ = Duration::threshold(c.relearn_time);
+    low_ticks_needed_ = c.stuck_ticks / 5 > 1 ? c.stuck_ticks / 5 : 1;
+    refresh_weight_ok();
   }
   ValidationReport validate() const noexcept { return config_.validate(); }
 
@@ -156,7 +158,6 @@ class SensorMonitor {
       same_count_[i] = 0;
       changing_count_[i] = 0;
       ever_accepted_[i] = false;
-      jump_[i] = false;
     }
     have_prev_ = false;
     weight_ = Scalar(0);
@@ -164,13 +165,13 @@ class SensorMonitor {
     held_time_ = Duration();
     off_time_ = Duration();
     stuck_prev_ = 0;
+    jump_mask_ = 0;
     low_ticks_ = 0;
+    refresh_weight_ok();
   }
 
   Scalar weight() const noexcept { return weight_; }
-  bool weight_valid() const noexcept {
-    return weight_time_ >= warmup_ && weight_ > Scalar(0);
-  }
+  bool weight_valid() const noexcept { return weight_ok_; }
 
   /// One tick. `dt` [s] advances the weight filter and the hold timer (non-finite or <= 0:
   /// neither advances).
@@ -185,7 +186,7 @@ class SensorMonitor {
   /// composed controller converts dt once a tick): `step` must be Duration::from_seconds(dt)
   /// for a finite dt > 0 and Duration() otherwise.
   void update(const Forces& raw, std::uint32_t caller_mask, const Scalar& dt, Duration step, Check& out) noexcept {
-    update(raw, raw, caller_mask, dt, step, out);
+    run<false>(raw, raw, caller_mask, dt, step, out);
   }
 
   /// The same for smoothed readings: `raw` are the readings the monitor checks for
@@ -199,6 +200,14 @@ class SensorMonitor {
   /// and a jump needs both a step above the jump threshold and the smoothed sum off the weight.
   void update(const Forces& raw, const Forces& fresh, std::uint32_t caller_mask, const Scalar& dt, Duration step,
               Check& out) noexcept {
+    run<true>(raw, fresh, caller_mask, dt, step, out);
+  }
+
+ private:
+  /// The update; with Fresh false `fresh` is `raw` and its second range test is skipped.
+  template <bool Fresh>
+  void run(const Forces& raw, const Forces& fresh, std::uint32_t caller_mask, const Scalar& dt, Duration step,
+           Check& out) noexcept {
     out = Check();
     if (!config_.enabled) {
       out.forces = raw;
@@ -225,9 +234,12 @@ class SensorMonitor {
     for (int i = 0; i < Points; ++i) {
       const Scalar r = raw(i);
       const Scalar rf = fresh(i);
-      finite[i] = is_finite(r) && is_finite(rf);
-      const bool in_range = finite[i] && !(r < Scalar(-config_.negative_limit)) && !(config_.max_force < r) &&
-                            !(rf < Scalar(-config_.negative_limit)) && !(config_.max_force < rf);
+      finite[i] = is_finite(r);
+      bool in_range = finite[i] && !(r < Scalar(-config_.negative_limit)) && !(config_.max_force < r);
+      if constexpr (Fresh) {
+        finite[i] = finite[i] && is_finite(rf);
+        in_range = in_range && finite[i] && !(rf < Scalar(-config_.negative_limit)) && !(config_.max_force < rf);
+      }
       if (!in_range) {
         out.range_mask |= bit(i);
         st |= Status::sensor_fault | (finite[i] ? Status::ok : Status::non_finite_input);
@@ -245,26 +257,21 @@ class SensorMonitor {
     // new jump is flagged while the sum is off in the jump's direction. While another point
     // has failed, the sum says nothing about this one (the missing load explains the
     // departure): no weight-based verdict then.
-    std::uint32_t carried = (~caller_mask & all_points) | out.range_mask | stuck_prev_;
-    for (int i = 0; i < Points; ++i)
-      if (jump_[i]) carried |= bit(i);
+    std::uint32_t carried = (~caller_mask & all_points) | out.range_mask | stuck_prev_ | jump_mask_;
     for (int i = 0; i < Points; ++i) {
       if (!(usable & bit(i))) continue;  // a flagged jump stays flagged while unusable
       const Scalar r = raw(i);
-      if (jump_[i]) {
+      if (jump_mask_ & bit(i)) {
         const Scalar recon = Scalar(weight_ - (sum_raw - r));
-        if (!w_ok || !(band < abs_of(Scalar(r - recon)))) jump_[i] = false;
+        if (!w_ok || !(band < abs_of(Scalar(r - recon)))) jump_mask_ &= ~bit(i);
       } else if (sum_off && (carried & ~bit(i)) == 0u && ever_accepted_[i]) {
         const Scalar d = fresh(i) - accepted_(i);
-        if ((d > Scalar(0)) == sum_high && abs_of(d) > jump_th) jump_[i] = true;
+        if ((d > Scalar(0)) == sum_high && abs_of(d) > jump_th) jump_mask_ |= bit(i);
       }
     }
-    for (int i = 0; i < Points; ++i)
-      if (jump_[i]) {
-        out.jump_mask |= bit(i);
-        carried |= bit(i);
-      }
-    const int low_ticks_needed = config_.stuck_ticks / 5 > 1 ? config_.stuck_ticks / 5 : 1;
+    out.jump_mask = jump_mask_;
+    carried |= jump_mask_;
+    const int low_ticks_needed = low_ticks_needed_;
     low_ticks_ = (w_ok && sum_raw < weight_ - band) ? (low_ticks_ < low_ticks_needed ? low_ticks_ + 1 : low_ticks_) : 0;
     // Pass 3, stuck. A reading inside the zero band can only explain a sum below the weight
     // (a dead cell's missing load), and only while no other point has failed (this tick's
@@ -374,13 +381,15 @@ class SensorMonitor {
       }
       weight_time_ += step;  // saturates (Duration), never overflows
     }
+    refresh_weight_ok();
     out.weight = weight_;
-    out.weight_valid = weight_valid();
+    out.weight_valid = weight_ok_;
     out.status = st;
     return;
   }
 
  private:
+  void refresh_weight_ok() noexcept { weight_ok_ = weight_time_ >= warmup_ && weight_ > Scalar(0); }
   static constexpr std::uint32_t bit(int i) noexcept { return std::uint32_t{1} << i; }
   static Scalar abs_of(const Scalar& v) noexcept { return v < Scalar(0) ? Scalar(-v) : v; }
   static Scalar max_of(const Scalar& a, const Scalar& b) noexcept { return a < b ? b : a; }
@@ -391,7 +400,9 @@ class SensorMonitor {
   int same_count_[Points];
   int changing_count_[Points];
   bool ever_accepted_[Points];
-  bool jump_[Points];
+  std::uint32_t jump_mask_ = 0;  // points with a jump verdict (bit i: point i)
+  bool weight_ok_ = false;       // weight_valid(): W has learned for weight_warmup and is > 0
+  int low_ticks_needed_ = 1;     // stuck_ticks / 5, at least 1 (set_config)
   bool have_prev_ = false;
   Scalar weight_ = Scalar(0);
   Duration warmup_{};       ///< config_.weight_warmup as a threshold
