@@ -939,8 +939,10 @@ class LateralSteppingController {
     // kept within the friction cone, relative to the last unloaded tick's torques (H = 0).
     const int wf = 1 - sf;
     const Scalar v = landing_load(wf);
-    // Touched: a load above the landing protection's min_load (a fraction of the weight that
-    // load-cell noise does not reach in the air) once the foot is surely past its flight.
+    // Touched: a load above landing.min_load (7.9 % of W from make_stepping_config), read
+    // before the low-pass, once the foot is surely past its flight. Load-cell noise passes it
+    // in the air now and then (with 1 N of noise the feet slide more: docs/robustness.md,
+    // "Foot drift over 600 s", "What is left").
     if (!(time_ - s.t0 < model_.air_end()) && cfg().double_support.landing.min_load < v) s.touched = true;
     if (!s.touched && !(cfg().sensing.cop.min_foot_force < v) && all_finite(tau)) {
       s.air_tau = tau;
