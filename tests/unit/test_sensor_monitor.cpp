@@ -400,3 +400,13 @@ TEST_CASE("sensor monitor: smoothed readings, with the unfiltered ones for the o
   CHECK(smooth_at >= 175);
   CHECK(smooth_at <= 190);
 }
+
+TEST_CASE("sensor monitor: the zero verdict's confirmation is stuck_ticks / 5, at least 1") {
+  poise::SensorMonitorConfig<double> c;
+  c.stuck_ticks = 100;
+  CHECK(poise::SensorMonitor<double, 4>(c).zero_confirm_ticks() == 20);
+  c.stuck_ticks = 7;  // 7 / 5 = 1
+  CHECK(poise::SensorMonitor<double, 4>(c).zero_confirm_ticks() == 1);
+  c.stuck_ticks = 3;  // 3 / 5 = 0: at least 1
+  CHECK(poise::SensorMonitor<double, 4>(c).zero_confirm_ticks() == 1);
+}

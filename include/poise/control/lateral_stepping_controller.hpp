@@ -400,12 +400,9 @@ class LateralSteppingController {
     }
   }
 
-  /// Fresh ticks a dead-cell test must hold: stuck_ticks / 5, at least 1 (the monitor's own
-  /// count of low-sum ticks for a zero verdict).
-  int dead_confirm_ticks() const noexcept {
-    const int stuck = cfg().sensing.sensors.stuck_ticks;
-    return stuck / 5 > 1 ? stuck / 5 : 1;
-  }
+  /// Fresh ticks a dead-cell test must hold: the monitor's own count of low-sum ticks for a
+  /// zero verdict (stuck_ticks / 5, at least 1).
+  int dead_confirm_ticks() const noexcept { return monitor_.zero_confirm_ticks(); }
 
   /// How long the lift-off waits on a suspect zero reading [ticks]: track_dead_cells'
   /// confirmation, plus three time constants of the force low-pass

@@ -172,6 +172,9 @@ class SensorMonitor {
 
   Scalar weight() const noexcept { return weight_; }
   bool weight_valid() const noexcept { return weight_ok_; }
+  /// Ticks in a row the sum must stay below W - band before a new zero (dead-cell) verdict:
+  /// stuck_ticks / 5, at least 1.
+  int zero_confirm_ticks() const noexcept { return low_ticks_needed_; }
 
   /// One tick. `dt` [s] advances the weight filter and the hold timer (non-finite or <= 0:
   /// neither advances).
