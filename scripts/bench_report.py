@@ -18,6 +18,9 @@ import os
 import re
 import sys
 
+# libm's functions in a callgrind profile (by name).
+LIBM = re.compile(r"^_*(sin|cos|sincos|tan|asin|acos|atan2?|exp|log|pow|sqrt|hypot)f?(_|$)")
+
 BUDGET_NS = 1.0e6  # the paper's 1 ms control period
 IR_RATIO_TARGET = 1.1  # instructions per tick (callgrind), library / hand-written (issue 12)
 
@@ -213,6 +216,18 @@ def main():
         for t in top:
             L.append(f"| `{t['function']}` | {t['per_tick']:,.0f} |")
         L.append("")
+    hw_top = (cg["balance"].get("hand_written") or {}).get("top", [])
+    hw_libm = sum(t["per_tick"] for t in hw_top if LIBM.match(t["function"]))
+    lib_libm = sum(t["per_tick"] for t in top if LIBM.match(t["function"]))
+    if hw_libm > 0 and lib_libm == 0:
+        hw_per = cg["balance"]["hand_written"]["per_tick"]
+        L.append(f"Trigonometry: the hand-written tick spends {hw_libm:,.0f} of its {hw_per:,.0f} instructions per tick in")
+        L.append("libm's sine and cosine; the library's tick computes the same sines and cosines (eqs. (33)-(36)")
+        L.append("and the sideways-force model) inline with `poise::sin_cos` (`include/poise/core/trig.hpp`: two")
+        L.append("angles per SSE2 register, within 1.5 ulp), so no libm function is among its costs. That")
+        L.append("difference is part of the ratio above; the rest of the library's tick carries structural work the")
+        L.append("hand-written one does not (checks per component, full diagnostics in the command).")
+        L.append("")
     if missed:
         # Only figures from this run's JSON files; the rest describes the code.
         missed_keys = {t[0] for t in missed}
@@ -229,14 +244,12 @@ def main():
             if bal_hw and bal_hw.get("per_tick"):
                 L.append(f"The hand-written tick executes {bal_hw['per_tick']:,.0f} instructions per tick on the same inputs: the")
                 L.append(f"library executes {bal['per_tick'] - bal_hw['per_tick']:,.0f} more per tick.")
-            libm = [t for t in top if re.match(r"^_*(sin|cos|sincos|tan|asin|acos|atan2?|exp|log|pow|sqrt|hypot)f?(_|$)",
-                                             t["function"])]
+            libm = [t for t in top if LIBM.match(t["function"])]
             if libm:
                 libm_per_tick = sum(t["per_tick"] for t in libm)
                 names = ", ".join(f"`{n}`" for n in dict.fromkeys(t["function"] for t in libm))
                 L.append(f"The libm functions among the largest self costs ({names}) take {libm_per_tick:,.0f}")
-                L.append(f"instructions per tick ({libm_per_tick / bal['per_tick'] * 100:.0f} %); the trigonometry of eqs. (33)-(36)")
-                L.append("and of the sideways-force model is common to all three implementations.")
+                L.append(f"instructions per tick ({libm_per_tick / bal['per_tick'] * 100:.0f} %).")
         if missed_keys & {"median", "hand", "instructions"}:
             L.append("The library's tick does work the hand-written one skips, spread over every stage rather than")
             L.append("in one place: the sensor monitor fills a full `SensorCheck` (masks, weight, hold time) and the")

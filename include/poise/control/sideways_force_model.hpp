@@ -18,6 +18,7 @@
 
 #include <poise/core/scalar.hpp>
 #include <poise/core/status.hpp>
+#include <poise/core/trig.hpp>
 #include <poise/core/validation.hpp>
 #include <poise/model/closed_chain.hpp>
 
@@ -85,16 +86,15 @@ struct SidewaysForceModel {
   /// The same into caller-owned storage (every entry written).
   void map_into(const Eigen::Matrix<Scalar, 4, 1>& theta, const Eigen::Matrix<Scalar, 2, 1>& foot_load,
                 SidewaysForceMap<Scalar>& out) const noexcept {
-    using std::cos;
-    using std::sin;
     out.status = Status::ok;
     const Scalar lever = leg_weight * (leg_length - leg_com);  // m g (L - l) [N m]
     Scalar den[2];
     Scalar s[2];
     const int ankle[2] = {right_ankle, left_ankle};
+    Scalar cs[2];
+    sin_cos(theta(ankle[0]), theta(ankle[1]), s[0], cs[0], s[1], cs[1]);  // core/trig.hpp: the pair at once
     for (int k = 0; k < 2; ++k) {
-      const Scalar c = cos(theta(ankle[k]));
-      s[k] = sin(theta(ankle[k]));
+      const Scalar c = cs[k];
       Scalar cf = c;
       if (!(min_cos < c) && !(c < Scalar(-min_cos))) {
         cf = c < Scalar(0) ? Scalar(-min_cos) : min_cos;

@@ -10,6 +10,7 @@
 
 #include <poise/core/scalar.hpp>
 #include <poise/core/status.hpp>
+#include <poise/core/trig.hpp>
 #include <poise/core/validation.hpp>
 
 #include <Eigen/Core>
@@ -217,14 +218,12 @@ class ClosedChain {
     return jacobian_into(theta, j, j1, j2, j3);
   }
   Status jacobian_into(const Joints& theta, Joints& j, Scalar& j1, Scalar& j2, Scalar& j3) const noexcept {
-    using std::cos;
-    using std::sin;
     if (!params_ok_) return Status::invalid_config;
     if (!all_finite(theta)) return Status::non_finite_input;
     const Params& p = params_;
     Status st = Status::ok;
-    const Scalar s_lh = sin(theta(left_hip)), c_lh = cos(theta(left_hip));
-    const Scalar s_rh = sin(theta(right_hip)), c_rh = cos(theta(right_hip));
+    Scalar s_lh, c_lh, s_rh, c_rh;
+    sin_cos(theta(left_hip), theta(right_hip), s_lh, c_lh, s_rh, c_rh);  // core/trig.hpp: the pair at once
     j1 = Scalar(2) * p.half_hip_width * s_lh;                // Eq. (34)
     j2 = p.leg_length * (s_lh * c_rh + c_lh * s_rh);         // Eq. (35): sin(theta_LH + theta_RH)
     j3 = Scalar(2) * p.half_hip_width * s_rh;                // Eq. (36)
