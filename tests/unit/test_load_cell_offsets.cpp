@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <limits>
+#include <random>
 
 namespace {
 
@@ -235,4 +236,84 @@ TEST_CASE_TEMPLATE("load-cell offsets: invalid settings are named; beyond max_of
   raw(0) += T(15);
   for (int k = 0; k < 300; ++k) o.update(raw, 0u, ms(0), ms(0), T(0.001), T(49), true);
   CHECK(double(o.offsets()(0)) == doctest::Approx(20.0));  // the tare, and the 15 N step refused (|35| > 10)
+}
+
+namespace {
+
+// Gaussian noise of standard deviation sigma from mt19937 (Box-Muller: the same numbers with
+// every standard library).
+struct Noise {
+  explicit Noise(unsigned seed) : rng(seed) {}
+  double operator()(double sigma) {
+    const double u1 = (double(rng()) + 1.0) / 4294967297.0, u2 = double(rng()) / 4294967296.0;
+    return sigma * std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
+  }
+  std::mt19937 rng;
+};
+
+// Double support with 1 N of noise on every cell for 2 s (the noise estimate settles), then
+// `event(k, loads)` shapes the true loads for 1.5 s more; returns the estimator.
+template <typename T, typename Event>
+Offsets<T> noisy_run(int block_ticks, Event event, T block_confirm_time = T(0.5)) {
+  Offsets<T> o;
+  poise::LoadCellOffsetConfig<T> c;
+  c.block_ticks = block_ticks;
+  c.block_confirm_time = block_confirm_time;
+  o.set_config(c);
+  Noise noise(20261215u);
+  const T w = T(49);
+  for (int k = 0; k < 3500; ++k) {
+    double loads[4] = {12, 12, 12.5, 12.5};  // sum = W
+    if (k >= 2000) event(k - 2000, loads);
+    F<T> raw;
+    for (int i = 0; i < 4; ++i) raw(i) = T(loads[i] + noise(1.0));
+    o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+  }
+  return o;
+}
+
+}  // namespace
+
+TEST_CASE_TEMPLATE("load-cell offsets: under 1 N of noise a 3 N step is taken from block means", T, float, double) {
+  // A one-tick change of a cell with 1 N of noise has standard deviation sqrt(2) N and mean
+  // absolute value 2/sqrt(pi) = 1.128 N, so the one-tick threshold is 6 * 1.25 * 1.128 =
+  // 8.5 N: a 3 N step is invisible to it. Means of 16 ticks carry 1/4 of that noise (2.1 N).
+  const auto step = [](int, double* loads) { loads[1] += 3.0; };  // RI +3 N, the sum follows
+  const auto without_blocks = noisy_run<T>(0, step);
+  CHECK(without_blocks.steps_detected() == 0);
+  CHECK(without_blocks.offsets().isZero(0));
+  const auto with_blocks = noisy_run<T>(16, step);
+  CHECK(with_blocks.steps_detected() == 1);
+  // The step's estimate is a difference of two 16-tick means: noise sqrt(2/16) = 0.35 N.
+  CHECK(std::abs(double(with_blocks.offsets()(1)) - 3.0) < 1.0);
+  CHECK(with_blocks.offsets()(0) == T(0));
+  CHECK(with_blocks.offsets()(2) == T(0));
+  CHECK(with_blocks.offsets()(3) == T(0));
+}
+
+TEST_CASE_TEMPLATE("load-cell offsets: slow load changes under noise are not steps", T, float, double) {
+  // 3 N moving from RO to RI over 0.2 s (the sum stays): no cell step the sum follows.
+  const auto moving = noisy_run<T>(16, [](int k, double* loads) {
+    const double f = k < 200 ? k / 200.0 : 1.0;
+    loads[0] -= 3.0 * f;
+    loads[1] += 3.0 * f;
+  });
+  CHECK(moving.steps_detected() == 0);
+  // RI and the sum ramping up by 3 N over 0.2 s and staying (a load the sum follows, as on a
+  // stuck neighbour): the block means change by 0.48 N per 32 ms, below the 2.1 N threshold.
+  const auto ramp = noisy_run<T>(16, [](int k, double* loads) { loads[1] += 3.0 * (k < 200 ? k / 200.0 : 1.0); });
+  CHECK(ramp.steps_detected() == 0);
+  // RI and the sum 3 N lower in one tick for 0.3 s, then back (a dip of the sum in a heavier
+  // robot's single support): not there after block_confirm_time (0.5 s).
+  const auto dip = noisy_run<T>(16, [](int k, double* loads) {
+    if (k < 300) loads[1] -= 3.0;
+  });
+  CHECK(dip.steps_detected() == 0);
+  CHECK(dip.offsets().isZero(0));
+  // The same dip with the short confirm time of one-tick steps (0.1 s) is taken (and its end
+  // again, as a step back): the length of the confirmation is what rejects it.
+  const auto short_confirm = noisy_run<T>(16, [](int k, double* loads) {
+    if (k < 300) loads[1] -= 3.0;
+  }, T(0.1));
+  CHECK(short_confirm.steps_detected() >= 1);
 }

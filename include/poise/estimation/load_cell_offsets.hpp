@@ -22,8 +22,13 @@
 ///    cell that the force sum shares (a load moving between cells leaves the sum alone), after
 ///    which the sum stays off by that change for `confirm_time`, is an offset of that cell. A transient (a contact spike of the
 ///    simulator, an impact) leaves the sum where it was and is rejected. Changes are taken over
-///    `step_window` ticks and up to four candidates are followed at once, so a transient that
-///    coincides with a step does not hide it.
+///    one tick and over `step_window` ticks, and up to four candidates are followed at once, so
+///    a transient that coincides with a step does not hide it. Under noise a one-tick change
+///    must clear `noise_factor` standard deviations of the cell's one-tick change (8.5 N at
+///    1 N of noise), which hides a 3 N offset; so changes are also taken between the means of
+///    blocks of `block_ticks` ticks (the mean of the block before last against the last one,
+///    the step inside the block between them whole), where the noise is sqrt(block_ticks)
+///    times smaller (docs/robustness.md, "An offset under noise").
 ///
 /// Offsets beyond `max_offset` are not applied: such a cell is a fault, left to the monitor;
 /// so are cells the monitor failed (`failed_mask`) and steps onto a zero reading (a dead cell).
@@ -66,6 +71,14 @@ struct LoadCellOffsetConfig {
   /// coincides with a step then does not hide it, and a step in the air must last this long
   /// (1: taken on the tick it is seen).
   int step_window = 8;
+  /// Ticks per block of the block-mean step test (>= 1; 0 turns it off). At 16, the change of
+  /// a block mean carries a quarter of the noise of a one-tick change.
+  int block_ticks = 16;
+  /// [s] how long the sum must stay off after a step seen in block means, > 0: longer than
+  /// confirm_time, as slow load changes look like steps there (a heavier robot than its model
+  /// with 1 N of noise learned a false -2.4 N in 0.1 s: the force sum dips 2 N for more than
+  /// 0.1 s in its single support).
+  Scalar block_confirm_time = Scalar(0.5);
 
   ValidationReport validate() const noexcept {
     ValidationReport r;
@@ -84,6 +97,8 @@ struct LoadCellOffsetConfig {
     r.require(pos(confirm_tolerance) && confirm_tolerance < Scalar(1), "offsets.confirm_tolerance",
               "must be in (0, 1)");
     r.require(step_window >= 1 && step_window < 64, "offsets.step_window", "must be in 1..63");
+    r.require(block_ticks >= 0 && block_ticks <= 1000, "offsets.block_ticks", "must be in 0..1000");
+    r.require(pos(block_confirm_time), "offsets.block_confirm_time", "must be finite and > 0");
     return r;
   }
 };
@@ -238,11 +253,21 @@ class LoadCellOffsets {
                                                              : config_.min_step;
   }
   /// Cell i's threshold: the fixed one, or noise_factor standard deviations of its one-tick
-  /// change (1.25 times the mean absolute change, for Gaussian noise), the larger.
-  Scalar step_threshold(const Scalar& weight, int i) const noexcept {
+  /// change (1.25 times the mean absolute change, for Gaussian noise), the larger; for the
+  /// change of a mean of k ticks, the noise part over sqrt(k) (`averaged`).
+  Scalar step_threshold(const Scalar& weight, int i, const Scalar& averaged = Scalar(1)) const noexcept {
     const Scalar fixed = step_threshold(weight);
-    const Scalar noisy = config_.noise_factor * Scalar(1.25) * noise_(i);
+    const Scalar noisy = config_.noise_factor * Scalar(1.25) * noise_(i) / averaged;
     return fixed < noisy ? noisy : fixed;
+  }
+  /// Standard deviation of the noise in the change of the sum of every cell but `skip` (-1:
+  /// none) between two readings, or two means of `averaged` squared ticks each.
+  Scalar change_noise(int skip, const Scalar& averaged) const noexcept {
+    using std::sqrt;
+    Scalar var = Scalar(0);
+    for (int j = 0; j < Points; ++j)
+      if (j != skip) var += noise_(j) * noise_(j);
+    return Scalar(1.25) * Scalar(sqrt(var)) / averaged;
   }
   /// Tracks each cell's mean absolute one-tick change (time constant 0.5 s).
   void track_noise(const Forces& c, const Forces& prev, const Scalar& dt) noexcept {
@@ -255,15 +280,16 @@ class LoadCellOffsets {
     if (!(config_.max_offset < abs_of(next))) offsets_(i) = next;
   }
 
-  void rezero(const Forces& c, std::uint32_t swing_mask, Duration in_swing) noexcept {
+  /// True when it changed the offsets (the window ended this tick).
+  bool rezero(const Forces& c, std::uint32_t swing_mask, Duration in_swing) noexcept {
     if (swing_mask == 0u) {
       window_count_ = 0;
       window_done_ = false;
-      return;
+      return false;
     }
     const Duration start = Duration::from_seconds(config_.swing_settle);
     const Duration end = start + Duration::from_seconds(config_.swing_window);
-    if (in_swing < start || window_done_) return;
+    if (in_swing < start || window_done_) return false;
     if (window_count_ == 0) {
       window_sum_.setZero();
       window_min_ = c;
@@ -276,10 +302,10 @@ class LoadCellOffsets {
         if (window_max_(i) < c(i)) window_max_(i) = c(i);
       }
       ++window_count_;
-      return;
+      return false;
     }
     window_done_ = true;  // the window is over: each swing cell's residual is its offset
-    if (window_count_ == 0) return;
+    if (window_count_ == 0) return false;
     for (int i = 0; i < Points; ++i) {
       // A failed swing cell is re-zeroed too: a constant reading in the air is what an offset
       // looks like (max_offset bounds it; a cell stuck at a load is refused there).
@@ -294,11 +320,15 @@ class LoadCellOffsets {
     }
     window_count_ = 0;
     clear_history();  // the correction changed: no step across it
+    return true;
   }
 
   void clear_history() noexcept {
     history_count_ = 0;
     head_ = 0;
+    block_acc_.setZero();
+    block_n_ = 0;
+    blocks_ = 0;
     for (Candidate& k : candidates_) k.cell = -1;
     clear_air_pending();
   }
@@ -309,7 +339,7 @@ class LoadCellOffsets {
 
   /// Step candidates: over the last `step_window` ticks one cell changed by d and the force
   /// sum by about d. Each is confirmed when, `confirm_time` later, the sum still differs by
-  /// about d from the sum before the step.
+  /// about d from the sum before the step (the sum averaged over that time).
   void detect_step(const Forces& c, const Scalar& dt, const Scalar& weight, bool weight_valid) noexcept {
     const int n = config_.step_window;
     if (history_count_ > 0) track_noise(c, history_[(head_ + n) % (n + 1)], dt);
@@ -322,23 +352,43 @@ class LoadCellOffsets {
     for (Candidate& k : candidates_) {
       if (k.cell < 0) continue;
       k.time += dt;
-      if (k.time < config_.confirm_time) continue;
+      k.sum_acc += c.sum();
+      ++k.ticks;
+      if (k.time < k.confirm) continue;
       // While the monitor fails a cell the sum misses that cell's load: wait (its brief
       // verdicts on contact transients pass), and give up after twice the confirm time.
       if (failed_ != 0u) {
-        if (!(k.time < Scalar(2) * config_.confirm_time)) k.cell = -1;
+        if (!(k.time < Scalar(2) * k.confirm)) k.cell = -1;
         continue;
       }
-      Scalar recent = Scalar(0);  // the sum over the window, averaged (contact noise)
-      for (int j = 0; j < history_count_; ++j) recent += history_[j].sum();
-      const Scalar after = recent / Scalar(history_count_);
+      Scalar window = Scalar(0);  // the sum over the last step_window ticks, averaged (contact noise)
+      for (int j = 0; j < history_count_; ++j) window += history_[j].sum();
+      window /= Scalar(history_count_);
       const Scalar tol = config_.confirm_tolerance * abs_of(k.delta);
       // It moved by the step and stayed; before, the sum agreed with the weight, and after it
       // is off by the step (the weight does not change), both up to the sum's dynamic swing
       // while the robot moves (sum_swing).
       const Scalar tol_w = tol + config_.sum_swing;
-      if (abs_of(Scalar(k.sum_before - weight)) < tol_w && abs_of(Scalar(after - weight - k.delta)) < tol_w &&
-          abs_of(Scalar(after - k.sum_before - k.delta)) < tol) {
+      bool confirmed = false;
+      if (!k.averaged) {
+        confirmed = abs_of(Scalar(k.sum_before - weight)) < tol_w && abs_of(Scalar(window - weight - k.delta)) < tol_w &&
+                    abs_of(Scalar(window - k.sum_before - k.delta)) < tol;
+      } else {
+        // A step seen in block means (noisy cells): the same tests on the sum averaged over
+        // the whole confirm time, and the last block's mean (up to two of its noise's standard
+        // deviations) still off by the step, against the weight as it was at the step (the
+        // monitor's estimate drifts toward an offset the sum carries: 0.6 N in 0.5 s for 3 N).
+        using std::sqrt;
+        const Scalar after = k.sum_acc / Scalar(k.ticks);
+        const Scalar recent = blocks_ > 0 ? Scalar(block_mean_[0].sum()) : window;
+        const Scalar recent_ticks = Scalar(blocks_ > 0 ? config_.block_ticks : history_count_);
+        const Scalar recent_noise = change_noise(-1, Scalar(sqrt(Scalar(2) * recent_ticks)));
+        const Scalar w = k.weight;
+        confirmed = abs_of(Scalar(k.sum_before - w)) < tol_w && abs_of(Scalar(after - w - k.delta)) < tol_w &&
+                    abs_of(Scalar(after - k.sum_before - k.delta)) < tol &&
+                    abs_of(Scalar(recent - w - k.delta)) < tol_w + Scalar(2) * recent_noise;
+      }
+      if (confirmed) {
         apply(k.cell, k.delta);
         ++steps_;
         clear_history();  // the corrected readings change: start the history anew
@@ -350,21 +400,64 @@ class LoadCellOffsets {
     // Over one tick (a step amid fast load changes) and over the whole window (a step amid a
     // contact transient of a few ticks).
     const Forces& last = history_[(head_ + n - 1) % (n + 1)];  // the previous tick
-    consider(c, last, weight);
-    if (full && n > 1) consider(c, old, weight);
+    consider(c, last, weight, Scalar(1));
+    if (full && n > 1) consider(c, old, weight, Scalar(1));
+    if (config_.block_ticks > 0) accumulate_block(c, weight);
   }
 
-  void consider(const Forces& c, const Forces& old, const Scalar& weight) noexcept {
+  /// The block-mean test: the means of the last five blocks of block_ticks ticks, newest
+  /// first m0..m4. At each block's end, a step inside m2 is m1 - m3 (whole), taken when the
+  /// cell and the force sum were flat before it (m4 to m3) and after it (m1 to m0), each
+  /// within confirm_tolerance of the step plus two standard deviations of the noise of a
+  /// block mean's change: a slow load change (the force sum's dip in a heavier robot's
+  /// single support, a load moving off a stuck cell) is no step. The noise of a block mean's
+  /// change is 1/sqrt(block_ticks) of a one-tick change's.
+  void accumulate_block(const Forces& c, const Scalar& weight) noexcept {
+    block_acc_ += c;
+    if (++block_n_ < config_.block_ticks) return;
+    for (int b = block_count - 1; b > 0; --b) block_mean_[b] = block_mean_[b - 1];
+    block_mean_[0] = block_acc_ / Scalar(block_n_);
+    block_acc_.setZero();
+    block_n_ = 0;
+    if (blocks_ < block_count) ++blocks_;
+    if (blocks_ < block_count) return;
+    using std::sqrt;
+    const Scalar averaged = sqrt(Scalar(config_.block_ticks));
+    const Forces& m0 = block_mean_[0];
+    const Forces& m1 = block_mean_[1];
+    const Forces& m3 = block_mean_[3];
+    const Forces& m4 = block_mean_[4];
+    const Scalar sum_step = abs_of(Scalar(m1.sum() - m3.sum()));
+    const Scalar sum_tol = config_.confirm_tolerance * sum_step + Scalar(2) * change_noise(-1, averaged);
+    if (!(abs_of(Scalar(m3.sum() - m4.sum())) < sum_tol) || !(abs_of(Scalar(m0.sum() - m1.sum())) < sum_tol)) return;
+    std::uint32_t flat = 0u;
+    for (int i = 0; i < Points; ++i) {
+      const Scalar tol = config_.confirm_tolerance * abs_of(Scalar(m1(i) - m3(i))) +
+                         Scalar(2) * Scalar(1.25) * noise_(i) / averaged;
+      if (abs_of(Scalar(m3(i) - m4(i))) < tol && abs_of(Scalar(m0(i) - m1(i))) < tol) flat |= bit(i);
+    }
+    consider(m1, m3, weight, averaged, flat);
+  }
+
+  /// `averaged`: c and old are means of that many ticks squared (1: single readings): the
+  /// noise part of the threshold shrinks by it.
+  void consider(const Forces& c, const Forces& old, const Scalar& weight, const Scalar& averaged,
+                std::uint32_t allowed = ~0u) noexcept {
     const Scalar sum_change = c.sum() - old.sum();
     int best = -1;
     Scalar best_miss = Scalar(0);
     for (int i = 0; i < Points; ++i) {
       const Scalar d = c(i) - old(i);
-      if ((failed_ & bit(i)) || !(step_threshold(weight, i) < abs_of(d))) continue;
+      if ((failed_ & bit(i)) || !(allowed & bit(i)) || !(step_threshold(weight, i, averaged) < abs_of(d))) continue;
+      // Block means only where the noise hides a step from the one-tick test: on quiet cells
+      // they add nothing but slow load changes taken for steps (false offsets on slopes).
+      if (averaged > Scalar(1) && !(step_threshold(weight) < step_threshold(weight, i))) continue;
       // A step onto a zero raw reading is a dead cell (or an unplugged one): the monitor's.
       if (abs_of(Scalar(c(i) + offsets_(i))) < config_.min_step) continue;
+      // In block means the other cells' noise enters the miss too: two of its standard deviations.
       const Scalar miss = abs_of(Scalar(sum_change - d));
-      if (!(miss < config_.step_share * abs_of(d))) continue;
+      const Scalar allowance = averaged > Scalar(1) ? Scalar(Scalar(2) * change_noise(i, averaged)) : Scalar(0);
+      if (!(miss < config_.step_share * abs_of(d) + allowance)) continue;
       if (best < 0 || miss < best_miss) {
         best = i;
         best_miss = miss;
@@ -380,7 +473,10 @@ class LoadCellOffsets {
       if (k.cell < 0 && free_slot < 0) free_slot = j;
     }
     if (free_slot < 0) return;
-    candidates_[free_slot] = Candidate{best, delta, old.sum(), Scalar(0)};
+    candidates_[free_slot] =
+        Candidate{best, delta, old.sum(), Scalar(0), Scalar(0), 0,
+                  averaged > Scalar(1) ? config_.block_confirm_time : config_.confirm_time, weight,
+                  averaged > Scalar(1)};
   }
 
   Config config_{};
@@ -395,6 +491,11 @@ class LoadCellOffsets {
     Scalar delta = Scalar(0);   // [N] the cell's change
     Scalar sum_before = Scalar(0);  // [N] the force sum before it
     Scalar time = Scalar(0);    // [s] since it was seen
+    Scalar sum_acc = Scalar(0);  // [N] sum of the force sums since
+    int ticks = 0;               // ticks since
+    Scalar confirm = Scalar(0);  // [s] confirm_time or block_confirm_time
+    Scalar weight = Scalar(0);   // [N] the weight estimate when it was seen
+    bool averaged = false;       // seen in block means
   };
   static constexpr int max_candidates = 4;
   static constexpr int max_window = 64;
@@ -403,6 +504,11 @@ class LoadCellOffsets {
   int history_count_ = 0;
   Candidate candidates_[max_candidates] = {};
   Forces noise_ = Forces::Zero();  // [N] mean absolute one-tick change of each cell
+  Forces block_acc_ = Forces::Zero();  // [N] sum of this block's readings so far
+  int block_n_ = 0;                    // ticks in it
+  static constexpr int block_count = 5;
+  Forces block_mean_[block_count] = {};  // newest first
+  int blocks_ = 0;                       // complete blocks since the history began (up to block_count)
   // In-air step candidates (source 2's steps), one per cell, awaiting step_window ticks.
   std::uint32_t air_pending_ = 0u;
   int air_n_[Points] = {};          // ticks accumulated since the step (0: none pending)
