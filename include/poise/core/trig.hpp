@@ -5,10 +5,10 @@
 /// Sine and cosine of one angle together, for the 1 kHz tick: `sin_cos(x, s, c)`.
 ///
 /// For double on |x| <= 64 rad and float on |x| <= 8 rad (every joint angle the controller
-/// accepts; see SensingSettings::max_joint_angle), it reduces x by the nearest multiple k of pi/2,
-/// r = x - k pi/2 with pi/2 split in three parts for double, four for float (Cody-Waite:
-/// the products k * part are exact), so |r| <= pi/4 (+ rounding), and evaluates the Taylor series of sin r and cos r
-/// by Horner's rule, then picks the quadrant from k mod 4:
+/// accepts; see SensingSettings::max_joint_angle), it reduces x by the nearest multiple k of
+/// pi/2, r = x - k pi/2 with pi/2 split in three parts for double, four for float
+/// (Cody-Waite: the products k * part are exact), so |r| <= pi/4 (+ rounding), evaluates the
+/// Taylor series of sin r and cos r by Horner's rule, then picks the quadrant from k mod 4:
 ///
 ///   sin r = r - r^3/3! + r^5/5! - ... (+ r^17/17! for double, r^11/11! for float)
 ///   cos r = 1 - r^2/2! + r^4/4! - ... (+ r^16/16! for double, r^10/10! for float)
@@ -18,8 +18,9 @@
 /// rounding in the reduction and the evaluation: within 1.5 ulp of the exact value
 /// (tests/unit/test_trig.cpp measures it against long double on the whole fast range and
 /// next to every zero), where the C library's sin and cos are correctly rounded nearly
-/// always: the two differ in the last bit for about one argument in seven. Cost: about 50
-/// instructions for both values, no call, no table (glibc's sincos: about 110).
+/// always: the two differ in the last bit for about one argument in seven. Cost, measured in
+/// the balance tick (callgrind): about 90 instructions for one angle, about 100 for a pair on
+/// SSE2, no call, no table (glibc's sincos: about 110 per angle).
 ///
 /// Anything else (|x| > 64, NaN, Inf, or any other scalar type such as autodiff) is
 /// passed to `sin` and `cos` found by argument-dependent lookup: a NaN gives NaN, as the
@@ -100,7 +101,6 @@ struct Kernel<float> {
     return w + (((1.0f - w) - h) + (r2 * r2) * p);
   }
 };
-
 
 /// Nearest integer to x * 2/pi (|x| within the fast range).
 template <typename Scalar>

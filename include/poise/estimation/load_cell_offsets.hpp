@@ -25,10 +25,11 @@
 ///    one tick and over `step_window` ticks, and up to four candidates are followed at once, so
 ///    a transient that coincides with a step does not hide it. Under noise a one-tick change
 ///    must clear `noise_factor` standard deviations of the cell's one-tick change (8.5 N at
-///    1 N of noise), which hides a 3 N offset; so changes are also taken between the means of
-///    blocks of `block_ticks` ticks (the mean of the block before last against the last one,
-///    the step inside the block between them whole), where the noise is sqrt(block_ticks)
-///    times smaller (docs/robustness.md, "An offset under noise").
+///    1 N of noise), which hides a 3 N offset; so on such noisy cells changes are also taken
+///    between the means of blocks of `block_ticks` ticks, where the noise is
+///    sqrt(block_ticks) times smaller: a step inside one block, the cell and the sum flat in
+///    the blocks before and after it, confirmed over `block_confirm_time`
+///    (accumulate_block; docs/robustness.md, "An offset under noise").
 ///
 /// Offsets beyond `max_offset` are not applied: such a cell is a fault, left to the monitor;
 /// so are cells the monitor failed (`failed_mask`) and steps onto a zero reading (a dead cell).
@@ -280,16 +281,15 @@ class LoadCellOffsets {
     if (!(config_.max_offset < abs_of(next))) offsets_(i) = next;
   }
 
-  /// True when it changed the offsets (the window ended this tick).
-  bool rezero(const Forces& c, std::uint32_t swing_mask, Duration in_swing) noexcept {
+  void rezero(const Forces& c, std::uint32_t swing_mask, Duration in_swing) noexcept {
     if (swing_mask == 0u) {
       window_count_ = 0;
       window_done_ = false;
-      return false;
+      return;
     }
     const Duration start = Duration::from_seconds(config_.swing_settle);
     const Duration end = start + Duration::from_seconds(config_.swing_window);
-    if (in_swing < start || window_done_) return false;
+    if (in_swing < start || window_done_) return;
     if (window_count_ == 0) {
       window_sum_.setZero();
       window_min_ = c;
@@ -302,10 +302,10 @@ class LoadCellOffsets {
         if (window_max_(i) < c(i)) window_max_(i) = c(i);
       }
       ++window_count_;
-      return false;
+      return;
     }
     window_done_ = true;  // the window is over: each swing cell's residual is its offset
-    if (window_count_ == 0) return false;
+    if (window_count_ == 0) return;
     for (int i = 0; i < Points; ++i) {
       // A failed swing cell is re-zeroed too: a constant reading in the air is what an offset
       // looks like (max_offset bounds it; a cell stuck at a load is refused there).
@@ -320,7 +320,6 @@ class LoadCellOffsets {
     }
     window_count_ = 0;
     clear_history();  // the correction changed: no step across it
-    return true;
   }
 
   void clear_history() noexcept {
@@ -339,7 +338,8 @@ class LoadCellOffsets {
 
   /// Step candidates: over the last `step_window` ticks one cell changed by d and the force
   /// sum by about d. Each is confirmed when, `confirm_time` later, the sum still differs by
-  /// about d from the sum before the step (the sum averaged over that time).
+  /// about d from the sum before the step (block candidates: `block_confirm_time` later, the
+  /// sum averaged over that time).
   void detect_step(const Forces& c, const Scalar& dt, const Scalar& weight, bool weight_valid) noexcept {
     const int n = config_.step_window;
     if (history_count_ > 0) track_noise(c, history_[(head_ + n) % (n + 1)], dt);
