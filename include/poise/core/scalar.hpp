@@ -54,6 +54,14 @@ inline Scalar clamp(const Scalar& x, const Scalar& lo, const Scalar& hi) noexcep
   return x < lo ? lo : (hi < x ? hi : x);
 }
 
+/// |x| through argument-dependent lookup (std::abs for float and double: one bit operation,
+/// no branch, which a noisy sign would mispredict half of the time).
+template <typename Scalar>
+inline Scalar abs_value(const Scalar& x) noexcept {
+  using std::abs;
+  return abs(x);
+}
+
 /// Clamp x to [-limit, limit].
 template <typename Scalar>
 inline Scalar clamp_abs(const Scalar& x, const Scalar& limit) noexcept {

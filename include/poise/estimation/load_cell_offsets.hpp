@@ -247,7 +247,7 @@ class LoadCellOffsets {
 
  private:
   static constexpr std::uint32_t bit(int i) noexcept { return std::uint32_t{1} << i; }
-  static Scalar abs_of(const Scalar& v) noexcept { return v < Scalar(0) ? Scalar(-v) : v; }
+  static Scalar abs_of(const Scalar& v) noexcept { return abs_value(v); }  // core/scalar.hpp
 
   Scalar step_threshold(const Scalar& weight) const noexcept {
     return config_.step_fraction * weight > config_.min_step ? Scalar(config_.step_fraction * weight)

@@ -394,7 +394,7 @@ class SensorMonitor {
  private:
   void refresh_weight_ok() noexcept { weight_ok_ = weight_time_ >= warmup_ && weight_ > Scalar(0); }
   static constexpr std::uint32_t bit(int i) noexcept { return std::uint32_t{1} << i; }
-  static Scalar abs_of(const Scalar& v) noexcept { return v < Scalar(0) ? Scalar(-v) : v; }
+  static Scalar abs_of(const Scalar& v) noexcept { return abs_value(v); }  // core/scalar.hpp
   static Scalar max_of(const Scalar& a, const Scalar& b) noexcept { return a < b ? b : a; }
 
   Config config_;
