@@ -252,9 +252,11 @@ def main():
                 L.append(f"instructions per tick ({libm_per_tick / bal['per_tick'] * 100:.0f} %).")
         if "hand" in missed_keys and "instructions" not in missed_keys and hand:
             L.append(f"The instructions per tick are within {IR_RATIO_TARGET} of the hand-written tick's, the time is not")
-            L.append(f"({lib[0] / hand[0]:.2f}): the library's tick retires fewer instructions per cycle. This machine exposes")
-            L.append("no hardware counters (perf: cycles and instructions not supported), so where those cycles go")
-            L.append("(stalls, mispredictions, stores) is not measured here.")
+            L.append(f"({lib[0] / hand[0]:.2f}): the library's tick retires fewer instructions per cycle.")
+            counters = machine.get("hw_counters", "?")
+            if counters != "yes":
+                L.append(f"This machine has no hardware counters for `perf stat` ({counters}: probed by")
+                L.append("update_benchmarks.sh), so where those cycles go is not measured here.")
         if missed_keys & {"median", "hand", "instructions"}:
             L.append("The library's tick does work the hand-written one skips, spread over every stage rather than")
             L.append("in one place: the sensor monitor fills a full `SensorCheck` (masks, weight, hold time) and the")

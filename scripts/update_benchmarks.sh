@@ -41,9 +41,16 @@ eigen="$(dpkg-query -W -f='${Version}' libeigen3-dev 2>/dev/null || echo '?')"
 gbench="$(dpkg-query -W -f='${Version}' libbenchmark-dev 2>/dev/null || echo '?')"
 build_type="$(grep -m1 '^CMAKE_BUILD_TYPE:' "${build}/CMakeCache.txt" | cut -d= -f2-)"
 commit="$(git -C "${root}" describe --always --dirty 2>/dev/null || echo unknown)"
+# Hardware counters (cycles): "yes", "no" (perf present, counters not supported, as in many
+# VMs) or "no perf".
+if command -v perf >/dev/null; then
+  if perf stat -x, -e cycles true 2>&1 >/dev/null | grep -q '^[0-9]'; then hw_counters=yes; else hw_counters=no; fi
+else
+  hw_counters="no perf"
+fi
 cat >"${out}/machine.json" <<JSON
 {"cpu": "${cpu}", "kernel": "$(uname -sr)", "compiler": "${compiler_version}", "eigen": "${eigen}",
  "benchmark": "${gbench}", "build": "CMAKE_BUILD_TYPE=${build_type}", "date": "$(date -u +%Y-%m-%d)", "commit": "${commit}",
- "bench_args": "${args}"}
+ "bench_args": "${args}", "hw_counters": "${hw_counters}"}
 JSON
 /usr/bin/env python3 "${root}/scripts/bench_report.py" "${out}" "${root}/docs/benchmarks.md"

@@ -254,7 +254,7 @@ class LateralSteppingController {
     const Scalar max_angle = cfg().sensing.max_joint_angle;
     bool input_ok = true;
     for (int i = 0; i < 4; ++i) {
-      const Scalar a = m.theta(i) < Scalar(0) ? Scalar(-m.theta(i)) : m.theta(i);
+      const Scalar a = abs_value(m.theta(i));
       input_ok = input_ok && a <= max_angle && is_finite(m.theta_dot(i));
     }
     if (!input_ok) st |= Status::non_finite_input;
@@ -360,7 +360,7 @@ class LateralSteppingController {
     std::uint32_t zm = 0;
     for (int i = 0; i < points; ++i) {
       const Scalar r = m.forces(i);
-      zm |= std::uint32_t((r < Scalar(0) ? Scalar(-r) : r) <= band) << i;  // NaN: not zero
+      zm |= std::uint32_t(abs_value(r) <= band) << i;  // NaN: not zero
     }
     zero_mask_ = zm;
     dead_mask_ &= zm;  // a failed cell that reads again is released

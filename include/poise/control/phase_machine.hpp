@@ -218,7 +218,7 @@ struct DefaultSafetyGuard {
     invalid_ = in.input_valid ? 0 : invalid_ + (invalid_ < c.invalid_ticks ? 1 : 0);
     const bool air = in.input_valid && in.total_load < c.min_total_load;
     airborne_ = air ? airborne_ + (airborne_ < c.airborne_ticks ? 1 : 0) : 0;
-    const bool fell = in.input_valid && is_finite(in.phi) && c.phi_limit < (in.phi < Scalar(0) ? Scalar(-in.phi) : in.phi);
+    const bool fell = in.input_valid && is_finite(in.phi) && c.phi_limit < abs_value(in.phi);
     return invalid_ >= c.invalid_ticks || airborne_ >= c.airborne_ticks || fell;
   }
 

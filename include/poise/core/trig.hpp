@@ -18,9 +18,9 @@
 /// rounding in the reduction and the evaluation: within 1.5 ulp of the exact value
 /// (tests/unit/test_trig.cpp measures it against long double on the whole fast range and
 /// next to every zero), where the C library's sin and cos are correctly rounded nearly
-/// always: the two differ in the last bit for about one argument in seven. Cost, measured in
-/// the balance tick (callgrind): about 90 instructions for one angle, about 100 for a pair on
-/// SSE2, no call, no table (glibc's sincos: about 110 per angle).
+/// always: the two differ in the last bit for about one argument in seven. Cost (callgrind,
+/// GCC 12 -O2, x86-64, a stand-alone call): 87 instructions for one angle, 118 for a pair on
+/// SSE2, no table (glibc's sincos: about 110 per angle).
 ///
 /// Anything else (|x| > 64, NaN, Inf, or any other scalar type such as autodiff) is
 /// passed to `sin` and `cos` found by argument-dependent lookup: a NaN gives NaN, as the

@@ -187,15 +187,15 @@ class LoadCellOffsets {
       // A contact moves load from the support foot (the sum stays); an offset adds to the sum.
       Scalar stepped = Scalar(0);
       for (int i = 0; i < Points; ++i)
-        if ((swing_mask & bit(i)) && !(air_pending_ & bit(i)) && !(abs_of(raw(i)) < config_.min_step) &&
-            step_threshold(weight, i) < abs_of(Scalar(c(i) - prev_(i))))
+        if ((swing_mask & bit(i)) && !(air_pending_ & bit(i)) && !(abs_value(raw(i)) < config_.min_step) &&
+            step_threshold(weight, i) < abs_value(Scalar(c(i) - prev_(i))))
           stepped += c(i) - prev_(i);
       const Scalar sum_change = c.sum() - prev_.sum();
-      const bool follows = abs_of(Scalar(sum_change - stepped)) < config_.confirm_tolerance * abs_of(stepped);
+      const bool follows = abs_value(Scalar(sum_change - stepped)) < config_.confirm_tolerance * abs_value(stepped);
       for (int i = 0; i < Points && follows; ++i) {
-        if (!(swing_mask & bit(i)) || (air_pending_ & bit(i)) || abs_of(raw(i)) < config_.min_step) continue;
+        if (!(swing_mask & bit(i)) || (air_pending_ & bit(i)) || abs_value(raw(i)) < config_.min_step) continue;
         const Scalar d = c(i) - prev_(i);
-        if (step_threshold(weight, i) < abs_of(d)) {  // a candidate: it must stay (below)
+        if (step_threshold(weight, i) < abs_value(d)) {  // a candidate: it must stay (below)
           air_delta_(i) = d;
           air_base_(i) = prev_(i);
           air_base_sum_(i) = prev_.sum();
@@ -218,10 +218,10 @@ class LoadCellOffsets {
         if (++air_n_[i] < config_.step_window) continue;
         const Scalar n = Scalar(air_n_[i]);
         const Scalar d = air_delta_(i);
-        const Scalar tol = config_.confirm_tolerance * abs_of(d);
-        const bool stayed = abs_of(Scalar(air_acc_(i) / n - air_base_(i) - d)) < tol &&
-                            abs_of(Scalar(air_acc_sum_(i) / n - air_base_sum_(i) - air_step_sum_(i))) <
-                                config_.confirm_tolerance * abs_of(air_step_sum_(i));
+        const Scalar tol = config_.confirm_tolerance * abs_value(d);
+        const bool stayed = abs_value(Scalar(air_acc_(i) / n - air_base_(i) - d)) < tol &&
+                            abs_value(Scalar(air_acc_sum_(i) / n - air_base_sum_(i) - air_step_sum_(i))) <
+                                config_.confirm_tolerance * abs_value(air_step_sum_(i));
         air_pending_ &= ~bit(i);
         air_n_[i] = 0;
         if (stayed) {
@@ -247,7 +247,6 @@ class LoadCellOffsets {
 
  private:
   static constexpr std::uint32_t bit(int i) noexcept { return std::uint32_t{1} << i; }
-  static Scalar abs_of(const Scalar& v) noexcept { return abs_value(v); }  // core/scalar.hpp
 
   Scalar step_threshold(const Scalar& weight) const noexcept {
     return config_.step_fraction * weight > config_.min_step ? Scalar(config_.step_fraction * weight)
@@ -273,12 +272,12 @@ class LoadCellOffsets {
   /// Tracks each cell's mean absolute one-tick change (time constant 0.5 s).
   void track_noise(const Forces& c, const Forces& prev, const Scalar& dt) noexcept {
     const Scalar a = dt / (Scalar(0.5) + dt);
-    for (int i = 0; i < Points; ++i) noise_(i) += a * (abs_of(Scalar(c(i) - prev(i))) - noise_(i));
+    for (int i = 0; i < Points; ++i) noise_(i) += a * (abs_value(Scalar(c(i) - prev(i))) - noise_(i));
   }
 
   void apply(int i, const Scalar& delta) noexcept {
     const Scalar next = offsets_(i) + delta;
-    if (!(config_.max_offset < abs_of(next))) offsets_(i) = next;
+    if (!(config_.max_offset < abs_value(next))) offsets_(i) = next;
   }
 
   void rezero(const Forces& c, std::uint32_t swing_mask, Duration in_swing) noexcept {
@@ -364,15 +363,15 @@ class LoadCellOffsets {
       Scalar window = Scalar(0);  // the sum over the last step_window ticks, averaged (contact noise)
       for (int j = 0; j < history_count_; ++j) window += history_[j].sum();
       window /= Scalar(history_count_);
-      const Scalar tol = config_.confirm_tolerance * abs_of(k.delta);
+      const Scalar tol = config_.confirm_tolerance * abs_value(k.delta);
       // It moved by the step and stayed; before, the sum agreed with the weight, and after it
       // is off by the step (the weight does not change), both up to the sum's dynamic swing
       // while the robot moves (sum_swing).
       const Scalar tol_w = tol + config_.sum_swing;
       bool confirmed = false;
       if (!k.averaged) {
-        confirmed = abs_of(Scalar(k.sum_before - weight)) < tol_w && abs_of(Scalar(window - weight - k.delta)) < tol_w &&
-                    abs_of(Scalar(window - k.sum_before - k.delta)) < tol;
+        confirmed = abs_value(Scalar(k.sum_before - weight)) < tol_w && abs_value(Scalar(window - weight - k.delta)) < tol_w &&
+                    abs_value(Scalar(window - k.sum_before - k.delta)) < tol;
       } else {
         // A step seen in block means (noisy cells): the same tests on the sum averaged over
         // the whole confirm time, and the last block's mean (up to two of its noise's standard
@@ -384,9 +383,9 @@ class LoadCellOffsets {
         const Scalar recent_ticks = Scalar(blocks_ > 0 ? config_.block_ticks : history_count_);
         const Scalar recent_noise = change_noise(-1, Scalar(sqrt(Scalar(2) * recent_ticks)));
         const Scalar w = k.weight;
-        confirmed = abs_of(Scalar(k.sum_before - w)) < tol_w && abs_of(Scalar(after - w - k.delta)) < tol_w &&
-                    abs_of(Scalar(after - k.sum_before - k.delta)) < tol &&
-                    abs_of(Scalar(recent - w - k.delta)) < tol_w + Scalar(2) * recent_noise;
+        confirmed = abs_value(Scalar(k.sum_before - w)) < tol_w && abs_value(Scalar(after - w - k.delta)) < tol_w &&
+                    abs_value(Scalar(after - k.sum_before - k.delta)) < tol &&
+                    abs_value(Scalar(recent - w - k.delta)) < tol_w + Scalar(2) * recent_noise;
       }
       if (confirmed) {
         apply(k.cell, k.delta);
@@ -427,14 +426,14 @@ class LoadCellOffsets {
     const Forces& m1 = block_mean_[1];
     const Forces& m3 = block_mean_[3];
     const Forces& m4 = block_mean_[4];
-    const Scalar sum_step = abs_of(Scalar(m1.sum() - m3.sum()));
+    const Scalar sum_step = abs_value(Scalar(m1.sum() - m3.sum()));
     const Scalar sum_tol = config_.confirm_tolerance * sum_step + Scalar(2) * change_noise(-1, averaged);
-    if (!(abs_of(Scalar(m3.sum() - m4.sum())) < sum_tol) || !(abs_of(Scalar(m0.sum() - m1.sum())) < sum_tol)) return;
+    if (!(abs_value(Scalar(m3.sum() - m4.sum())) < sum_tol) || !(abs_value(Scalar(m0.sum() - m1.sum())) < sum_tol)) return;
     std::uint32_t flat = 0u;
     for (int i = 0; i < Points; ++i) {
-      const Scalar tol = config_.confirm_tolerance * abs_of(Scalar(m1(i) - m3(i))) +
+      const Scalar tol = config_.confirm_tolerance * abs_value(Scalar(m1(i) - m3(i))) +
                          Scalar(2) * Scalar(1.25) * noise_(i) / averaged;
-      if (abs_of(Scalar(m3(i) - m4(i))) < tol && abs_of(Scalar(m0(i) - m1(i))) < tol) flat |= bit(i);
+      if (abs_value(Scalar(m3(i) - m4(i))) < tol && abs_value(Scalar(m0(i) - m1(i))) < tol) flat |= bit(i);
     }
     consider(m1, m3, weight, averaged, flat);
   }
@@ -448,16 +447,16 @@ class LoadCellOffsets {
     Scalar best_miss = Scalar(0);
     for (int i = 0; i < Points; ++i) {
       const Scalar d = c(i) - old(i);
-      if ((failed_ & bit(i)) || !(allowed & bit(i)) || !(step_threshold(weight, i, averaged) < abs_of(d))) continue;
+      if ((failed_ & bit(i)) || !(allowed & bit(i)) || !(step_threshold(weight, i, averaged) < abs_value(d))) continue;
       // Block means only where the noise hides a step from the one-tick test: on quiet cells
       // they add nothing but slow load changes taken for steps (false offsets on slopes).
       if (averaged > Scalar(1) && !(step_threshold(weight) < step_threshold(weight, i))) continue;
       // A step onto a zero raw reading is a dead cell (or an unplugged one): the monitor's.
-      if (abs_of(Scalar(c(i) + offsets_(i))) < config_.min_step) continue;
+      if (abs_value(Scalar(c(i) + offsets_(i))) < config_.min_step) continue;
       // In block means the other cells' noise enters the miss too: two of its standard deviations.
-      const Scalar miss = abs_of(Scalar(sum_change - d));
+      const Scalar miss = abs_value(Scalar(sum_change - d));
       const Scalar allowance = averaged > Scalar(1) ? Scalar(Scalar(2) * change_noise(i, averaged)) : Scalar(0);
-      if (!(miss < config_.step_share * abs_of(d) + allowance)) continue;
+      if (!(miss < config_.step_share * abs_value(d) + allowance)) continue;
       if (best < 0 || miss < best_miss) {
         best = i;
         best_miss = miss;
@@ -469,7 +468,7 @@ class LoadCellOffsets {
     for (int j = 0; j < max_candidates; ++j) {
       const Candidate& k = candidates_[j];
       // This step is being followed already (a later window sees the same change).
-      if (k.cell == best && abs_of(Scalar(k.delta - delta)) < config_.confirm_tolerance * abs_of(delta)) return;
+      if (k.cell == best && abs_value(Scalar(k.delta - delta)) < config_.confirm_tolerance * abs_value(delta)) return;
       if (k.cell < 0 && free_slot < 0) free_slot = j;
     }
     if (free_slot < 0) return;

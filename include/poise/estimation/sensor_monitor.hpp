@@ -250,10 +250,10 @@ class SensorMonitor {
         usable |= bit(i);
         sum_raw += r;
       }
-      change[i] = in_range && have_prev_ ? abs_of(Scalar(rf - prev_raw_(i))) : Scalar(0);
+      change[i] = in_range && have_prev_ ? abs_value(Scalar(rf - prev_raw_(i))) : Scalar(0);
       if (change[i] > config_.change_tolerance) ++changed_points;
     }
-    const bool sum_off = w_ok && abs_of(Scalar(sum_raw - weight_)) > band;
+    const bool sum_off = w_ok && abs_value(Scalar(sum_raw - weight_)) > band;
     const bool sum_high = sum_raw > weight_;
 
     // Pass 2, jumps: a flagged jump clears once the reading agrees with its reconstruction; a
@@ -266,10 +266,10 @@ class SensorMonitor {
       const Scalar r = raw(i);
       if (jump_mask_ & bit(i)) {
         const Scalar recon = Scalar(weight_ - (sum_raw - r));
-        if (!w_ok || !(band < abs_of(Scalar(r - recon)))) jump_mask_ &= ~bit(i);
+        if (!w_ok || !(band < abs_value(Scalar(r - recon)))) jump_mask_ &= ~bit(i);
       } else if (sum_off && (carried & ~bit(i)) == 0u && ever_accepted_[i]) {
         const Scalar d = fresh(i) - accepted_(i);
-        if ((d > Scalar(0)) == sum_high && abs_of(d) > jump_th) jump_mask_ |= bit(i);
+        if ((d > Scalar(0)) == sum_high && abs_value(d) > jump_th) jump_mask_ |= bit(i);
       }
     }
     out.jump_mask = jump_mask_;
@@ -296,7 +296,7 @@ class SensorMonitor {
       const bool long_enough = same_count_[i] >= config_.stuck_ticks &&
                                2 * changing_count_[i] >= config_.stuck_ticks;
       if (!long_enough) continue;
-      const bool zero = !(config_.zero_band < abs_of(r));
+      const bool zero = !(config_.zero_band < abs_value(r));
       const bool was_stuck = (stuck_prev_ & bit(i)) != 0u;
       // New zero verdicts need the sum low for low_ticks in a row (a one-tick contact
       // artefact is not a dead cell), and at most one point gets one.
@@ -394,7 +394,6 @@ class SensorMonitor {
  private:
   void refresh_weight_ok() noexcept { weight_ok_ = weight_time_ >= warmup_ && weight_ > Scalar(0); }
   static constexpr std::uint32_t bit(int i) noexcept { return std::uint32_t{1} << i; }
-  static Scalar abs_of(const Scalar& v) noexcept { return abs_value(v); }  // core/scalar.hpp
   static Scalar max_of(const Scalar& a, const Scalar& b) noexcept { return a < b ? b : a; }
 
   Config config_;
