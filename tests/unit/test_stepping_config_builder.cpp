@@ -6,6 +6,7 @@
 #include <poise/poise.hpp>
 
 #include <cmath>
+#include <complex>
 
 namespace {
 
@@ -48,10 +49,10 @@ TEST_CASE("builder: the reference robot gets the shipped defaults") {
   CHECK(c.single_support.law.kp == doctest::Approx(d.single_support.law.kp).epsilon(1e-12));
   CHECK(c.single_support.law.kd == doctest::Approx(d.single_support.law.kd).epsilon(1e-12));
   CHECK(c.single_support.law.kf == doctest::Approx(d.single_support.law.kf).epsilon(1e-12));
-  CHECK(c.single_support.swing.hip_kp == doctest::Approx(d.single_support.swing.hip_kp).epsilon(1e-12));
-  // The hips' kd: LateralSteppingConfig's 5 capped for the default 3 ms untold latency (next
-  // test case); with no margin it is the default.
-  CHECK(c.single_support.swing.hip_kd == doctest::Approx(3.4674).epsilon(1e-4));
+  // The hips' PD: LateralSteppingConfig's (200, 5) placed again for the default 3 ms untold
+  // latency (next test case); with no margin it is the default.
+  CHECK(c.single_support.swing.hip_kd == doctest::Approx(2.0251).epsilon(1e-4));
+  CHECK(c.single_support.swing.hip_kp == doctest::Approx(163.75).epsilon(1e-4));
   poise::SteppingDesign<double> ideal;
   ideal.latency_margin = 0.0;
   const auto c0 = poise::make_stepping_config(ref, 9.81, ideal);
@@ -72,21 +73,46 @@ TEST_CASE("builder: the reference robot gets the shipped defaults") {
   CHECK(c.double_support.law.tau_limit == doctest::Approx(12.0).epsilon(1e-12));
 }
 
+namespace {
+// The hips' loop of the builder's model, evaluated directly: L(j w) = (kd j w + kp)
+// e^(-j w tau) / (I (j w)^2) on the leg's inertia I with the delay tau.
+std::complex<double> hip_loop(double inertia, double kd, double kp, double tau, double w) {
+  const std::complex<double> jw(0.0, w);
+  return (kd * jw + kp) * std::exp(-jw * tau) / (inertia * jw * jw);
+}
+}  // namespace
+
 TEST_CASE("builder: the hips' PD for the default 3 ms untold latency; the low-pass in pendulum time") {
   // Reference leg: I = m ((L - l)^2 + L^2 / 12) + m_f L^2 = 1.25 (0.01 + 0.04 / 12) + 0.08 * 0.04
-  // = 0.0198667 kg m^2. Loop delay tau = 3 ms + 1.5 * 1 ms = 4.5 ms; a 45 degree phase margin
-  // puts the crossover at omega_c = (pi / 4) / tau = 174.53 1/s: kd <= omega_c I = 3.4674,
-  // kp <= omega_c^2 I = 605.2 (above 200: not capped).
+  // = 0.0198667 kg m^2. Loop delay tau = 3 ms + 1.5 * 1 ms = 4.5 ms. The ideal (200, 5) cross
+  // over at 254.7 1/s (I^2 w^4 = 25 w^2 + 200^2), where the delay lags 1.146 rad > 0.55: so
+  // the PD is placed at omega_c = 0.55 / tau = 122.22 1/s with the lead 25 deg + 0.55 rad =
+  // 0.98633 rad: kd = I omega_c sin(lead) = 2.0251, kp = I omega_c^2 cos(lead) = 163.75.
   const Params ref = poise::stepping_reference_robot<double>();
+  const double inertia = 1.25 * (0.01 + 0.04 / 12.0) + 0.08 * 0.04;
   const auto c = poise::make_stepping_config(ref);
-  CHECK(c.single_support.swing.hip_kd == doctest::Approx(0.0198667 * 174.533).epsilon(1e-4));
-  CHECK(c.single_support.swing.hip_kp == doctest::Approx(200.0).epsilon(1e-12));
-  // 6 ms of margin: tau = 7.5 ms, omega_c = 104.72 1/s: kd 2.0804, kp <= 217.9, still 200.
+  const double kd = c.single_support.swing.hip_kd, kp = c.single_support.swing.hip_kp;
+  CHECK(kd == doctest::Approx(inertia * 122.222 * std::sin(0.986332)).epsilon(1e-4));
+  CHECK(kp == doctest::Approx(inertia * 122.222 * 122.222 * std::cos(0.986332)).epsilon(1e-4));
+  // The loop itself: unit gain at 122.22 1/s, 25 degrees (0.436332 rad) from -180 there.
+  const std::complex<double> at_wc = hip_loop(inertia, kd, kp, 0.0045, 0.55 / 0.0045);
+  CHECK(std::abs(at_wc) == doctest::Approx(1.0).epsilon(1e-9));
+  CHECK(std::arg(at_wc) + 3.14159265358979 == doctest::Approx(0.436332).epsilon(1e-9));
+  // 6 ms of margin: tau = 7.5 ms, omega_c = 73.333 1/s: kd 1.2150, kp 58.95.
   poise::SteppingDesign<double> slow;
   slow.latency_margin = 0.006;
   const auto c6 = poise::make_stepping_config(ref, 9.81, slow);
-  CHECK(c6.single_support.swing.hip_kd == doctest::Approx(0.0198667 * 104.720).epsilon(1e-4));
-  CHECK(c6.single_support.swing.hip_kp == doctest::Approx(200.0).epsilon(1e-12));
+  CHECK(c6.single_support.swing.hip_kd == doctest::Approx(1.2150).epsilon(1e-4));
+  CHECK(c6.single_support.swing.hip_kp == doctest::Approx(58.95).epsilon(1e-4));
+  CHECK(std::abs(hip_loop(inertia, c6.single_support.swing.hip_kd, c6.single_support.swing.hip_kp, 0.0075,
+                          0.55 / 0.0075)) == doctest::Approx(1.0).epsilon(1e-9));
+  // A slow loop with gains that already meet the specification keeps them: no margin, tau =
+  // 1.5 ms: the ideal crossover 254.7 1/s lags 0.382 rad, the margin is 59 degrees.
+  poise::SteppingDesign<double> none;
+  none.latency_margin = 0.0;
+  const auto c0 = poise::make_stepping_config(ref, 9.81, none);
+  CHECK(c0.single_support.swing.hip_kd == 5.0);
+  CHECK(c0.single_support.swing.hip_kp == 200.0);
   // The force low-pass is 20 Hz / s_t: L = 0.25 m gives s_t = sqrt(0.25 / 0.2) = 1.1180,
   // 17.889 Hz; under g = 9.81 / 4 on the reference s_t = 2, 10 Hz.
   Params p = ref;

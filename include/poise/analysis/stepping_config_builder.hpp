@@ -25,7 +25,7 @@
 /// | law (26) limits | 12 N m s_T | 12 N m |
 /// | law (17) (K_p, K_d, K_f), limits | (100 s_T, 2 s_T s_t, 300 s_W / s_t), 2 N m s_A | (100, 2, 300), 2 |
 /// | experiment ankle (kp, kd) | (100 s_T, 2 s_T s_t) | (100, 2) |
-/// | swing hips (kp, kd) | (200 s_T, 5 s_T s_t), capped for the loop delay (below) | (200, 3.47) |
+/// | swing hips (kp, kd) | (200 s_T, 5 s_T s_t), placed again for the loop delay (below) | (163.75, 2.025) |
 /// | lift height | 0.075 L | 0.015 m |
 /// | touchdown force threshold | 1.5 N s_W (2.96 % of W) | 1.5 N |
 /// | safety min_total_load | 2 N s_W | 2 N |
@@ -107,7 +107,12 @@ struct SteppingDesign {
   /// tuned for an ideal loop (kd 5).
   Scalar latency_margin = Scalar(0.003);
   Scalar control_period = Scalar(0.001);  ///< [s] the loop's period (a hold of one period adds dt/2)
-  Scalar hip_phase_margin = Scalar(0.785398);  ///< [rad] (45 degrees) of the hips' PD loops with that delay
+  /// [rad] the hips' PD loop: the phase margin at the delay tau (latency + latency_margin +
+  /// 1.5 control_period), 25 degrees by default, >= 0 ...
+  Scalar hip_phase_margin = Scalar(0.436332);
+  /// [rad] ... and the delay's phase lag at the crossover, omega_c tau, at most 0.55 by default
+  /// (measured: docs/robustness.md, "Latency"); margin + delay phase < pi/2.
+  Scalar hip_delay_phase = Scalar(0.55);
 };
 
 /// What the builder did with the gains of law (26).
@@ -136,6 +141,14 @@ struct Scales {
   double ankle = 1;   ///< s_A
   double time = 1;    ///< s_t
 };
+
+/// [1/s] the crossover of a PD (kd, kp) on a pure inertia I: |kd j w + kp| = I w^2, i.e.
+/// w^2 = (kd^2 + sqrt(kd^4 + 4 I^2 kp^2)) / (2 I^2); 0 for a zero PD.
+inline double pd_crossover(double inertia, double kd, double kp) noexcept {
+  using std::sqrt;
+  const double i2 = inertia * inertia;
+  return sqrt((kd * kd + sqrt(kd * kd * kd * kd + 4.0 * i2 * kp * kp)) / (2.0 * i2));
+}
 
 template <typename Scalar>
 double real(const Scalar& v) noexcept {
@@ -276,20 +289,33 @@ LateralSteppingConfig<Scalar, Policies> make_stepping_config(
   ss.swing.hip_kp = S(200.0 * k.torque);
   ss.swing.hip_kd = S(5.0 * k.torque * k.time);
   {
-    // The hips' PD drives a light leg: with the delay tau of the loop (latency, the margin,
-    // the hold of one period and the computation, 1.5 dt), the damping loop kd / I_leg keeps
-    // the phase margin PM (its crossover omega_c = kd / I_leg lags by omega_c tau: omega_c tau
-    // <= pi/2 - PM), and so does the stiffness loop, sqrt(kp / I_leg) <= omega_c. I_leg: the
-    // leg as a rod about the hip plus the foot at its end. (At 3 ms kd near 3 is needed:
-    // measured, kd 4 fell, 3 stood; docs/robustness.md.)
+    // The hips' PD drives a light leg, I_leg: the leg as a rod about the hip plus the foot at
+    // its end. The loop's delay tau is the latency, the untold margin and the hold of one
+    // period plus the computation (1.5 dt). On the pure inertia with delay the loop is
+    // L(s) = (kd s + kp) e^(-s tau) / (I_leg s^2): at its crossover omega_c the PD leads by
+    // atan(kd omega_c / kp) and the delay lags by omega_c tau. Measured in Box2D
+    // (docs/robustness.md, "Latency"), the hips stand where omega_c tau <= about 0.6 rad and
+    // the phase margin is >= about 15 degrees, and not by the margin alone. So the ideal
+    // gains are kept where they meet omega_c tau <= hip_delay_phase and the margin
+    // >= hip_phase_margin at tau; otherwise the PD is placed at omega_c = hip_delay_phase /
+    // tau (at most the ideal gains' crossover) with the lead lambda = margin + delay phase:
+    // kd = I_leg omega_c sin(lambda), kp = I_leg omega_c^2 cos(lambda) (|kd j w + kp| =
+    // I_leg w^2 and arg = lambda at w = omega_c).
     const double L = double(robot.leg_length), l = double(robot.leg_com);
     const double inertia = double(robot.leg_mass) * ((L - l) * (L - l) + L * L / 12.0) +
                            double(robot.foot_mass) * L * L;
     const double tau = double(design.latency) + double(design.latency_margin) + 1.5 * double(design.control_period);
-    if (tau > 0.0 && inertia > 0.0) {
-      const double wc = (0.5 * 3.14159265358979323846 - double(design.hip_phase_margin)) / tau;
-      ss.swing.hip_kd = S(std::fmin(double(ss.swing.hip_kd), wc * inertia));
-      ss.swing.hip_kp = S(std::fmin(double(ss.swing.hip_kp), wc * wc * inertia));
+    const double beta = double(design.hip_delay_phase), margin = double(design.hip_phase_margin);
+    const double kd0 = double(ss.swing.hip_kd), kp0 = double(ss.swing.hip_kp);
+    if (tau > 0.0 && inertia > 0.0 && beta > 0.0) {
+      const double w0 = detail::builder::pd_crossover(inertia, kd0, kp0);
+      const bool ideal_ok = w0 * tau <= beta && std::atan2(kd0 * w0, kp0) - w0 * tau >= margin;
+      if (!ideal_ok) {
+        const double wc = std::fmin(beta / tau, w0);
+        const double lead = std::fmin(margin + wc * tau, 1.5);  // < pi/2: kp > 0
+        ss.swing.hip_kd = S(inertia * wc * std::sin(lead));
+        ss.swing.hip_kp = S(inertia * wc * wc * std::cos(lead));
+      }
     }
   }
   ss.swing.lift.height = Scalar(0.075) * robot.leg_length;
