@@ -217,6 +217,35 @@ TEST_CASE_TEMPLATE("load-cell offsets: a step between swings is taken only if th
   CHECK(o.offsets().isZero(0));
 }
 
+TEST_CASE_TEMPLATE("load-cell offsets: a step that returns is no offset, whatever the sum does after it", T,
+                   float, double) {
+  // LO +2.44 N in one tick with the sum (a candidate), back 3 ticks later with the sum; from
+  // then RO's load ramps up by 2.2 N over 40 ticks (0.055 N a tick: no step), so at the
+  // confirmation 0.1 s later the sum is still off the weight by about the step. Expected: no
+  // offset (the step returned). Without the return test this took +2.44 N on LO.
+  const T w = T(49);
+  auto o = enabled<T>();
+  F<T> raw;
+  raw << T(12), T(12), T(12.5), T(12.5);
+  for (int k = 0; k < 100; ++k) o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+  raw(3) += T(2.44);
+  for (int k = 0; k < 300; ++k) {
+    if (k == 3) raw(3) -= T(2.44);
+    if (k >= 4 && k < 44) raw(0) += T(0.055);
+    o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+  }
+  CHECK(o.steps_detected() == 0);
+  for (int i = 0; i < 4; ++i) CHECK(double(o.offsets()(i)) == 0.0);
+  // The same step kept (not returned), with the same ramp after it, is an offset.
+  auto kept = enabled<T>();
+  raw << T(12), T(12), T(12.5), T(12.5);
+  for (int k = 0; k < 100; ++k) kept.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+  raw(3) += T(2.44);
+  for (int k = 0; k < 300; ++k) kept.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+  CHECK(kept.steps_detected() == 1);
+  CHECK(double(kept.offsets()(3)) == doctest::Approx(2.44).epsilon(1e-5));
+}
+
 TEST_CASE_TEMPLATE("load-cell offsets: invalid settings are named; beyond max_offset nothing is applied", T, float,
                    double) {
   poise::LoadCellOffsetConfig<T> c;

@@ -113,6 +113,15 @@ TEST_CASE("builder: the hips' PD for the default 3 ms untold latency; the low-pa
   const auto c0 = poise::make_stepping_config(ref, 9.81, none);
   CHECK(c0.single_support.swing.hip_kd == 5.0);
   CHECK(c0.single_support.swing.hip_kp == 200.0);
+  // No margin, 1 ms told: tau = 2.5 ms, the ideal lags 0.64 rad > 0.55: omega_c = 220 1/s,
+  // kd = I 220 sin(0.98633) = 3.6450; I 220^2 cos(0.98633) = 530.6 is above the ideal 200,
+  // so kp stays 200 (a lower kp only adds lead).
+  poise::SteppingDesign<double> told;
+  told.latency_margin = 0.0;
+  told.latency = 0.001;
+  const auto c1 = poise::make_stepping_config(ref, 9.81, told);
+  CHECK(c1.single_support.swing.hip_kd == doctest::Approx(inertia * 220.0 * std::sin(0.986332)).epsilon(1e-4));
+  CHECK(c1.single_support.swing.hip_kp == 200.0);
   // The force low-pass is 20 Hz / s_t: L = 0.25 m gives s_t = sqrt(0.25 / 0.2) = 1.1180,
   // 17.889 Hz; under g = 9.81 / 4 on the reference s_t = 2, 10 Hz.
   Params p = ref;

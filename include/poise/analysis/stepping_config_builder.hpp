@@ -300,7 +300,7 @@ LateralSteppingConfig<Scalar, Policies> make_stepping_config(
     // >= hip_phase_margin at tau; otherwise the PD is placed at omega_c = hip_delay_phase /
     // tau (at most the ideal gains' crossover) with the lead lambda = margin + delay phase:
     // kd = I_leg omega_c sin(lambda), kp = I_leg omega_c^2 cos(lambda) (|kd j w + kp| =
-    // I_leg w^2 and arg = lambda at w = omega_c).
+    // I_leg w^2 and arg = lambda at w = omega_c), kp at most the ideal kp.
     const double L = double(robot.leg_length), l = double(robot.leg_com);
     const double inertia = double(robot.leg_mass) * ((L - l) * (L - l) + L * L / 12.0) +
                            double(robot.foot_mass) * L * L;
@@ -314,7 +314,8 @@ LateralSteppingConfig<Scalar, Policies> make_stepping_config(
         const double wc = std::fmin(beta / tau, w0);
         const double lead = std::fmin(margin + wc * tau, 1.5);  // < pi/2: kp > 0
         ss.swing.hip_kd = S(inertia * wc * std::sin(lead));
-        ss.swing.hip_kp = S(inertia * wc * wc * std::cos(lead));
+        // kp at most the ideal one: a lower kp only adds lead and lowers the crossover.
+        ss.swing.hip_kp = S(std::fmin(kp0, inertia * wc * wc * std::cos(lead)));
       }
     }
   }

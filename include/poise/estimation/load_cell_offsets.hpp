@@ -21,7 +21,8 @@
 /// 3. **Steps between swings**: the robot's weight does not change, so a one-tick change of one
 ///    cell that the force sum shares (a load moving between cells leaves the sum alone), after
 ///    which the sum stays off by that change for `confirm_time`, is an offset of that cell. A transient (a contact spike of the
-///    simulator, an impact) leaves the sum where it was and is rejected. Changes are taken over
+///    simulator, an impact) leaves the sum where it was and is rejected, and a step that steps
+///    back (cell and sum) before its confirmation is dropped. Changes are taken over
 ///    one tick and over `step_window` ticks, and up to four candidates are followed at once, so
 ///    a transient that coincides with a step does not hide it. Under noise a one-tick change
 ///    must clear `noise_factor` standard deviations of the cell's one-tick change (8.5 N at
@@ -465,6 +466,18 @@ class LoadCellOffsets {
     if (best < 0) return;
     int free_slot = -1;
     const Scalar delta = c(best) - old(best);
+    // A step back of a followed step (the cell and the sum return together) ends it: a
+    // contact transient, not an offset, even if the sum then stays off by as much for a while
+    // (the robot's vertical motion; measured: a false 2.4 N in a noise-free 120 s run,
+    // docs/robustness.md, "Latency").
+    bool returned = false;
+    for (Candidate& k : candidates_) {
+      if (k.cell == best && abs_value(Scalar(k.delta + delta)) < config_.confirm_tolerance * abs_value(delta)) {
+        k.cell = -1;
+        returned = true;
+      }
+    }
+    if (returned) return;
     for (int j = 0; j < max_candidates; ++j) {
       const Candidate& k = candidates_[j];
       // This step is being followed already (a later window sees the same change).
