@@ -103,8 +103,8 @@ struct SteppingDesign {
   Scalar latency = Scalar(0);
   /// [s] delay tolerated on top of `latency` without being told (untold bus delays), >= 0.
   /// 0.003 s by default (three periods of the default 1 ms loop, docs/robustness.md): the
-  /// hips' kd is capped at 3.47 instead of 5 on the reference robot. 0: the hips' PD as
-  /// tuned for an ideal loop (kd 5).
+  /// hips' PD is (164, 2.03) instead of (200, 5) on the reference robot. 0: the hips' PD as
+  /// tuned for an ideal loop (200, 5).
   Scalar latency_margin = Scalar(0.003);
   Scalar control_period = Scalar(0.001);  ///< [s] the loop's period (a hold of one period adds dt/2)
   /// [rad] the hips' PD loop: the phase margin at the delay tau (latency + latency_margin +
