@@ -312,7 +312,8 @@ LateralSteppingConfig<Scalar, Policies> make_stepping_config(
       const bool ideal_ok = w0 * tau <= beta && std::atan2(kd0 * w0, kp0) - w0 * tau >= margin;
       if (!ideal_ok) {
         const double wc = std::fmin(beta / tau, w0);
-        const double lead = std::fmin(margin + wc * tau, 1.5);  // < pi/2: kp > 0
+        // In [0, 1.5] (< pi/2: kp > 0; a negative margin gives no negative kd).
+        const double lead = std::fmax(0.0, std::fmin(margin + wc * tau, 1.5));
         ss.swing.hip_kd = S(inertia * wc * std::sin(lead));
         // kp at most the ideal one: a lower kp only adds lead and lowers the crossover.
         ss.swing.hip_kp = S(std::fmin(kp0, inertia * wc * wc * std::cos(lead)));
