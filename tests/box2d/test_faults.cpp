@@ -458,6 +458,26 @@ TEST_SUITE("faults_slope") {
   // Known falls until the offset estimation became the default (see faults_flat).
   TEST_CASE("bias +5 N LI, double support, slope 0.1") { fault_scenario(FaultKind::bias, 2, false, kSlope); }
   TEST_CASE("bias +5 N LI, single support, slope 0.1") { fault_scenario(FaultKind::bias, 2, true, kSlope); }
+  // A cell dying while its foot swings (middle of the first single support on the other
+  // foot): it reads zero before and after the touchdown, so no test sees a step, and until
+  // the sum's deficit exceeds the monitor's band nothing fails it. Both fell before the
+  // suspect rule (docs/robustness.md, "A dead or stuck cell under a loaded foot"): on
+  // +0.2 rad (RO) the weight estimate learned the deficit (47.99 N for 49.6 N), every later
+  // reconstruction of RO was short by it, and the robot fell at 14.5 s; on -0.1 rad (LI) the
+  // touchdown's load moving onto the dead cell looked like a -1.9 N offset step of RI,
+  // learned, and the robot fell at 14.0 s.
+  TEST_CASE("dead RO while its foot swings, slope 0.2") {
+    const double t = clean_phases(0.2).mid(poise::Phase::single_left);
+    SteppingScenario sc = base(0.2, t);
+    sc.faults.push_back(SensorFault::with_defaults(FaultKind::dead, 0, t));
+    check_contract("dead RO @" + fmt(t) + " (its foot swinging, slope 0.2)", run_stepping(sc));
+  }
+  TEST_CASE("dead LI while its foot swings, slope -0.1") {
+    const double t = clean_phases(-0.1).mid(poise::Phase::single_right);
+    SteppingScenario sc = base(-0.1, t);
+    sc.faults.push_back(SensorFault::with_defaults(FaultKind::dead, 2, t));
+    check_contract("dead LI @" + fmt(t) + " (its foot swinging, slope -0.1)", run_stepping(sc));
+  }
 }
 
 TEST_SUITE("disturbances") {

@@ -346,3 +346,27 @@ TEST_CASE_TEMPLATE("load-cell offsets: slow load changes under noise are not ste
   }, T(0.1));
   CHECK(short_confirm.steps_detected() >= 1);
 }
+
+TEST_CASE_TEMPLATE("load-cell offsets: a re-zeroed cell's correction is not taken back as a step", T, float, double) {
+  // LO carries a +3 N offset the estimator has not seen, and the caller's weight estimate has
+  // absorbed it (53 N for 50 N). The left foot swings for 2 s: the re-zeroing takes LO's
+  // +3 N at the end of its window. The reading of that tick must be corrected with the new
+  // offset: corrected with the old one it reads 3 N and the sum 53 N, the next tick 0 N and
+  // 50 N, a step of -3 N that the sum follows, which the in-air test would take as an offset
+  // of -3 N (back to 0) after step_window ticks.
+  auto o = enabled<T>();
+  const auto& c = o.config();
+  const std::uint32_t left = 0xCu;  // LI, LO in the air
+  const poise::Duration air_end = ms(1900);
+  F<T> ds, ss;
+  ds << T(12.5), T(12.5), T(12.5), T(15.5);
+  ss << T(25), T(25), T(0), T(3);
+  for (int k = 0; k < 1000; ++k) o.update(ds, 0u, poise::Duration(), air_end, T(0.001), T(53), true);
+  CHECK(o.offsets() == F<T>::Zero());
+  for (int k = 0; k < 2000; ++k) o.update(ss, left, ms(k), air_end, T(0.001), T(53), true);
+  CHECK(o.rezeroed() == 2);  // LI (0 N) and LO
+  CHECK(double(o.offsets()(3)) == doctest::Approx(3.0).epsilon(1e-6));
+  CHECK(o.offsets()(2) == T(0));
+  CHECK(o.steps_detected() == 0);
+  CHECK(double(c.swing_settle + c.swing_window) < 1.0);  // the window ends well inside the swing
+}

@@ -410,3 +410,53 @@ TEST_CASE("sensor monitor: the zero verdict's confirmation is stuck_ticks / 5, a
   c.stuck_ticks = 3;  // 3 / 5 = 0: at least 1
   CHECK(poise::SensorMonitor<double, 4>(c).zero_confirm_ticks() == 1);
 }
+
+TEST_CASE("sensor monitor: a suspect point's deficit is not learned into the weight") {
+  // W = 50 N on four cells (20, 15, 12, 3 N), noise-free, dt = 1 ms. From 2 s, cell 3 reads
+  // 0: its 3 N are below the consistency band (max(1, 0.1 W) = 5 N) and below the jump
+  // threshold (max(2, 0.2 W) = 10 N), so no test fails it. By hand, for the 3 s after:
+  // - without suspects the sum (47 N) is inside the band and is learned with the 2 s time
+  //   constant: W = 47 + 3 (1 - a)^3000 with a = 0.001 / 2.001, i.e. 47.6696 N;
+  // - with cell 3 flagged (set_suspects) W stays exactly 50 N, so a later reconstruction of
+  //   the cell (W - the others) gives its 3 N;
+  // - a sum above W is still learned with the flag set (+2 N on cell 0 for 1 s: W rises by
+  //   2 (1 - (1 - a)^1000) = 0.7870 N).
+  using Mon = poise::SensorMonitor<double, 4>;
+  const Eigen::Vector4d load(20.0, 15.0, 12.0, 3.0);
+  const double a = 0.001 / (2.0 + 0.001);
+  auto run = [&](std::uint32_t suspects) {
+    Mon m;
+    Mon::Check c;
+    const poise::Duration step = poise::Duration::from_seconds(0.001);
+    for (int k = 0; k < 2000; ++k) m.update(load, 0xFu, 0.001, step, c);
+    REQUIRE(m.weight_valid());
+    REQUIRE(m.weight() == doctest::Approx(50.0).epsilon(1e-12));
+    Eigen::Vector4d dead = load;
+    dead(3) = 0.0;
+    m.set_suspects(suspects);
+    for (int k = 0; k < 3000; ++k) {
+      m.update(dead, 0xFu, 0.001, step, c);
+      REQUIRE(c.failed_mask == 0u);  // no verdict either way
+    }
+    return m;
+  };
+  const Mon plain = run(0u);
+  CHECK(plain.weight() == doctest::Approx(47.0 + 3.0 * std::pow(1.0 - a, 3000)).epsilon(1e-9));
+  CHECK(plain.weight() == doctest::Approx(47.6696).epsilon(1e-5));
+  Mon held = run(1u << 3);
+  CHECK(held.weight() == 50.0);
+  // Sums above W are learned with the flag set.
+  Eigen::Vector4d more = load;
+  more(0) += 2.0;
+  Mon::Check c;
+  for (int k = 0; k < 1000; ++k) held.update(more, 0xFu, 0.001, poise::Duration::from_seconds(0.001), c);
+  CHECK(held.weight() - 50.0 == doctest::Approx(2.0 * (1.0 - std::pow(1.0 - a, 1000))).epsilon(1e-9));
+  CHECK(held.weight() - 50.0 == doctest::Approx(0.7870).epsilon(1e-3));
+  // reset() clears the flag: the same run then learns the deficit as without it.
+  held.reset();
+  Eigen::Vector4d dead = load;
+  dead(3) = 0.0;
+  for (int k = 0; k < 2000; ++k) held.update(load, 0xFu, 0.001, poise::Duration::from_seconds(0.001), c);
+  for (int k = 0; k < 3000; ++k) held.update(dead, 0xFu, 0.001, poise::Duration::from_seconds(0.001), c);
+  CHECK(held.weight() == doctest::Approx(plain.weight()).epsilon(1e-12));
+}

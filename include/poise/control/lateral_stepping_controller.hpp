@@ -162,7 +162,7 @@ class LateralSteppingController {
     blending_ = false;
     restart_blend_ = false;
     lift_off_wait_ = 0;
-    zero_mask_ = dead_mask_ = loaded_mask_ = 0;
+    zero_mask_ = dead_mask_ = loaded_mask_ = suspect_mask_ = 0;
     before_zero_.setZero();
     for (int& n : dead_ticks_) n = 0;
   }
@@ -268,12 +268,15 @@ class LateralSteppingController {
     // Offsets: learned from fresh frames (the swing foot's cells in single support), then
     // subtracted. Per-sensor validation; a stale frame repeats the previous verdict.
     // Without estimation and tare every offset is 0: the readings pass as they are.
+    if (!m.stale) scan_zero_cells(m);
     if (offsets_.active()) {
       if (!m.stale && dt_ok) {
         const Phase ph = machine_.phase();
         const std::uint32_t swing = is_single_support(ph) ? foot_mask(foot_index(other(machine_.support()))) : 0u;
+        // A suspect cell (zero under a loaded foot) may be dead: the sum misses its load, so no
+        // sum-based offset verdict, as for a failed one.
         offsets_.update(m.forces, swing, machine_.phase_time(), model_.air_end(), m.dt, monitor_.weight(),
-                        monitor_.weight_valid(), have_check_ ? check_.failed_mask : 0u);
+                        monitor_.weight_valid(), (have_check_ ? check_.failed_mask : 0u) | suspect_mask_);
       }
       offsets_.correct(m.forces, forces_);
     } else {
@@ -353,18 +356,12 @@ class LateralSteppingController {
   void track_dead_cells(const Measurement& m) noexcept {
     const SensorMonitorConfig<Scalar>& sc = cfg().sensing.sensors;
     if (!sc.enabled) {
-      zero_mask_ = dead_mask_ = 0;
+      dead_mask_ = 0;
       return;
     }
     const Scalar band = sc.zero_band;
-    std::uint32_t zm = 0;
-    for (int i = 0; i < points; ++i) {
-      const Scalar r = m.forces(i);
-      zm |= std::uint32_t(abs_value(r) <= band) << i;  // NaN: not zero
-    }
-    zero_mask_ = zm;
-    dead_mask_ &= zm;  // a failed cell that reads again is released
-    if (zm == 0u) {
+    dead_mask_ &= zero_mask_;  // a failed cell that reads again is released
+    if (zero_mask_ == 0u) {
       before_zero_ = m.forces;
       return;
     }
@@ -398,6 +395,34 @@ class LateralSteppingController {
         dead_ticks_[i] = 0;
       }
     }
+  }
+
+  /// This frame's zero readings (raw, inside the monitor's zero band; NaN is not zero) and,
+  /// among them, the suspects: a zero reading while another cell of its foot carries load
+  /// (above the band). A suspect may be a dead cell that no test has failed yet (its load
+  /// below the monitor's consistency band, or its foot in the air when it died): its missing
+  /// load then looks like a drop of the force sum. So while any cell is a suspect, the
+  /// monitor's weight does not learn a sum below it (SensorMonitor::set_suspects) and the
+  /// offset estimation gives no sum-based verdict (a dead cell under the landing foot makes
+  /// the unloading foot's cell step down with the sum: measured, a false 1.9 N offset and a
+  /// fall, docs/robustness.md). A foot on its edge (lift-off, touchdown) has a suspect for a
+  /// few ticks; nothing else waits on it. With the monitor disabled: none.
+  void scan_zero_cells(const Measurement& m) noexcept {
+    const SensorMonitorConfig<Scalar>& sc = cfg().sensing.sensors;
+    zero_mask_ = suspect_mask_ = 0;
+    if (sc.enabled) {
+      std::uint32_t loaded = 0;
+      for (int i = 0; i < points; ++i) {
+        const Scalar r = m.forces(i);
+        zero_mask_ |= std::uint32_t(abs_value(r) <= sc.zero_band) << i;  // NaN: neither
+        loaded |= std::uint32_t(sc.zero_band < r) << i;
+      }
+      for (int i = 0; i < points; ++i) {
+        const std::uint32_t b = std::uint32_t{1} << i;
+        if ((zero_mask_ & b) && (loaded & foot_mask(Geometry::foot_of(i)) & ~b)) suspect_mask_ |= b;
+      }
+    }
+    monitor_.set_suspects(suspect_mask_);
   }
 
   /// Fresh ticks a dead-cell test must hold: the monitor's own count of low-sum ticks for a
@@ -1014,6 +1039,7 @@ class LateralSteppingController {
   bool control_ok_ = false, sensors_ok_ = false, cop_ok_ = false, integrate_ = false;
   int lift_off_wait_ = 0;  ///< ticks the shift guard has waited on a suspect zero reading
   std::uint32_t zero_mask_ = 0;  ///< cells whose raw reading is inside the zero band (this frame)
+  std::uint32_t suspect_mask_ = 0;  ///< zero cells of a foot with another loaded cell (scan_zero_cells)
   std::uint32_t dead_mask_ = 0;  ///< cells track_dead_cells failed (given to the monitor as unusable)
   std::uint32_t loaded_mask_ = 0;  ///< cells the monitor passes that carry load (valid while zero_mask_ != 0)
   Forces before_zero_ = Forces::Zero();  ///< each cell's last raw reading outside the zero band [N]

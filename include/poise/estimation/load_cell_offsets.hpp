@@ -174,7 +174,9 @@ class LoadCellOffsets {
       clear_history();
       return;
     }
-    rezero(c, swing_mask, in_swing);
+    // A re-zeroing changes the correction: this tick's reading too (else the next tick's
+    // would differ from it by the correction, a step the sum follows: taken back as an offset).
+    if (rezero(c, swing_mask, in_swing)) correct(raw, c);
     // In the air (after the settle time, before the approach to the ground) a swing cell's
     // step that the sum follows is an offset once it has stayed for step_window ticks (not
     // the between-swings confirm_time: the touchdown comes sooner).
@@ -281,15 +283,16 @@ class LoadCellOffsets {
     if (!(config_.max_offset < abs_value(next))) offsets_(i) = next;
   }
 
-  void rezero(const Forces& c, std::uint32_t swing_mask, Duration in_swing) noexcept {
+  /// The in-swing re-zeroing (source 2). Returns true when it changed an offset.
+  bool rezero(const Forces& c, std::uint32_t swing_mask, Duration in_swing) noexcept {
     if (swing_mask == 0u) {
       window_count_ = 0;
       window_done_ = false;
-      return;
+      return false;
     }
     const Duration start = Duration::from_seconds(config_.swing_settle);
     const Duration end = start + Duration::from_seconds(config_.swing_window);
-    if (in_swing < start || window_done_) return;
+    if (in_swing < start || window_done_) return false;
     if (window_count_ == 0) {
       window_sum_.setZero();
       window_min_ = c;
@@ -302,10 +305,11 @@ class LoadCellOffsets {
         if (window_max_(i) < c(i)) window_max_(i) = c(i);
       }
       ++window_count_;
-      return;
+      return false;
     }
     window_done_ = true;  // the window is over: each swing cell's residual is its offset
-    if (window_count_ == 0) return;
+    if (window_count_ == 0) return false;
+    bool changed = false;
     for (int i = 0; i < Points; ++i) {
       // A failed swing cell is re-zeroed too: a constant reading in the air is what an offset
       // looks like (max_offset bounds it; a cell stuck at a load is refused there).
@@ -317,9 +321,11 @@ class LoadCellOffsets {
       if (spread_limit < window_max_(i) - window_min_(i)) continue;
       apply(i, window_sum_(i) / Scalar(window_count_));
       ++rezeroed_;
+      changed = true;
     }
     window_count_ = 0;
     clear_history();  // the correction changed: no step across it
+    return changed;
   }
 
   void clear_history() noexcept {

@@ -40,7 +40,9 @@
 /// The weight estimate W is a first-order low-pass (time constant weight_time_constant) of
 /// the sum of the readings on ticks with no failed point, a sum of at least min_weight and a
 /// sum within the consistency band of W (or outside it, with no verdict, for longer than
-/// relearn_time: a real change of load); it is valid after weight_warmup seconds of loaded
+/// relearn_time: a real change of load), except below W while the caller flags a suspect point
+/// (set_suspects: a reading inside the zero band under a loaded foot, which may be a dead cell
+/// the tests have not failed yet); it is valid after weight_warmup seconds of loaded
 /// ticks, during which it follows the sum with a time constant of weight_warmup / 5 (the robot
 /// settling on its feet) and no check uses it. It assumes the robot's mass does not
 /// change (picking up a payload: reset() the monitor). A small bias (below jump_threshold at
@@ -167,8 +169,20 @@ class SensorMonitor {
     stuck_prev_ = 0;
     jump_mask_ = 0;
     low_ticks_ = 0;
+    suspects_ = 0;
     refresh_weight_ok();
   }
+
+  /// Points the caller suspects of being dead (bit i: point i), for the following updates
+  /// until set again (reset() clears it): a reading inside the zero band while another cell
+  /// of its foot carries load, which only a caller who knows the feet can tell. A dead cell
+  /// carrying less than the consistency band gets no verdict, and its missing load would
+  /// otherwise be learned into the weight after relearn_time (then every reconstruction from
+  /// the weight is short by that load: measured, a cell of a foot in the air dying before its
+  /// touchdown, docs/robustness.md). While any bit is set, a valid weight estimate does not
+  /// learn from sums below it (neither the low-pass nor the relearn); sums above it, and the
+  /// warm-up, are learned as before.
+  void set_suspects(std::uint32_t mask) noexcept { suspects_ = mask; }
 
   Scalar weight() const noexcept { return weight_; }
   bool weight_valid() const noexcept { return weight_ok_; }
@@ -372,7 +386,8 @@ class SensorMonitor {
     // as a real change of the load (the robot's weight or the slope) and learned.
     const bool warming = !w_ok;
     off_time_ = (failed == 0 && sum_off) ? off_time_ + step : Duration();
-    const bool learn = warming || !sum_off || relearn_ < off_time_;
+    const bool held = !warming && suspects_ != 0u && sum_raw < weight_;  // a suspect's deficit is no new weight
+    const bool learn = (warming || !sum_off || relearn_ < off_time_) && !held;
     const bool clean = warming ? (out.range_mask | out.stuck_mask | user_failed) == 0u : failed == 0;
     if (clean && learn && !(sum_raw < config_.min_weight) && dt_ok) {
       if (weight_time_.ns() == 0) {
@@ -414,6 +429,7 @@ class SensorMonitor {
   Duration held_time_{};    ///< how long the current hold has lasted
   Duration off_time_{};     ///< how long the sum has been off the weight with no verdict
   std::uint32_t stuck_prev_ = 0;
+  std::uint32_t suspects_ = 0;  ///< set_suspects: points that may be dead (the weight holds below)
   int low_ticks_ = 0;
 };
 
