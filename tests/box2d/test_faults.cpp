@@ -472,6 +472,21 @@ TEST_SUITE("faults_slope") {
     sc.faults.push_back(SensorFault::with_defaults(FaultKind::dead, 0, t));
     check_contract("dead RO @" + fmt(t) + " (its foot swinging, slope 0.2)", run_stepping(sc));
   }
+  // A cell stuck at a small load late in the shift, before its foot lifts: in the air it
+  // reads that load, constant, which is what an offset looks like, and the re-zeroing takes
+  // it (4.34 N here); under the landed foot it then reads 0 less its offset, like a dead
+  // cell. Stood by accident while the re-zeroing's own tick kept the old correction (the
+  // next tick's step took the offset back); fell at 19.5 s once that was fixed, until the
+  // suspect rule also looked at the readings less their offsets.
+  TEST_CASE("stuck LO before its foot lifts, slope -0.2") {
+    const PhaseTimes& pt = clean_phases(-0.2);
+    const auto it = pt.first.find(poise::Phase::shift_to_right);
+    REQUIRE(it != pt.first.end());
+    const double t = std::round(1000.0 * (it->second.second - 0.4)) / 1000.0;
+    SteppingScenario sc = base(-0.2, t);
+    sc.faults.push_back(SensorFault::with_defaults(FaultKind::stuck, 3, t));
+    check_contract("stuck LO @" + fmt(t) + " (0.4 s before its foot lifts, slope -0.2)", run_stepping(sc));
+  }
   TEST_CASE("dead LI while its foot swings, slope -0.1") {
     const double t = clean_phases(-0.1).mid(poise::Phase::single_right);
     SteppingScenario sc = base(-0.1, t);

@@ -397,9 +397,13 @@ class LateralSteppingController {
     }
   }
 
-  /// This frame's zero readings (raw, inside the monitor's zero band; NaN is not zero) and,
-  /// among them, the suspects: a zero reading while another cell of its foot carries load
-  /// (above the band). A suspect may be a dead cell that no test has failed yet (its load
+  /// This frame's zero readings (raw, inside the monitor's zero band; NaN is not zero) and
+  /// the suspects: a cell whose raw reading or reading less its offset (the offsets before
+  /// this frame's update) is inside the band while another cell of its foot carries load
+  /// (its reading less its offset above the band). The corrected reading counts too because
+  /// a stuck cell read constant in the air and was re-zeroed to that value: it then reads 0
+  /// under the landed foot like a dead one (measured: 8 of 200 stuck-cell runs fell without
+  /// it). A suspect may be a dead cell that no test has failed yet (its load
   /// below the monitor's consistency band, or its foot in the air when it died): its missing
   /// load then looks like a drop of the force sum. So while any cell is a suspect, the
   /// monitor's weight does not learn a sum below it (SensorMonitor::set_suspects) and the
@@ -411,15 +415,18 @@ class LateralSteppingController {
     const SensorMonitorConfig<Scalar>& sc = cfg().sensing.sensors;
     zero_mask_ = suspect_mask_ = 0;
     if (sc.enabled) {
-      std::uint32_t loaded = 0;
+      std::uint32_t zero = 0, loaded = 0;
       for (int i = 0; i < points; ++i) {
         const Scalar r = m.forces(i);
+        const Scalar c = r - offsets_.offsets()(i);
         zero_mask_ |= std::uint32_t(abs_value(r) <= sc.zero_band) << i;  // NaN: neither
-        loaded |= std::uint32_t(sc.zero_band < r) << i;
+        zero |= std::uint32_t(abs_value(c) <= sc.zero_band) << i;
+        loaded |= std::uint32_t(sc.zero_band < c) << i;
       }
+      zero |= zero_mask_;
       for (int i = 0; i < points; ++i) {
         const std::uint32_t b = std::uint32_t{1} << i;
-        if ((zero_mask_ & b) && (loaded & foot_mask(Geometry::foot_of(i)) & ~b)) suspect_mask_ |= b;
+        if ((zero & b) && (loaded & foot_mask(Geometry::foot_of(i)) & ~b)) suspect_mask_ |= b;
       }
     }
     monitor_.set_suspects(suspect_mask_);
