@@ -534,4 +534,39 @@ TEST_SUITE("disturbances") {
     sc.force_noise = 1.0;
     check_contract("noise 1 N, seed 5 (slope 0.1)", run_stepping(sc));
   }
+  // 2 N of noise on each cell, after the 20 Hz low-pass 0.69 N on the swing foot's load,
+  // against the touchdown threshold of 1.5 N for 10 ticks: before the guard's noise term,
+  // this run entered the touchdown hold twice with the swing foot 12.1 and 15.5 mm above
+  // the ground (at 24.0 and 33.0 s; the foot was then dropped). Every touchdown must now be
+  // a real contact: the swing foot's true contact points on that tick or within the
+  // guard's debounce before it.
+  TEST_CASE("load-cell noise 2 N: every touchdown is a real contact (slope 0.2, seed 2)") {
+    SteppingScenario sc;
+    sc.slope = SlopeSchedule::constant(0.2);
+    sc.duration = 40.0;
+    sc.seed = 2;
+    sc.force_noise = 2.0;
+    poise::Phase prev = poise::Phase::balance;
+    int touchdowns = 0, without_contact = 0;
+    std::array<int, 2> since_contact{1000, 1000};  // ticks since each foot last touched
+    sc.on_tick = [&](poise_sim::Box2DRobot&, const poise_sim::SteppingTick& t) {
+      for (std::size_t f = 0; f < 2; ++f)
+        since_contact[f] = t.sensors->truth.contact_points[f] > 0 ? 0 : since_contact[f] + 1;
+      if (t.phase == poise::Phase::touchdown_hold && poise::is_single_support(prev)) {
+        ++touchdowns;
+        const std::size_t swing = prev == poise::Phase::single_right ? 1 : 0;  // [right, left]
+        if (since_contact[swing] > 10) {
+          ++without_contact;
+          MESSAGE("touchdown at " << fmt(t.time) << " s without contact, swing foot "
+                                  << fmt(1e3 * t.sensors->truth.ankle_y[swing], 1) << " mm");
+        }
+      }
+      prev = t.phase;
+    };
+    const SteppingSummary s = run_stepping(sc);
+    REQUIRE_MESSAGE(s.error.empty(), s.error);
+    CHECK(touchdowns >= 6);
+    CHECK(without_contact == 0);
+    CHECK_FALSE(s.fell);
+  }
 }

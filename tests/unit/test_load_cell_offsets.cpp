@@ -370,3 +370,26 @@ TEST_CASE_TEMPLATE("load-cell offsets: a re-zeroed cell's correction is not take
   CHECK(o.steps_detected() == 0);
   CHECK(double(c.swing_settle + c.swing_window) < 1.0);  // the window ends well inside the swing
 }
+
+TEST_CASE_TEMPLATE("load-cell offsets: noise_std estimates each cell's reading noise", T, float, double) {
+  // Seeded Gaussian noise of standard deviation 0.5, 1, 2 and 0 N on constant loads, 5 s at
+  // 1 kHz (ten time constants of the tracker). For white noise of standard deviation s the
+  // one-tick change has s sqrt 2, and its mean absolute value s sqrt 2 sqrt(2 / pi); the
+  // estimate, 1.25 / sqrt 2 of that mean, is 1.25 sqrt(2 / pi) s = 0.9974 s. Its own
+  // scatter with a 0.5 s time constant (about 1000 independent ticks) is a few per cent.
+  auto o = enabled<T>();
+  const double sd[4] = {0.5, 1.0, 2.0, 0.0};
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (int k = 0; k < 5000; ++k) {
+    F<T> raw;
+    for (int i = 0; i < 4; ++i) raw(i) = T(12.5 + sd[i] * n(rng));
+    o.update(raw, 0u, poise::Duration(), ms(1000), T(0.001), T(50), true);
+  }
+  CHECK(o.offsets() == F<T>::Zero());  // noise is no step
+  for (int i = 0; i < 3; ++i) {
+    CAPTURE(i);
+    CHECK(double(o.noise_std(i)) == doctest::Approx(0.9974 * sd[i]).epsilon(0.08));
+  }
+  CHECK(o.noise_std(3) == T(0));
+}

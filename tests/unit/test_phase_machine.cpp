@@ -763,6 +763,36 @@ TEST_CASE_TEMPLATE("phase machine / DebouncedTouchdownGuard: spikes and interrup
   }
 }
 
+TEST_CASE_TEMPLATE("phase machine / DebouncedTouchdownGuard: the threshold rises with the load's noise", T,
+                   float, double) {
+  // td_config: force_threshold 5 N, 4 ticks; noise_sigmas 3 (the default). With a noise of
+  // 0.5 N the threshold is 5 + 3 * 0.5 = 6.5 N: 6.4 N never fires, 6.6 N fires on the 4th
+  // tick. A noise of 0 (the approach), negative or non-finite counts as none: 5 N.
+  auto c = td_config<T>();
+  REQUIRE(c.noise_sigmas == T(3));
+  auto run = [&](T load, T noise) {
+    poise::DebouncedTouchdownGuard<T> g;
+    for (int t = 60; t < 70; ++t) {
+      GuardInput<T> in = td_input<T>(load, t);
+      in.swing_load_noise = noise;
+      if (g.update(in, c)) return t - 59;
+    }
+    return 0;
+  };
+  CHECK(run(T(6.4), T(0.5)) == 0);
+  CHECK(run(T(6.6), T(0.5)) == 4);
+  CHECK(run(T(5.1), T(0)) == 4);
+  CHECK(run(T(5.1), T(-1)) == 4);
+  CHECK(run(T(5.1), std::numeric_limits<T>::quiet_NaN()) == 4);
+  CHECK(run(T(5.1), std::numeric_limits<T>::infinity()) == 4);
+  c.noise_sigmas = T(0);  // off: the plain threshold whatever the noise
+  CHECK(run(T(5.1), T(0.5)) == 4);
+  c.noise_sigmas = T(-1);
+  CHECK(c.validate().to_string().find("touchdown_guard.noise_sigmas") != std::string::npos);
+  c.noise_sigmas = std::numeric_limits<T>::infinity();
+  CHECK_FALSE(c.validate().ok());
+}
+
 TEST_CASE_TEMPLATE("phase machine: touchdown timing inside the machine (min_time, ticks)", T,
                    float, double) {
   // Swing foot loaded in short bursts early, then continuously from tick 30 of single support.

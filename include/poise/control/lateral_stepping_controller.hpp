@@ -320,6 +320,7 @@ class LateralSteppingController {
     gi.cop = est_.cop;
     gi.cop_valid = cop_ok_ && !lift_off_suspect();
     gi.swing_load = touchdown_load();
+    gi.swing_load_noise = touchdown_noise();
     gi.total_load = est_.total_force;
     gi.input_valid = control_ok_ && sensors_ok_;  // sensor_lost latches safe like bad input
     gi.phi = phi_;
@@ -510,6 +511,28 @@ class LateralSteppingController {
     if (s->support_air_ticks == 0 || !foot_readable(support)) return own;
     const Scalar drop = s->support_air_load - est_.foot_force(support);
     return own < drop ? own : drop;
+  }
+
+  /// The standard deviation of the touchdown load's noise while the swing foot is in its
+  /// flight (before model_.air_end(), where a contact is not expected): the swing cells'
+  /// noise (LoadCellOffsets::noise_std) after the force low-pass, whose first order with
+  /// a = dt / (tau + dt) passes sqrt(a / (2 - a)) of white noise (0.243 at 20 Hz and 1 kHz).
+  /// In the approach, and without the offset estimation, 0: the guard's plain threshold.
+  Scalar touchdown_noise() const noexcept {
+    using std::sqrt;
+    if (!offsets_.active() || !is_single_support(machine_.phase()) || !(machine_.phase_time() < model_.air_end()))
+      return Scalar(0);
+    const int swing = foot_index(other(machine_.support()));
+    Scalar var = Scalar(0);
+    for (int i = 0; i < points; ++i)
+      if (Geometry::foot_of(i) == swing) var += offsets_.noise_std(i) * offsets_.noise_std(i);
+    const Scalar f = cfg().sensing.force_filter_hz;
+    const Scalar dt = step_.template seconds<Scalar>();
+    if (f > Scalar(0) && dt > Scalar(0)) {
+      const Scalar a = dt / (Scalar(1) / (Scalar(6.283185307179586) * f) + dt);
+      var *= a / (Scalar(2) - a);
+    }
+    return sqrt(var);
   }
 
   /// The swing foot's load for the touchdown guard, from its points that passed the sensor

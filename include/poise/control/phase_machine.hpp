@@ -87,6 +87,11 @@ struct GuardInput {
   bool cop_valid = false;
   Side support = Side::right;        ///< support side of the current or next single support
   Scalar swing_load = Scalar(0);     ///< [N] normal force on the swing foot
+  /// [N] standard deviation of the noise in `swing_load` where a contact would be a surprise
+  /// (the composed controller: while the swing foot is in its flight, before the approach to
+  /// the ground; estimated from the cells' one-tick changes, after the force low-pass), 0 in
+  /// the approach and where no noise is known.
+  Scalar swing_load_noise = Scalar(0);
   Scalar total_load = Scalar(0);     ///< [N] total normal force
   bool input_valid = true;           ///< the measurement passed validation this tick
   Scalar phi = Scalar(0);            ///< [rad] sway angle (eq. 25)
@@ -137,8 +142,12 @@ struct CopThresholdGuard {
 };
 
 /// Single -> double support (Section IV.D): the swing foot's normal force exceeds
-/// `force_threshold` on `ticks` consecutive ticks, counted only after `min_time` in single
-/// support (touchdown spikes then false contacts right after lift-off cannot trigger it).
+/// `force_threshold` (plus `noise_sigmas` times GuardInput::swing_load_noise) on `ticks`
+/// consecutive ticks, counted only after `min_time` in single support (touchdown spikes then
+/// false contacts right after lift-off cannot trigger it). The noise term keeps load-cell
+/// noise from faking a contact with the foot at the top of its swing (measured with 2 N of
+/// noise: one touchdown in five detected 11-16 mm above the ground, the foot then dropped;
+/// docs/robustness.md, "Noise: false touchdowns in flight").
 /// `first_contact()` is true on the tick a run of contact ticks starts, so the controller can
 /// keep the last sample *before* contact.
 template <typename Scalar>
@@ -147,6 +156,9 @@ struct DebouncedTouchdownGuard {
     Scalar force_threshold = Scalar(1.5);  ///< [N] > 0. Relative: 2.96 % of the weight (M + 2 m + 2 m_f) g
     int ticks = 10;                        ///< consecutive ticks, >= 1. Robot-independent
     Scalar min_time = Scalar(0.5);         ///< [s] in single support before contact counts. Robot-independent
+    /// >= 0: the threshold is raised by this many standard deviations of the swing load's
+    /// noise (GuardInput::swing_load_noise). Robot-independent
+    Scalar noise_sigmas = Scalar(3);
 
     ValidationReport validate() const noexcept {
       ValidationReport r;
@@ -154,6 +166,8 @@ struct DebouncedTouchdownGuard {
                 "touchdown_guard.force_threshold", "must be finite and > 0");
       r.require(ticks >= 1, "touchdown_guard.ticks", "must be >= 1");
       r.require(is_finite(min_time) && !(min_time < Scalar(0)), "touchdown_guard.min_time",
+                "must be finite and >= 0");
+      r.require(is_finite(noise_sigmas) && !(noise_sigmas < Scalar(0)), "touchdown_guard.noise_sigmas",
                 "must be finite and >= 0");
       return r;
     }
@@ -169,7 +183,9 @@ struct DebouncedTouchdownGuard {
       count_ = 0;
       return false;
     }
-    if (in.swing_load > c.force_threshold) {
+    // A non-finite noise figure counts as none (the threshold stays the configured one).
+    const Scalar noise = is_finite(in.swing_load_noise) && in.swing_load_noise > Scalar(0) ? in.swing_load_noise : Scalar(0);
+    if (in.swing_load > c.force_threshold + c.noise_sigmas * noise) {
       if (count_ == 0) first_ = true;
       if (count_ < c.ticks) ++count_;
     } else {

@@ -129,6 +129,7 @@ class LoadCellOffsets {
     offsets_ = tare_;
     clear_history();
     noise_.setZero();
+    noise_ticks_ = 0;
     window_count_ = 0;
     window_done_ = false;
     steps_ = rezeroed_ = 0;
@@ -247,6 +248,12 @@ class LoadCellOffsets {
   const Forces& tare_offsets() const noexcept { return tare_; }
   int steps_detected() const noexcept { return steps_; }
   int rezeroed() const noexcept { return rezeroed_; }
+  /// [N] standard deviation of cell i's reading noise, from its one-tick changes (their mean
+  /// absolute value times 1.25, the standard deviation of a change for Gaussian noise, over
+  /// sqrt 2 for white noise; time constant 0.5 s, tracked while step_detection is on; 0
+  /// until then). Includes the load's own one-tick change, negligible at 1 kHz except at
+  /// impacts.
+  Scalar noise_std(int i) const noexcept { return Scalar(0.88388347648318440) * noise_(i); }  // 1.25 / sqrt(2)
 
  private:
   static constexpr std::uint32_t bit(int i) noexcept { return std::uint32_t{1} << i; }
@@ -272,9 +279,16 @@ class LoadCellOffsets {
       if (j != skip) var += noise_(j) * noise_(j);
     return Scalar(1.25) * Scalar(sqrt(var)) / averaged;
   }
-  /// Tracks each cell's mean absolute one-tick change (time constant 0.5 s).
+  /// Tracks each cell's mean absolute one-tick change (time constant 0.5 s). From the start
+  /// (or a reset) it is the plain mean of the changes so far, until that mean weighs a new
+  /// change less than the low-pass does: an estimate started at 0 would still be 37 % short
+  /// after 0.5 s and let noise pass the step threshold (measured: a false 1.5 N offset at
+  /// 0.13 s from 0.5 N of noise).
   void track_noise(const Forces& c, const Forces& prev, const Scalar& dt) noexcept {
-    const Scalar a = dt / (Scalar(0.5) + dt);
+    if (noise_ticks_ < noise_warm_ticks) ++noise_ticks_;
+    const Scalar mean = Scalar(1) / Scalar(noise_ticks_);
+    const Scalar lp = dt / (Scalar(0.5) + dt);
+    const Scalar a = lp < mean ? mean : lp;
     for (int i = 0; i < Points; ++i) noise_(i) += a * (abs_value(Scalar(c(i) - prev(i))) - noise_(i));
   }
 
@@ -402,7 +416,9 @@ class LoadCellOffsets {
       }
       k.cell = -1;
     }
-    if (!weight_valid || history_count_ < 2 || failed_ != 0u) return;
+    // No step before the noise estimate has min_noise_ticks changes to go on (its error then
+    // about 8 %): its threshold would be too low.
+    if (!weight_valid || history_count_ < 2 || failed_ != 0u || noise_ticks_ < min_noise_ticks) return;
     // Over one tick (a step amid fast load changes) and over the whole window (a step amid a
     // contact transient of a few ticks).
     const Forces& last = history_[(head_ + n - 1) % (n + 1)];  // the previous tick
@@ -522,6 +538,9 @@ class LoadCellOffsets {
   int history_count_ = 0;
   Candidate candidates_[max_candidates] = {};
   Forces noise_ = Forces::Zero();  // [N] mean absolute one-tick change of each cell
+  static constexpr int noise_warm_ticks = 1 << 20;  // the count saturates here (then the low-pass alone)
+  static constexpr int min_noise_ticks = 100;       // changes seen before a step is considered
+  int noise_ticks_ = 0;                             // changes tracked since the start or reset()
   Forces block_acc_ = Forces::Zero();  // [N] sum of this block's readings so far
   int block_n_ = 0;                    // ticks in it
   static constexpr int block_count = 5;
