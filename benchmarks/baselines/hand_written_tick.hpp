@@ -35,8 +35,9 @@
 /// Matched library version: the controller with the SensorMonitor stage (config field
 /// `sensing.sensors`, enabled by default), one torque limit after the blend, phi and its
 /// rate halved before the difference, the split solved by its Schur complement (4x4
-/// L D L^T), and the entry action of a switch made on an invalid tick run on the next valid
-/// one. tests/baselines (CTest baselines_equivalence) fails when the library moves on.
+/// L D L^T), the entry action of a switch made on an invalid tick run on the next valid
+/// one, and the weight held while a cell is a dead-cell suspect. tests/baselines (CTest
+/// baselines_equivalence) fails when the library moves on.
 ///
 /// Setup (make_hand_written_params) may use the library: it validates the configuration with
 /// the library's own controller, copies the contact coordinates from its estimator, and
@@ -454,7 +455,14 @@ class HandWrittenMonitor {
     have_prev_ = true;
     const bool warming = !w_ok;
     off_ns_ = (failed == 0 && sum_off) ? off_ns_ + step : 0;
-    const bool learn = warming || !sum_off || p.relearn_ns < off_ns_;
+    // The composed controller's dead-cell suspects (scan_zero_cells, SensorMonitor::
+    // set_suspects): a reading inside the zero band while the other cell of its foot (RO/RI,
+    // LI/LO: index i ^ 1) reads above it. While any, the weight does not learn a sum below it.
+    bool suspect = false;
+    for (int i = 0; i < 4; ++i)
+      suspect = suspect || (std::fabs(raw[i]) <= p.zero_band && p.zero_band < raw[i ^ 1]);
+    const bool held = !warming && suspect && sum_raw < weight_;
+    const bool learn = (warming || !sum_off || p.relearn_ns < off_ns_) && !held;
     const bool clean = warming ? ((~usable & 0xFu) | stuck_now) == 0u : failed == 0;
     if (clean && learn && !(sum_raw < p.min_weight) && dt_ok) {
       if (weight_ns_ == 0) {
