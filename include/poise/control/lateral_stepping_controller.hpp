@@ -417,17 +417,24 @@ class LateralSteppingController {
     zero_mask_ = suspect_mask_ = 0;
     if (sc.enabled) {
       std::uint32_t zero = 0, loaded = 0;
+      const bool corrected = offsets_.active();  // else every offset is 0
       for (int i = 0; i < points; ++i) {
         const Scalar r = m.forces(i);
-        const Scalar c = r - offsets_.offsets()(i);
         zero_mask_ |= std::uint32_t(abs_value(r) <= sc.zero_band) << i;  // NaN: neither
-        zero |= std::uint32_t(abs_value(c) <= sc.zero_band) << i;
-        loaded |= std::uint32_t(sc.zero_band < c) << i;
+        if (corrected) {
+          const Scalar c = r - offsets_.offsets()(i);
+          zero |= std::uint32_t(abs_value(c) <= sc.zero_band) << i;
+          loaded |= std::uint32_t(sc.zero_band < c) << i;
+        } else {
+          loaded |= std::uint32_t(sc.zero_band < r) << i;
+        }
       }
       zero |= zero_mask_;
-      for (int i = 0; i < points; ++i) {
-        const std::uint32_t b = std::uint32_t{1} << i;
-        if ((zero & b) && (loaded & foot_mask(Geometry::foot_of(i)) & ~b)) suspect_mask_ |= b;
+      if (zero != 0u) {
+        for (int i = 0; i < points; ++i) {
+          const std::uint32_t b = std::uint32_t{1} << i;
+          if ((zero & b) && (loaded & foot_mask(Geometry::foot_of(i)) & ~b)) suspect_mask_ |= b;
+        }
       }
     }
     monitor_.set_suspects(suspect_mask_);
