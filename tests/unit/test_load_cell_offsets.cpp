@@ -352,8 +352,8 @@ TEST_CASE_TEMPLATE("load-cell offsets: a re-zeroed cell's correction is not take
   // absorbed it (53 N for 50 N). The left foot swings for 2 s: the re-zeroing takes LO's
   // +3 N at the end of its window. The reading of that tick must be corrected with the new
   // offset: corrected with the old one it reads 3 N and the sum 53 N, the next tick 0 N and
-  // 50 N, a step of -3 N that the sum follows, which the in-air test would take as an offset
-  // of -3 N (back to 0) after step_window ticks.
+  // 50 N, a step of -3 N that the sum follows, which the step detection took as an offset
+  // of -3 N (back to 0; one step detected).
   auto o = enabled<T>();
   const auto& c = o.config();
   const std::uint32_t left = 0xCu;  // LI, LO in the air

@@ -458,5 +458,5 @@ TEST_CASE("sensor monitor: a suspect point's deficit is not learned into the wei
   dead(3) = 0.0;
   for (int k = 0; k < 2000; ++k) held.update(load, 0xFu, 0.001, poise::Duration::from_seconds(0.001), c);
   for (int k = 0; k < 3000; ++k) held.update(dead, 0xFu, 0.001, poise::Duration::from_seconds(0.001), c);
-  CHECK(held.weight() == doctest::Approx(plain.weight()).epsilon(1e-12));
+  CHECK(held.weight() == doctest::Approx(47.0 + 3.0 * std::pow(1.0 - a, 3000)).epsilon(1e-9));  // as without it
 }

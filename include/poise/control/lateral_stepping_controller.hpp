@@ -533,12 +533,8 @@ class LateralSteppingController {
     Scalar var = Scalar(0);
     for (int i = 0; i < points; ++i)
       if (Geometry::foot_of(i) == swing) var += offsets_.noise_std(i) * offsets_.noise_std(i);
-    const Scalar f = cfg().sensing.force_filter_hz;
-    const Scalar dt = step_.template seconds<Scalar>();
-    if (f > Scalar(0) && dt > Scalar(0)) {
-      const Scalar a = dt / (Scalar(1) / (Scalar(6.283185307179586) * f) + dt);
-      var *= a / (Scalar(2) - a);
-    }
+    const Scalar a = force_filter_coefficient(step_.template seconds<Scalar>());
+    if (a > Scalar(0)) var *= a / (Scalar(2) - a);
     return sqrt(var);
   }
 
@@ -827,10 +823,8 @@ class LateralSteppingController {
   /// state as it was; the output snaps to a constant input once within 1 mN. Returns whether
   /// it filtered (force_filter_hz > 0 and a valid dt).
   bool filter_forces(const Measurement& m) noexcept {
-    const Scalar f = cfg().sensing.force_filter_hz;
-    if (!(f > Scalar(0)) || !is_finite(m.dt) || !(m.dt > Scalar(0))) return false;
-    const Scalar tau = Scalar(1) / (Scalar(6.283185307179586) * f);
-    const Scalar a = m.dt / (tau + m.dt);
+    const Scalar a = force_filter_coefficient(m.dt);
+    if (!(a > Scalar(0))) return false;
     for (int i = 0; i < points; ++i) {
       const Scalar x = forces_(i);
       if (!is_finite(x)) continue;
@@ -845,6 +839,15 @@ class LateralSteppingController {
     }
     have_filter_ = true;
     return true;
+  }
+
+  /// The force low-pass's coefficient a = dt / (tau + dt), tau = 1 / (2 pi force_filter_hz),
+  /// for a time step dt [s]; 0 when the low-pass is off or dt is not finite and > 0.
+  Scalar force_filter_coefficient(const Scalar& dt) const noexcept {
+    const Scalar f = cfg().sensing.force_filter_hz;
+    if (!(f > Scalar(0)) || !is_finite(dt) || !(dt > Scalar(0))) return Scalar(0);
+    const Scalar tau = Scalar(1) / (Scalar(6.283185307179586) * f);
+    return dt / (tau + dt);
   }
 
   /// The contact points of one foot, as a bit mask.

@@ -283,7 +283,7 @@ class LoadCellOffsets {
   /// (or a reset) it is the plain mean of the changes so far, until that mean weighs a new
   /// change less than the low-pass does: an estimate started at 0 would still be 37 % short
   /// after 0.5 s and let noise pass the step threshold (measured: a false 1.5 N offset at
-  /// 0.13 s from 0.5 N of noise).
+  /// 0.13 s with 0.5-2 N of noise on the cells).
   void track_noise(const Forces& c, const Forces& prev, const Scalar& dt) noexcept {
     if (noise_ticks_ < noise_warm_ticks) ++noise_ticks_;
     const Scalar mean = Scalar(1) / Scalar(noise_ticks_);
