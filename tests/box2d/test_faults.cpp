@@ -495,6 +495,46 @@ TEST_SUITE("faults_slope") {
   }
 }
 
+// One-cell offsets of +-3 N that made the robot fall in the 1440-run matrix of
+// docs/robustness.md ("One cell offset of +-3 N"), each for a different reason in the offset
+// estimation (estimation/load_cell_offsets.hpp), all noise-free with the start-up tare:
+// - -3 N on LI at 21.1 s, 0.6 s into a shift, with LI carrying 3.3 N: its reading went to
+//   0.3 N, a step onto zero, refused as a dead cell; the offset was never learned, the
+//   next lift-off came early and the robot fell at 28.9 s (59 of 1440 runs, every seed and
+//   slope). Such a step is now followed until the cell reads a load again.
+// - +3 N on LO at 7.3 s (seed 4): the confirmation 0.1 s later met a contact transient (the
+//   sum's 8-tick mean 5 N above W) and refused it; fell at 8.9 s. The sum is now judged over
+//   the second half of the confirm time, three ticks in four.
+// - +3 N on LO at 47.2 s (seed 3): a transient in which LO fell 3.2 N while the others jumped
+//   (the sum as for LO stepping back) was taken for the step returning; fell at 48.2 s. A
+//   step back must now be the cell's alone.
+TEST_SUITE("faults_slope") {
+  SteppingSummary offset_run(const char* fault, double slope, std::uint64_t seed) {
+    SteppingScenario sc;
+    sc.slope = SlopeSchedule::constant(slope);
+    sc.faults.push_back(*poise_sim::parse_fault(fault));
+    sc.duration = sc.faults.back().start + kAfterFault;
+    sc.seed = seed;
+    sc.tare = true;
+    return run_stepping(sc);
+  }
+  void check_offset_learned(const SteppingSummary& s, int cell, double offset) {
+    REQUIRE_MESSAGE(s.error.empty(), s.error);
+    CHECK_FALSE(s.fell);
+    CHECK(s.steps_after_first_fault.value_or(0) >= kStepsAfter);
+    CHECK(s.estimated_offsets_n[static_cast<std::size_t>(cell)] == doctest::Approx(offset).epsilon(0.05));
+  }
+  TEST_CASE("offset -3 N on LI 0.6 s into a shift, the reading onto zero (flat, seed 1)") {
+    check_offset_learned(offset_run("bias=-3:LI@21.1", 0.0, 1), 2, -3.0);
+  }
+  TEST_CASE("offset +3 N on LO, a contact transient at its confirmation (flat, seed 4)") {
+    check_offset_learned(offset_run("bias=+3:LO@7.3", 0.0, 4), 3, 3.0);
+  }
+  TEST_CASE("offset +3 N on LO, then a transient that looks like its step back (flat, seed 3)") {
+    check_offset_learned(offset_run("bias=+3:LO@47.2", 0.0, 3), 3, 3.0);
+  }
+}
+
 TEST_SUITE("disturbances") {
   TEST_CASE("push +0.5 N s in double support, flat") {
     const double t = fault_time(0.0, 0, false);

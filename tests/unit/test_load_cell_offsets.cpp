@@ -393,3 +393,97 @@ TEST_CASE_TEMPLATE("load-cell offsets: noise_std estimates each cell's reading n
   }
   CHECK(o.noise_std(3) == T(0));
 }
+
+TEST_CASE_TEMPLATE("load-cell offsets: a step onto zero is an offset only once the cell reads a load again", T,
+                   float, double) {
+  // Double support, W = 50 N; LI carries 3.3 N. In one tick its reading drops by 3.3 N
+  // and the force sum with it. Then the load moves from the right foot onto LI (0.005 N a
+  // tick, the sum unchanged). The suspect mask is what the controller
+  // passes: LI while its reading is inside the 0.5 N zero band and LO (12.4 N) is loaded.
+  // - An offset of -3 N: LI reads 0.3 N, then its load less 3 N; the sum stays 3 N below
+  //   W. Expected: offset -3 N, taken once LI reads 1 N (min_step) again: 0.3 + 0.005 k = 1
+  //   at k = 140. The candidate is judged at its confirm time (k = 100) and, while its cell
+  //   still reads zero, again every half confirm time (50 ticks): at k = 150 (float sums of
+  //   the 1 ms steps may make it a tick later).
+  // - A dead cell: LI reads 0 whatever its load; the sum stays below W. Expected: nothing.
+  // Before this rule every step onto a zero reading was refused as a dead cell: the -3 N
+  // offset was never learned, and 59 of 1440 Box2D runs with a one-cell offset fell.
+  const T w = T(50);
+  auto run = [&](bool dead) {
+    auto o = enabled<T>();
+    F<T> load;
+    load << T(17.15), T(17.15), T(3.3), T(12.4);
+    for (int k = 0; k < 200; ++k) o.update(load, 0u, poise::Duration(), ms(0), T(0.001), w, true);
+    int taken_at = -1;
+    for (int k = 0; k < 1000; ++k) {
+      if (k > 0) {
+        load(0) -= T(0.0025);
+        load(1) -= T(0.0025);
+        load(2) += T(0.005);
+      }
+      F<T> raw = load;
+      raw(2) = dead ? T(0) : T(load(2) - T(3));
+      const std::uint32_t suspect = std::abs(double(raw(2))) <= 0.5 ? 0x4u : 0u;
+      o.update(raw, 0u, poise::Duration(), ms(0), T(0.001), w, true, 0u, suspect);
+      if (taken_at < 0 && o.steps_detected() > 0) taken_at = k;
+    }
+    return std::make_pair(o, taken_at);
+  };
+  const auto offset = run(false);
+  CHECK(offset.first.steps_detected() == 1);
+  CHECK(double(offset.first.offsets()(2)) == doctest::Approx(-3.0).epsilon(1e-4));
+  CHECK(offset.second >= 150);  // not at the confirm time: LI still reads zero then
+  CHECK(offset.second <= 152);
+  const auto dead = run(true);
+  CHECK(dead.first.steps_detected() == 0);
+  CHECK(dead.first.offsets() == F<T>::Zero());
+}
+
+TEST_CASE_TEMPLATE("load-cell offsets: a contact transient at the confirmation or across the cells does not hide a step",
+                   T, float, double) {
+  // Double support, W = 50 N. LO steps +3 N in one tick and the sum with it (an offset).
+  const T w = T(50);
+  F<T> base;
+  base << T(12.5), T(12.5), T(12.5), T(12.5);
+  auto start = [&]() {
+    auto o = enabled<T>();
+    for (int k = 0; k < 200; ++k) o.update(base, 0u, poise::Duration(), ms(0), T(0.001), w, true);
+    return o;
+  };
+  F<T> stepped = base;
+  stepped(3) += T(3);
+  // (a) Ticks 95-104, around the confirm time (0.1 s): every cell 1.25 N up (the sum 5 N
+  // above W + 3). A test of the sum at the confirm time alone refused the step (the 8-tick
+  // mean was 5 N off there); over the second half of the confirm time (ticks 50-100) 44 of
+  // 50 ticks have the sum off by the step, more than three in four. Expected: +3 N.
+  {
+    auto o = start();
+    for (int k = 0; k < 300; ++k) {
+      F<T> raw = stepped;
+      if (k >= 95 && k < 105) raw.array() += T(1.25);
+      o.update(raw, 0u, poise::Duration(), ms(0), T(0.001), w, true);
+    }
+    CHECK(o.steps_detected() == 1);
+    CHECK(double(o.offsets()(3)) == doctest::Approx(3.0).epsilon(1e-4));
+  }
+  // (b) Ticks 50-51: a transient in which LO drops 3.2 N while the others jump by +2.4,
+  // +2.2 and -4.5 N (the sum -3.1 N, as a step back of LO would give), then everything
+  // returns to where it was. Measured in Box2D so; it was taken for LO's step returning
+  // and the offset was dropped. A step back must be the cell's alone. Expected: +3 N.
+  {
+    auto o = start();
+    for (int k = 0; k < 300; ++k) {
+      F<T> raw = stepped;
+      if (k == 50 || k == 51) {
+        const T f = k == 50 ? T(1) : T(0.5);
+        raw(0) += f * T(2.4);
+        raw(1) += f * T(2.2);
+        raw(2) -= f * T(4.5);
+        raw(3) -= f * T(3.2);
+      }
+      o.update(raw, 0u, poise::Duration(), ms(0), T(0.001), w, true);
+    }
+    CHECK(o.steps_detected() == 1);
+    CHECK(double(o.offsets()(3)) == doctest::Approx(3.0).epsilon(1e-4));
+  }
+}

@@ -274,9 +274,9 @@ class LateralSteppingController {
         const Phase ph = machine_.phase();
         const std::uint32_t swing = is_single_support(ph) ? foot_mask(foot_index(other(machine_.support()))) : 0u;
         // A suspect cell (zero under a loaded foot) may be dead: the sum misses its load, so no
-        // sum-based offset verdict, as for a failed one.
+        // sum-based offset verdict, as for a failed one, but on its own step onto zero.
         offsets_.update(m.forces, swing, machine_.phase_time(), model_.air_end(), m.dt, monitor_.weight(),
-                        monitor_.weight_valid(), (have_check_ ? check_.failed_mask : 0u) | suspect_mask_);
+                        monitor_.weight_valid(), have_check_ ? check_.failed_mask : 0u, suspect_mask_);
       }
       offsets_.correct(m.forces, forces_);
     } else {

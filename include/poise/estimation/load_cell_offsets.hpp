@@ -162,11 +162,17 @@ class LoadCellOffsets {
 
   /// Learn from this tick's raw reading. `swing_mask`: the cells of a foot in the air (0 in
   /// double support), `in_swing`: how long it has been in the air; `weight`: the monitor's
-  /// weight estimate (valid or not). Stale frames must not be passed.
+  /// weight estimate (valid or not). `failed_mask`: cells the monitor failed; `suspect_mask`:
+  /// cells reading zero while another cell of their foot is loaded (maybe dead, maybe an
+  /// offset that took the reading to zero). Both stop every sum-based verdict but one: a
+  /// suspect's own step onto zero, followed until the cell reads a load again (see
+  /// consider()). Stale frames must not be passed.
   void update(const Forces& raw, std::uint32_t swing_mask, Duration in_swing, Duration air_end, const Scalar& dt,
-              const Scalar& weight, bool weight_valid, std::uint32_t failed_mask = 0u) noexcept {
+              const Scalar& weight, bool weight_valid, std::uint32_t failed_mask = 0u,
+              std::uint32_t suspect_mask = 0u) noexcept {
     if (!config_ok_ || !config_.enabled) return;
-    failed_ = failed_mask;
+    failed_ = failed_mask | suspect_mask;
+    suspect_ = suspect_mask;
     Forces c;
     correct(raw, c);
     bool finite = true;
@@ -374,25 +380,49 @@ class LoadCellOffsets {
       k.time += dt;
       k.sum_acc += c.sum();
       ++k.ticks;
-      if (k.time < k.confirm) continue;
-      // While the monitor fails a cell the sum misses that cell's load: wait (its brief
-      // verdicts on contact transients pass), and give up after twice the confirm time.
-      if (failed_ != 0u) {
-        if (!(k.time < Scalar(2) * k.confirm)) k.cell = -1;
-        continue;
-      }
-      Scalar window = Scalar(0);  // the sum over the last step_window ticks, averaged (contact noise)
-      for (int j = 0; j < history_count_; ++j) window += history_[j].sum();
-      window /= Scalar(history_count_);
       const Scalar tol = config_.confirm_tolerance * abs_value(k.delta);
       // It moved by the step and stayed; before, the sum agreed with the weight, and after it
       // is off by the step (the weight does not change), both up to the sum's dynamic swing
       // while the robot moves (sum_swing).
       const Scalar tol_w = tol + config_.sum_swing;
+      // Single-reading steps: over the second half of the confirm time, the ticks on which the
+      // sum is off the weight, and off the sum before, by the step. A contact transient moves
+      // the sum for a few ticks; one at the confirmation refused a +3 N offset on LO (the
+      // 8-tick mean 5 N above W then) and the robot fell (docs/robustness.md).
+      if (!k.averaged && !(k.time < k.confirm / Scalar(2)) && failed_ == 0u) {
+        const Scalar sum = c.sum();
+        ++k.seen;
+        if (abs_value(Scalar(sum - weight - k.delta)) < tol_w && abs_value(Scalar(sum - k.sum_before - k.delta)) < tol)
+          ++k.good;
+      }
+      if (k.time < k.confirm) continue;
+      if (k.onto_zero) {
+        // A step onto a zero reading is a dead cell or an offset as large as the cell's load:
+        // only a cell that reads a load again is alive. Wait for that, and for no cell to be
+        // failed or suspect, however long (the next re-zeroing clears the history, and with
+        // it a dead cell's candidate); the count above starts again from then.
+        if (failed_ != 0u || abs_value(Scalar(c(k.cell) + offsets_(k.cell))) < config_.min_step) {
+          k.time = k.confirm / Scalar(2);
+          k.seen = k.good = 0;
+          continue;
+        }
+      } else if (failed_ != 0u) {
+        // While the monitor fails a cell the sum misses that cell's load: wait (its brief
+        // verdicts on contact transients pass), and give up after twice the confirm time.
+        if (!(k.time < Scalar(2) * k.confirm)) k.cell = -1;
+        continue;
+      }
+      // Ticks with a failed cell are not counted: at least half of that half must be (a
+      // candidate that waited on a failure and was judged on the one tick after it took a
+      // false 4.4 N, measured), else wait, up to twice the confirm time.
+      if (!k.averaged && Scalar(k.seen) * dt < k.confirm / Scalar(4)) {
+        if (!(k.time < Scalar(2) * k.confirm)) k.cell = -1;
+        continue;
+      }
       bool confirmed = false;
       if (!k.averaged) {
-        confirmed = abs_value(Scalar(k.sum_before - weight)) < tol_w && abs_value(Scalar(window - weight - k.delta)) < tol_w &&
-                    abs_value(Scalar(window - k.sum_before - k.delta)) < tol;
+        // Three in four of those ticks: a transient of up to a quarter of that time passes.
+        confirmed = abs_value(Scalar(k.sum_before - weight)) < tol_w && 4 * k.good >= 3 * k.seen;
       } else {
         // A step seen in block means (noisy cells): the same tests on the sum averaged over
         // the whole confirm time, and the last block's mean (up to two of its noise's standard
@@ -400,6 +430,9 @@ class LoadCellOffsets {
         // monitor's estimate drifts toward an offset the sum carries: 0.6 N in 0.5 s for 3 N).
         using std::sqrt;
         const Scalar after = k.sum_acc / Scalar(k.ticks);
+        Scalar window = Scalar(0);  // the sum over the last step_window ticks, averaged
+        for (int j = 0; j < history_count_; ++j) window += history_[j].sum();
+        window /= Scalar(history_count_);
         const Scalar recent = blocks_ > 0 ? Scalar(block_mean_[0].sum()) : window;
         const Scalar recent_ticks = Scalar(blocks_ > 0 ? config_.block_ticks : history_count_);
         const Scalar recent_noise = change_noise(-1, Scalar(sqrt(Scalar(2) * recent_ticks)));
@@ -418,13 +451,16 @@ class LoadCellOffsets {
     }
     // No step before the noise estimate has min_noise_ticks changes to go on (its error then
     // about 8 %): its threshold would be too low.
-    if (!weight_valid || history_count_ < 2 || failed_ != 0u || noise_ticks_ < min_noise_ticks) return;
+    // With a failed cell, nothing; with suspects, only their own steps onto zero.
+    if (!weight_valid || history_count_ < 2 || (failed_ & ~suspect_) != 0u || noise_ticks_ < min_noise_ticks)
+      return;
+    const std::uint32_t allowed = suspect_ != 0u ? suspect_ : ~0u;
     // Over one tick (a step amid fast load changes) and over the whole window (a step amid a
     // contact transient of a few ticks).
     const Forces& last = history_[(head_ + n - 1) % (n + 1)];  // the previous tick
-    consider(c, last, weight, Scalar(1));
-    if (full && n > 1) consider(c, old, weight, Scalar(1));
-    if (config_.block_ticks > 0) accumulate_block(c, weight);
+    consider(c, last, weight, Scalar(1), allowed);
+    if (full && n > 1) consider(c, old, weight, Scalar(1), allowed);
+    if (config_.block_ticks > 0 && failed_ == 0u) accumulate_block(c, weight);
   }
 
   /// The block-mean test: the means of the last five blocks of block_ticks ticks, newest
@@ -467,21 +503,29 @@ class LoadCellOffsets {
                 std::uint32_t allowed = ~0u) noexcept {
     const Scalar sum_change = c.sum() - old.sum();
     int best = -1;
+    bool best_zero = false;
     Scalar best_miss = Scalar(0);
     for (int i = 0; i < Points; ++i) {
       const Scalar d = c(i) - old(i);
-      if ((failed_ & bit(i)) || !(allowed & bit(i)) || !(step_threshold(weight, i, averaged) < abs_value(d))) continue;
+      if ((failed_ & ~suspect_ & bit(i)) || !(allowed & bit(i)) || !(step_threshold(weight, i, averaged) < abs_value(d)))
+        continue;
       // Block means only where the noise hides a step from the one-tick test: on quiet cells
       // they add nothing but slow load changes taken for steps (false offsets on slopes).
       if (averaged > Scalar(1) && !(step_threshold(weight) < step_threshold(weight, i))) continue;
-      // A step onto a zero raw reading is a dead cell (or an unplugged one): the monitor's.
-      if (abs_value(Scalar(c(i) + offsets_(i))) < config_.min_step) continue;
+      // A step onto a zero raw reading is a dead (or unplugged) cell, or an offset that took
+      // a lightly loaded cell's reading to zero (measured: -3 N on a cell carrying 3.3 N at
+      // the start of a shift, docs/robustness.md). Followed, but confirmed only once the cell
+      // reads a load again (detect_step). A suspect's steps are taken only so; not in block
+      // means.
+      const bool zero = abs_value(Scalar(c(i) + offsets_(i))) < config_.min_step;
+      if ((zero && averaged > Scalar(1)) || (!zero && (suspect_ & bit(i)))) continue;
       // In block means the other cells' noise enters the miss too: two of its standard deviations.
       const Scalar miss = abs_value(Scalar(sum_change - d));
       const Scalar allowance = averaged > Scalar(1) ? Scalar(Scalar(2) * change_noise(i, averaged)) : Scalar(0);
       if (!(miss < config_.step_share * abs_value(d) + allowance)) continue;
       if (best < 0 || miss < best_miss) {
         best = i;
+        best_zero = zero;
         best_miss = miss;
       }
     }
@@ -492,9 +536,18 @@ class LoadCellOffsets {
     // contact transient, not an offset, even if the sum then stays off by as much for a while
     // (the robot's vertical motion; measured: a false 2.4 N in a noise-free 120 s run,
     // docs/robustness.md, "Latency").
+    // The step back must be mostly the cell's: in a contact transient every cell jumps, and
+    // changes of the others that cancel in the sum let one cell's pass for a step back
+    // (measured: the others moved 9.1 N against LO's 3.2 N, an LO offset was dropped so,
+    // 90 ms after it appeared, and the robot fell). A lift-off's spike that returns moves
+    // the others too, by less than the cell (1.4 N against 3.2 N, measured): still a return.
+    Scalar others = Scalar(0);
+    for (int j = 0; j < Points; ++j)
+      if (j != best) others += abs_value(Scalar(c(j) - old(j)));
+    const bool alone = others < abs_value(delta);
     bool returned = false;
     for (Candidate& k : candidates_) {
-      if (k.cell == best && abs_value(Scalar(k.delta + delta)) < config_.confirm_tolerance * abs_value(delta)) {
+      if (alone && k.cell == best && abs_value(Scalar(k.delta + delta)) < config_.confirm_tolerance * abs_value(delta)) {
         k.cell = -1;
         returned = true;
       }
@@ -507,10 +560,19 @@ class LoadCellOffsets {
       if (k.cell < 0 && free_slot < 0) free_slot = j;
     }
     if (free_slot < 0) return;
+    // The sum before the step: the old reading's, unless that reading was itself off the
+    // weight by more than the confirmation allows (a contact transient ended the tick before
+    // the step; measured: +3 N on LI at 7.3 s, one tick after the sum dipped 1.3 N below W,
+    // was refused and the robot fell, docs/robustness.md). Then the weight stands in for it,
+    // and the confirmation rests on the sum after the step: off the weight by the step.
+    Scalar before = old.sum();
+    if (averaged == Scalar(1) &&
+        !(abs_value(Scalar(before - weight)) < config_.confirm_tolerance * abs_value(delta) + config_.sum_swing))
+      before = weight;
     candidates_[free_slot] =
-        Candidate{best, delta, old.sum(), Scalar(0), Scalar(0), 0,
+        Candidate{best, delta, before, Scalar(0), Scalar(0), 0,
                   averaged > Scalar(1) ? config_.block_confirm_time : config_.confirm_time, weight,
-                  averaged > Scalar(1)};
+                  averaged > Scalar(1), best_zero};
   }
 
   Config config_{};
@@ -530,6 +592,9 @@ class LoadCellOffsets {
     Scalar confirm = Scalar(0);  // [s] confirm_time or block_confirm_time
     Scalar weight = Scalar(0);   // [N] the weight estimate when it was seen
     bool averaged = false;       // seen in block means
+    bool onto_zero = false;      // the step took the cell's raw reading to zero (dead or offset)
+    int seen = 0;                // ticks counted in the second half of the confirm time ...
+    int good = 0;                // ... and those on which the sum was off by the step
   };
   static constexpr int max_candidates = 4;
   static constexpr int max_window = 64;
@@ -555,7 +620,8 @@ class LoadCellOffsets {
   Forces air_step_sum_ = Forces::Zero();  // [N] the swing cells' steps of that tick, summed
   Forces air_acc_ = Forces::Zero();       // [N] sum of the cell's readings since
   Forces air_acc_sum_ = Forces::Zero();   // [N] sum of the force sums since
-  std::uint32_t failed_ = 0u;      // cells the monitor failed on the previous tick
+  std::uint32_t failed_ = 0u;      // cells the monitor failed on the previous tick, and the suspects
+  std::uint32_t suspect_ = 0u;     // cells reading zero under a loaded foot (this tick)
   Forces window_sum_ = Forces::Zero();
   Forces window_min_ = Forces::Zero();
   Forces window_max_ = Forces::Zero();
