@@ -20,9 +20,12 @@
 ///    (a robot heavier than its model sags lower) raises both for a few ticks of impact only.
 /// 3. **Steps between swings**: the robot's weight does not change, so a one-tick change of one
 ///    cell that the force sum shares (a load moving between cells leaves the sum alone), after
-///    which the sum stays off by that change for `confirm_time`, is an offset of that cell. A transient (a contact spike of the
+///    which the sum stays off by that change (on three ticks in four of the second half of
+///    `confirm_time`), is an offset of that cell. A transient (a contact spike of the
 ///    simulator, an impact) leaves the sum where it was and is rejected, and a step that steps
-///    back (cell and sum) before its confirmation is dropped. Changes are taken over
+///    back (cell and sum, the other cells changing less) before its confirmation is dropped.
+///    A step onto a zero reading is a dead cell or an offset as large as the cell's load: it
+///    is taken only once the cell reads a load again. Changes are taken over
 ///    one tick and over `step_window` ticks, and up to four candidates are followed at once, so
 ///    a transient that coincides with a step does not hide it. Under noise a one-tick change
 ///    must clear `noise_factor` standard deviations of the cell's one-tick change (8.5 N at
@@ -33,7 +36,8 @@
 ///    (accumulate_block; docs/robustness.md, "An offset under noise").
 ///
 /// Offsets beyond `max_offset` are not applied: such a cell is a fault, left to the monitor;
-/// so are cells the monitor failed (`failed_mask`) and steps onto a zero reading (a dead cell).
+/// so are cells the monitor failed (`failed_mask`) and steps onto a zero reading while the
+/// cell stays at zero (a dead cell).
 /// Units: N. Frames and cell order: docs/conventions.md (RO, RI, LI, LO).
 
 #include <poise/core/duration.hpp>
@@ -388,11 +392,13 @@ class LoadCellOffsets {
       // Single-reading steps: over the second half of the confirm time, the ticks on which the
       // sum is off the weight, and off the sum before, by the step. A contact transient moves
       // the sum for a few ticks; one at the confirmation refused a +3 N offset on LO (the
-      // 8-tick mean 5 N above W then) and the robot fell (docs/robustness.md).
+      // 8-tick mean 5 N above W then) and the robot fell (docs/robustness.md). The weight is
+      // the estimate at the step: the monitor's drifts toward an offset the sum carries (a
+      // candidate waiting on its cell's return from zero saw it move 1.6 N).
       if (!k.averaged && !(k.time < k.confirm / Scalar(2)) && failed_ == 0u) {
         const Scalar sum = c.sum();
         ++k.seen;
-        if (abs_value(Scalar(sum - weight - k.delta)) < tol_w && abs_value(Scalar(sum - k.sum_before - k.delta)) < tol)
+        if (abs_value(Scalar(sum - k.weight - k.delta)) < tol_w && abs_value(Scalar(sum - k.sum_before - k.delta)) < tol)
           ++k.good;
       }
       if (k.time < k.confirm) continue;
@@ -422,7 +428,7 @@ class LoadCellOffsets {
       bool confirmed = false;
       if (!k.averaged) {
         // Three in four of those ticks: a transient of up to a quarter of that time passes.
-        confirmed = abs_value(Scalar(k.sum_before - weight)) < tol_w && 4 * k.good >= 3 * k.seen;
+        confirmed = abs_value(Scalar(k.sum_before - k.weight)) < tol_w && 4 * k.good >= 3 * k.seen;
       } else {
         // A step seen in block means (noisy cells): the same tests on the sum averaged over
         // the whole confirm time, and the last block's mean (up to two of its noise's standard
@@ -547,7 +553,10 @@ class LoadCellOffsets {
     const bool alone = others < abs_value(delta);
     bool returned = false;
     for (Candidate& k : candidates_) {
-      if (alone && k.cell == best && abs_value(Scalar(k.delta + delta)) < config_.confirm_tolerance * abs_value(delta)) {
+      // (Not a step onto zero: the cell reading its load again is what that waits for, and
+      // the sum tells a dead cell's return from an offset's.)
+      if (alone && !k.onto_zero && k.cell == best &&
+          abs_value(Scalar(k.delta + delta)) < config_.confirm_tolerance * abs_value(delta)) {
         k.cell = -1;
         returned = true;
       }
