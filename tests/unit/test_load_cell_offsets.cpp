@@ -454,8 +454,8 @@ TEST_CASE_TEMPLATE("load-cell offsets: a contact transient at the confirmation o
   stepped(3) += T(3);
   // (a) Ticks 95-104, around the confirm time (0.1 s): every cell 1.25 N up (the sum 5 N
   // above W + 3). A test of the sum at the confirm time alone refused the step (the 8-tick
-  // mean was 5 N off there); over the second half of the confirm time (ticks 50-100) 44 of
-  // 50 ticks have the sum off by the step, more than three in four. Expected: +3 N.
+  // mean was 5 N off there); over the second half of the confirm time (ticks 50-100) 45 of
+  // 51 ticks (ticks 95-100 are not) have the sum off by the step: more than three in four. Expected: +3 N.
   {
     auto o = start();
     for (int k = 0; k < 300; ++k) {
