@@ -394,7 +394,8 @@ class LoadCellOffsets {
       // the sum for a few ticks; one at the confirmation refused a +3 N offset on LO (the
       // 8-tick mean 5 N above W then) and the robot fell (docs/robustness.md). The weight is
       // the estimate at the step: the monitor's drifts toward an offset the sum carries (a
-      // candidate waiting on its cell's return from zero saw it move 1.6 N).
+      // candidate waiting on its cell's return from zero saw it at 49.5 N 0.4 s after the step,
+      // the sum then 47.1 N for a robot of about 50 N).
       if (!k.averaged && !(k.time < k.confirm / Scalar(2)) && failed_ == 0u) {
         const Scalar sum = c.sum();
         ++k.seen;
