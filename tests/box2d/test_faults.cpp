@@ -533,6 +533,48 @@ TEST_SUITE("faults_slope") {
   TEST_CASE("offset +3 N on LO, then a transient that looks like its step back (flat, seed 3)") {
     check_offset_learned(offset_run("bias=+3:LO@47.2", 0.0, 3), 3, 3.0);
   }
+  // The last three falls of that matrix had their offsets learned and fell at a touchdown: on
+  // its last single-support tick a contact point of the support foot dropped out for a tick
+  // (-3 N LI tared, seed 9, at 84.3 s: LO read 0), its ankle law answered -0.72 N m (0.01
+  // the tick before), and the switch's blend started from that torque and held it for 0.2 s;
+  // the new foot unloaded and the robot fell at 84.7 s (35.4 s and 53.3 s in the other two).
+  // The blend now starts from the last sample before contact, as the hand-over does.
+  TEST_CASE("offset -3 N on LI with the tare: a one-tick transient before the touchdown (flat, seed 9)") {
+    SteppingScenario sc;
+    sc.faults.push_back(*poise_sim::parse_fault("bias=-3:LI@0"));
+    sc.duration = 90.0;
+    sc.seed = 9;
+    sc.tare = true;
+    check_offset_learned(run_stepping(sc), 2, -3.0);
+  }
+  TEST_CASE("offset +3 N on LO at 21.1 s, the same at a later touchdown (slope -0.15, seed 1)") {
+    check_offset_learned(offset_run("bias=+3:LO@21.1", -0.15, 1), 3, 3.0);
+  }
+  TEST_CASE("offset -3 N on RO at 47.2 s, the same at a later touchdown (slope 0.15, seed 8)") {
+    check_offset_learned(offset_run("bias=-3:RO@47.2", 0.15, 8), 0, -3.0);
+  }
+  // +3 N on RO at 21.1 s on -0.15 rad, seed 2: 10 ms earlier a contact transient had made a
+  // candidate of LI (+2.97 N with the sum); the RO offset kept the sum off by 3 N, LI's
+  // candidate was confirmed in its place (a false +2.97 N on LI, RO's dropped) and the robot
+  // fell at 23.5 s. (It stood before the blend changes above, which moved the transient.)
+  TEST_CASE("offset +3 N on RO just after a transient on LI (slope -0.15, seed 2)") {
+    const SteppingSummary s = offset_run("bias=+3:RO@21.1", -0.15, 2);
+    check_offset_learned(s, 0, 3.0);
+    CHECK(std::abs(s.estimated_offsets_n[2]) < 0.5);
+  }
+  // +2 N on all four cells at 20 s, 1.7 s into a single support, no tare: no one-cell step, so
+  // nothing was learned; with the measured CoP scaled by W / (W + 8 N) every run of the matrix
+  // fell within 1.2 s (60 of 60). A step of several cells in one tick, one direction, that the
+  // sum follows is now an offset of each.
+  TEST_CASE("offset +2 N on every cell at once, late in a swing (flat, seed 1)") {
+    SteppingScenario sc;
+    for (const char* f : {"bias=+2:RO@20", "bias=+2:RI@20", "bias=+2:LI@20", "bias=+2:LO@20"})
+      sc.faults.push_back(*poise_sim::parse_fault(f));
+    sc.duration = 20.0 + kAfterFault;
+    sc.seed = 1;
+    const SteppingSummary s = run_stepping(sc);
+    for (int cell = 0; cell < 4; ++cell) check_offset_learned(s, cell, 2.0);
+  }
 }
 
 TEST_SUITE("disturbances") {
@@ -607,6 +649,39 @@ TEST_SUITE("disturbances") {
     REQUIRE_MESSAGE(s.error.empty(), s.error);
     CHECK(touchdowns >= 6);
     CHECK(without_contact == 0);
+    CHECK_FALSE(s.fell);
+  }
+  // 2 N of noise on 0.15 rad, seed 1: in the seventh touchdown hold the torque blend after the
+  // switch added the single-support ankle torque to the landing protection's, the old
+  // support ankle reached 1.0 N m on 45 N (its sole carries 0.9), the foot rolled onto its
+  // outer edge (inner corner 0 N), slapped back and the robot fell at 34.1 s. Its earlier
+  // holds kept 2.5-4.4 N on that corner. The blend now keeps each ankle within 0.8 l_f V
+  // (limit_ankles_to_soles). Checked on the plant: the old support foot's inner corner keeps
+  // at least 4 % of the weight in every hold, and the robot stands.
+  TEST_CASE("load-cell noise 2 N: the old support foot stays flat in every touchdown hold (slope 0.15, seed 1)") {
+    SteppingScenario sc;
+    sc.slope = SlopeSchedule::constant(0.15);
+    sc.duration = 40.0;
+    sc.seed = 1;
+    sc.force_noise = 2.0;
+    int holds = 0;
+    double min_inner = 1e9;
+    poise::Phase prev = poise::Phase::balance;
+    std::size_t support = 0;  // [right, left] forces index of the old support foot's inner corner
+    sc.on_tick = [&](poise_sim::Box2DRobot&, const poise_sim::SteppingTick& t) {
+      if (poise::is_single_support(t.phase)) support = t.phase == poise::Phase::single_left ? 2 : 1;  // LI or RI
+      if (t.phase == poise::Phase::touchdown_hold) {
+        if (prev != poise::Phase::touchdown_hold) ++holds;
+        min_inner = std::min(min_inner, t.sensors->force[support]);
+      }
+      prev = t.phase;
+    };
+    const SteppingSummary s = run_stepping(sc);
+    REQUIRE_MESSAGE(s.error.empty(), s.error);
+    CHECK(holds >= 7);
+    const double weight = 9.81 * poise_sim::RobotParams().total_mass();
+    MESSAGE("least inner-corner load of the old support foot in a hold: " << fmt(min_inner, 2) << " N");
+    CHECK(min_inner >= 0.04 * weight);
     CHECK_FALSE(s.fell);
   }
 }

@@ -487,3 +487,70 @@ TEST_CASE_TEMPLATE("load-cell offsets: a contact transient at the confirmation o
     CHECK(double(o.offsets()(3)) == doctest::Approx(3.0).epsilon(1e-4));
   }
 }
+
+TEST_CASE_TEMPLATE("load-cell offsets: a step of every cell at once that the sum follows is an offset of each", T,
+                   float, double) {
+  // A shift of every cell's zero (a shared amplifier or reference): all four +2 N in one tick,
+  // the sum +8 N, for good. Expected: 2 N on each. Not a shift of zeros: the same change for
+  // 5 ticks only (an impact), or cells changing in opposite directions with the sum.
+  const T w = T(49);
+  auto run = [&](const F<T>& step, int lasting) {
+    auto o = enabled<T>();
+    F<T> raw;
+    raw << T(12), T(12), T(12.5), T(12.5);
+    for (int k = 0; k < 100; ++k) o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+    raw += step;
+    for (int k = 0; k < 300; ++k) {
+      if (k == lasting) raw -= step;
+      o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+    }
+    return o;
+  };
+  F<T> all;
+  all << T(2), T(2), T(2), T(2);
+  const auto kept = run(all, 1000);
+  CHECK(kept.steps_detected() == 1);
+  for (int i = 0; i < 4; ++i) CHECK(double(kept.offsets()(i)) == doctest::Approx(2.0).epsilon(1e-5));
+  const auto minus = run(-all, 1000);
+  for (int i = 0; i < 4; ++i) CHECK(double(minus.offsets()(i)) == doctest::Approx(-2.0).epsilon(1e-5));
+  const auto impact = run(all, 5);
+  CHECK(impact.steps_detected() == 0);
+  CHECK(impact.offsets().isZero(0));
+  F<T> mixed;  // sum +2 N, but RO and LI down while RI and LO go up
+  mixed << T(-2), T(3), T(-2), T(3);
+  const auto moved = run(mixed, 1000);
+  CHECK(moved.steps_detected() == 0);
+  CHECK(moved.offsets().isZero(0));
+}
+
+TEST_CASE_TEMPLATE("load-cell offsets: a later step that the sum follows is not taken for an earlier one", T,
+                   float, double) {
+  // Tick 100: LI +3 N and the sum with it (a candidate). Tick 103: RI -3 N, the sum back to W:
+  // the load had moved from RI to LI, the sum's rise was a transient. Tick 110: a +3 N offset
+  // on RO, the sum +3 N for good. At LI's confirmation the sum is off the weight by 3 N, as
+  // LI's step would have it, but RO's (later, still followed) explains it. Expected: RO +3 N
+  // and nothing on LI. Without RO's offset, nothing at all.
+  const T w = T(49);
+  auto run = [&](bool offset) {
+    auto o = enabled<T>();
+    F<T> raw;
+    raw << T(12), T(12), T(12.5), T(12.5);
+    for (int k = 0; k < 100; ++k) o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+    for (int k = 0; k < 400; ++k) {
+      if (k == 0) raw(2) += T(3);
+      if (k == 3) raw(1) -= T(3);
+      if (k == 10 && offset) raw(0) += T(3);
+      o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+    }
+    return o;
+  };
+  const auto with = run(true);
+  CHECK(double(with.offsets()(0)) == doctest::Approx(3.0).epsilon(1e-5));
+  CHECK(double(with.offsets()(1)) == 0.0);
+  CHECK(double(with.offsets()(2)) == 0.0);
+  CHECK(double(with.offsets()(3)) == 0.0);
+  CHECK(with.steps_detected() == 1);
+  const auto without = run(false);
+  CHECK(without.offsets().isZero(0));
+  CHECK(without.steps_detected() == 0);
+}

@@ -915,3 +915,47 @@ TEST_CASE_TEMPLATE("allocator: validate() names the bad fields; invalid config g
   CHECK(o.status == poise::Status::ok);
   CHECK(double(o.tau_phi_achieved) == doctest::Approx(1.0).epsilon(1e-5));
 }
+
+TEST_CASE_TEMPLATE("allocator: limit_ankles_to_soles keeps |tau_A| <= f l_f V and J^T tau (hand calculation)", T,
+                   float, double) {
+  const double tol = is_float<T>() ? 1e-5 : 1e-12;
+  Vec4<T> j;
+  j << T(0.5), T(-0.3), T(0.4), T(-0.5);
+  Vec4<T> tau;
+  tau << T(0.1), T(1.0), T(2.0), T(1.2);
+  Vec2<T> load(T(20), T(45));
+  // Right: limit 0.8 * 0.02 * 20 = 0.32 > 0.1, untouched. Left: limit 0.72 < 1.2, excess 0.48
+  // to the left hip: 2.0 + 0.48 * (-0.5) / 0.4 = 1.4. J^T tau = 0.05 - 0.3 + 0.8 - 0.6 = -0.05,
+  // after: 0.05 - 0.3 + 0.56 - 0.36 = -0.05.
+  CHECK(poise::limit_ankles_to_soles(tau, j, load, T(0.02), T(0.8)));
+  CHECK(double(tau(0)) == doctest::Approx(0.1).epsilon(tol));
+  CHECK(double(tau(1)) == doctest::Approx(1.0).epsilon(tol));
+  CHECK(double(tau(2)) == doctest::Approx(1.4).epsilon(tol));
+  CHECK(double(tau(3)) == doctest::Approx(0.72).epsilon(tol));
+  CHECK(double(j.dot(tau)) == doctest::Approx(-0.05).epsilon(tol));
+  // Within the limits: nothing changes, false.
+  const Vec4<T> kept = tau;
+  CHECK_FALSE(poise::limit_ankles_to_soles(tau, j, load, T(0.02), T(0.8)));
+  CHECK(tau == kept);
+  // A negative right ankle torque beyond it: -0.5 -> -0.32; the right hip takes
+  // (-0.5 + 0.32) * 0.5 / -0.3 = +0.3.
+  tau << T(-0.5), T(1.0), T(1.4), T(0.72);
+  CHECK(poise::limit_ankles_to_soles(tau, j, load, T(0.02), T(0.8)));
+  CHECK(double(tau(0)) == doctest::Approx(-0.32).epsilon(tol));
+  CHECK(double(tau(1)) == doctest::Approx(1.3).epsilon(tol));
+  // An unloaded (negative, NaN) foot carries no ankle torque: all of it to the hip.
+  tau << T(0.2), T(1.0), T(2.0), T(0.3);
+  load << T(-3), std::numeric_limits<T>::quiet_NaN();
+  CHECK(poise::limit_ankles_to_soles(tau, j, load, T(0.02), T(0.8)));
+  CHECK(double(tau(0)) == 0.0);
+  CHECK(double(tau(3)) == 0.0);
+  CHECK(double(tau(1)) == doctest::Approx(1.0 + 0.2 * 0.5 / -0.3).epsilon(tol));
+  CHECK(double(tau(2)) == doctest::Approx(2.0 + 0.3 * -0.5 / 0.4).epsilon(tol));
+  // A hip without authority: the ankle is limited, the hip left alone.
+  j(2) = T(0);
+  tau << T(0), T(1), T(2), T(1.2);
+  load << T(20), T(45);
+  CHECK(poise::limit_ankles_to_soles(tau, j, load, T(0.02), T(0.8)));
+  CHECK(double(tau(3)) == doctest::Approx(0.72).epsilon(tol));
+  CHECK(double(tau(2)) == 2.0);
+}

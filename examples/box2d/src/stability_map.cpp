@@ -672,18 +672,21 @@ std::string stability_report(const StabilityMapResult& r, const StabilityMapConf
     for (const SteppingController ct : ctls) {
       Tally all;
       Tally dead;
+      Tally dead_quiet;  // without a push
       Tally clean;
       Tally quiet;
       for (const EpisodeResult& e : r.episodes) {
         if (e.controller != ct) continue;
         all.add(e.run);
         if (e.spec.fault_class == "dead") dead.add(e.run);
+        if (e.spec.fault_class == "dead" && !e.spec.push) dead_quiet.add(e.run);
         if (e.spec.fault_class == "none" && !e.spec.push) clean.add(e.run);
         if (e.spec.fault_class == "none" && !e.spec.push && e.spec.noise == 0.0) quiet.add(e.run);
       }
       o << "- Monte Carlo, `" << controller_name(ct) << "`: fall rate " << percent(all.fell, all.n) << " of "
         << all.n << " episodes (95 % CI " << wilson(all.fell, all.n) << "); with one dead cell "
         << percent(dead.fell, dead.n) << " of " << dead.n << " (safe state " << percent(dead.safe, dead.n)
+        << "; without a push " << percent(dead_quiet.fell, dead_quiet.n) << " of " << dead_quiet.n
         << "); without fault or push " << percent(clean.fell, clean.n) << " of " << clean.n
         << ", of which without noise either " << percent(quiet.fell, quiet.n) << " of " << quiet.n << ".\n";
     }
@@ -776,6 +779,21 @@ std::string stability_report(const StabilityMapResult& r, const StabilityMapConf
       conds.push_back({"fault: " + (k == "none" ? std::string("none") : "one " + k + " cell"),
                        [k](const EpisodeSpec& e) { return e.fault_class == k; }});
     }
+    // The pushes (up to 1 N s, beyond the worst phase's limit) dominate every class above; the
+    // same classes without a push show what the fault itself costs.
+    for (const std::string& k : classes) {
+      if (k == "none") continue;
+      conds.push_back({"fault: one " + k + " cell, no push",
+                       [k](const EpisodeSpec& e) { return e.fault_class == k && !e.push; }});
+    }
+    // The dead / stuck target of docs/robustness.md: one such cell, slopes to +-0.2 rad.
+    const bool dead_or_stuck = std::find(classes.begin(), classes.end(), "dead") != classes.end() ||
+                               std::find(classes.begin(), classes.end(), "stuck") != classes.end();
+    if (dead_or_stuck)
+      conds.push_back({"fault: one dead or stuck cell, no push, |slope| <= 0.2 rad", [](const EpisodeSpec& e) {
+                         return (e.fault_class == "dead" || e.fault_class == "stuck") && !e.push &&
+                                std::fabs(e.slope) <= 0.2;
+                       }});
     conds.push_back({"no push", [](const EpisodeSpec& e) { return !e.push; }});
     const double mid_push = 0.5 * (c.push_min + c.push_max);
     conds.push_back({"push |J| < " + format_number(mid_push) + " N s", [mid_push](const EpisodeSpec& e) {

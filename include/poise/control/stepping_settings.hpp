@@ -294,6 +294,10 @@ struct LimitSettings {
   Eigen::Matrix<Scalar, 4, 1> torque =
       (Eigen::Matrix<Scalar, 4, 1>() << Scalar(2), Scalar(8), Scalar(8), Scalar(2)).finished();
   Scalar blend_time = Scalar(0.2);  ///< [s] torque jumps at switches fade out over this, >= 0. Robot-independent
+  /// [-] in (0, 1]: in double support the blend keeps each ankle torque within this fraction
+  /// of its sole's capacity l_f V, the excess going to the same leg's hip (limit_ankles_to_soles).
+  /// Already relative (of l_f V)
+  Scalar blend_sole_fraction = Scalar(0.8);
   SafeHold safe_hold = SafeHold::balance;  ///< the safe state's double-support hold
   Scalar safe_kp = Scalar(30);      ///< [N m/rad] joint hold (SafeHold::joint), >= 0. Relative: ~ W L
   Scalar safe_kd = Scalar(1);       ///< [N m s/rad] >= 0. Relative: ~ W L sqrt(L / g)
@@ -304,6 +308,8 @@ struct LimitSettings {
     for (int i = 0; i < 4; ++i) lim = lim && detail::positive(torque(i));
     r.require(lim, "limits.torque", "must be finite and > 0");
     r.require(detail::non_negative(blend_time), "limits.blend_time", "must be finite and >= 0");
+    r.require(detail::positive(blend_sole_fraction) && !(Scalar(1) < blend_sole_fraction), "limits.blend_sole_fraction",
+              "must be in (0, 1]");
     r.require(detail::non_negative(safe_kp), "limits.safe_kp", "must be finite and >= 0");
     r.require(detail::non_negative(safe_kd), "limits.safe_kd", "must be finite and >= 0");
     return r;

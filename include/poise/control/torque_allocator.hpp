@@ -55,6 +55,35 @@
 
 namespace poise {
 
+/// Keeps each foot's ankle torque within what its sole can carry, |tau_A| <= fraction l_f V
+/// (massless foot, docs/conventions.md: beyond l_f V the foot rolls over its edge), and gives
+/// the excess to the same leg's hip, so that J^T tau (eq. 37) is unchanged:
+/// tau_H += (tau_A - tau_A,limited) J_A / J_H. A foot whose hip has no authority
+/// (|J_H| < 1e-3 |J_A|) is limited without the hand-over. Negative and non-finite loads count
+/// as 0 (the ankle torque is then limited to 0).
+/// Returns true when an ankle was limited. The composed controller applies it to the
+/// blended torque right after a switch (LateralSteppingController's blend stage): the
+/// allocator's own output already keeps these limits.
+template <typename Scalar>
+bool limit_ankles_to_soles(Eigen::Matrix<Scalar, 4, 1>& tau, const Eigen::Matrix<Scalar, 4, 1>& jacobian,
+                           const Eigen::Matrix<Scalar, 2, 1>& foot_load, const Scalar& half_foot_width,
+                           const Scalar& fraction) noexcept {
+  bool limited = false;
+  for (int k = 0; k < 2; ++k) {
+    const int a = k == 0 ? right_ankle : left_ankle;
+    const int h = k == 0 ? right_hip : left_hip;
+    const Scalar v = is_finite(foot_load(k)) && Scalar(0) < foot_load(k) ? foot_load(k) : Scalar(0);
+    const Scalar lim = fraction * half_foot_width * v;
+    if (!(lim < abs_value(tau(a)))) continue;
+    const Scalar kept = clamp_abs(tau(a), lim);
+    const Scalar ja = jacobian(a), jh = jacobian(h);
+    if (Scalar(1e-3) * abs_value(ja) < abs_value(jh)) tau(h) += (tau(a) - kept) * ja / jh;
+    tau(a) = kept;
+    limited = true;
+  }
+  return limited;
+}
+
 // =========================================================================================
 // The allocator
 // =========================================================================================

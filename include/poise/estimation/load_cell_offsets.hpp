@@ -25,7 +25,12 @@
 ///    simulator, an impact) leaves the sum where it was and is rejected, and a step that steps
 ///    back (cell and sum, the other cells changing less) before its confirmation is dropped.
 ///    A step onto a zero reading is a dead cell or an offset as large as the cell's load: it
-///    is taken only once the cell reads a load again. Changes are taken over
+///    is taken only once the cell reads a load again. A step of several cells in one tick,
+///    all in one direction, that the sum follows (the other cells flat) is a shift of every
+///    one's zero (a shared amplifier or reference): an offset of each, confirmed the same way
+///    (its own candidate slot). A candidate is not confirmed while a later one, still
+///    followed, explains the sum's change as well (the sum cannot tell them apart); the later
+///    one's confirmation then drops it. Changes are taken over
 ///    one tick and over `step_window` ticks, and up to four candidates are followed at once, so
 ///    a transient that coincides with a step does not hide it. Under noise a one-tick change
 ///    must clear `noise_factor` standard deviations of the cell's one-tick change (8.5 N at
@@ -426,6 +431,15 @@ class LoadCellOffsets {
         if (!(k.time < Scalar(2) * k.confirm)) k.cell = -1;
         continue;
       }
+      // A later step still being followed may explain the sum's change as well: the sum
+      // cannot tell which it is. Wait for that one's verdict (its confirmation clears this
+      // candidate), up to twice the confirm time. Measured: a contact transient on LI (+2.97 N
+      // with the sum) 10 ms before a +3 N offset on RO; the RO offset kept the sum off by 3 N,
+      // LI's candidate was confirmed in its place, RO's dropped, and the robot fell.
+      if (explained_by_later(static_cast<int>(&k - candidates_), c.sum())) {
+        if (!(k.time < Scalar(2) * k.confirm)) k.cell = -1;
+        continue;
+      }
       bool confirmed = false;
       if (!k.averaged) {
         // Three in four of those ticks: a transient of up to a quarter of that time passes.
@@ -449,7 +463,12 @@ class LoadCellOffsets {
                     abs_value(Scalar(recent - w - k.delta)) < tol_w + Scalar(2) * recent_noise;
       }
       if (confirmed) {
-        apply(k.cell, k.delta);
+        if (k.cell == common_step) {
+          for (int i = 0; i < Points; ++i)
+            if (k.deltas(i) != Scalar(0)) apply(i, k.deltas(i));
+        } else {
+          apply(k.cell, k.delta);
+        }
         ++steps_;
         clear_history();  // the corrected readings change: start the history anew
         return;
@@ -536,7 +555,10 @@ class LoadCellOffsets {
         best_miss = miss;
       }
     }
-    if (best < 0) return;
+    if (best < 0) {
+      if (averaged == Scalar(1)) consider_common(c, old, weight, allowed);
+      return;
+    }
     int free_slot = -1;
     const Scalar delta = c(best) - old(best);
     // A step back of a followed step (the cell and the sum return together) ends it: a
@@ -585,6 +607,60 @@ class LoadCellOffsets {
                   averaged > Scalar(1), best_zero};
   }
 
+  /// True when a candidate seen after candidate `index` (younger) is still followed and the
+  /// force sum `sum` is off that candidate's weight by the younger one's step (within its
+  /// confirmation tolerance).
+  bool explained_by_later(int index, const Scalar& sum) const noexcept {
+    const auto& k = candidates_[index];
+    for (const auto& j : candidates_) {
+      if (&j == &k || j.cell < 0 || !(j.time < k.time)) continue;
+      const Scalar tol = config_.confirm_tolerance * abs_value(j.delta) + config_.sum_swing;
+      if (abs_value(Scalar(sum - k.weight - j.delta)) < tol) return true;
+    }
+    return false;
+  }
+
+  /// A step of several cells in the same tick and the same direction, each above its
+  /// threshold, that the force sum follows (the other cells flat): a shift of every cell's
+  /// zero at once (a shared amplifier or reference; measured: +-2 N on all four cells in the
+  /// last part of a swing made every run fall, docs/robustness.md, "A step of every cell").
+  /// Single readings only, never onto a zero reading, not while a cell is failed or suspect;
+  /// confirmed like a one-cell step with the sum's change as the step.
+  void consider_common(const Forces& c, const Forces& old, const Scalar& weight, std::uint32_t allowed) noexcept {
+    if (failed_ != 0u || suspect_ != 0u) return;
+    Forces deltas = Forces::Zero();
+    int count = 0, sign = 0;
+    Scalar total = Scalar(0), size = Scalar(0), others = Scalar(0);
+    for (int i = 0; i < Points; ++i) {
+      const Scalar d = c(i) - old(i);
+      if (!(allowed & bit(i)) || !(step_threshold(weight, i) < abs_value(d))) {
+        others += abs_value(d);
+        continue;
+      }
+      if (abs_value(Scalar(c(i) + offsets_(i))) < config_.min_step) return;  // onto zero: a dead cell's look
+      const int s = d < Scalar(0) ? -1 : 1;
+      if (sign != 0 && s != sign) return;  // load moving between cells, not a shift of zeros
+      sign = s;
+      deltas(i) = d;
+      total += d;
+      size += abs_value(d);
+      ++count;
+    }
+    if (count < 2) return;
+    const Scalar sum_change = c.sum() - old.sum();
+    if (!(others < config_.step_share * size) ||
+        !(abs_value(Scalar(sum_change - total)) < config_.step_share * size))
+      return;
+    // Its own slot, one at a time: contact transients often move every cell the same way,
+    // and in the shared slots their candidates kept one-cell steps out (measured).
+    Candidate& k = candidates_[max_candidates];
+    if (k.cell >= 0) return;
+    Scalar before = old.sum();
+    if (!(abs_value(Scalar(before - weight)) < config_.confirm_tolerance * size + config_.sum_swing)) before = weight;
+    k = Candidate{common_step, total, before, Scalar(0), Scalar(0), 0, config_.confirm_time, weight, false, false};
+    k.deltas = deltas;
+  }
+
   Config config_{};
   bool config_ok_ = true;
   Forces offsets_ = Forces::Zero();
@@ -605,13 +681,15 @@ class LoadCellOffsets {
     bool onto_zero = false;      // the step took the cell's raw reading to zero (dead or offset)
     int seen = 0;                // ticks counted in the second half of the confirm time ...
     int good = 0;                // ... and those on which the sum was off by the step
+    Forces deltas = Forces::Zero();  // [N] each cell's change, for a common step (cell == common_step)
   };
-  static constexpr int max_candidates = 4;
+  static constexpr int common_step = Points;  // Candidate::cell of a step of several cells at once
+  static constexpr int max_candidates = 4;  // one-cell steps; one more slot for a common step
   static constexpr int max_window = 64;
   Forces history_[max_window] = {};
   int head_ = 0;
   int history_count_ = 0;
-  Candidate candidates_[max_candidates] = {};
+  Candidate candidates_[max_candidates + 1] = {};
   Forces noise_ = Forces::Zero();  // [N] mean absolute one-tick change of each cell
   static constexpr int noise_warm_ticks = 1 << 20;  // the count saturates here (then the low-pass alone)
   static constexpr int min_noise_ticks = 100;       // changes seen before a step is considered
