@@ -651,6 +651,38 @@ TEST_SUITE("disturbances") {
     CHECK(without_contact == 0);
     CHECK_FALSE(s.fell);
   }
+  // +3 N on RO at 5 s with 1 N of noise, flat, seed 1: the right foot is in the air then, and
+  // under noise the in-air step test's threshold (6 noise deviations, 8.5 N) hides the step.
+  // The guard saw 3 N on the swing foot and ended single support 20 ms later with the foot
+  // 4 mm above the ground; the shift then went onto it and the robot fell at 5.6 s. The guard
+  // now sees no more than the support foot's drop in flight too. Checked on the plant: every
+  // touchdown is a real contact, and the offset is learned in the swing.
+  TEST_CASE("offset +3 N on a swing cell in mid-air under 1 N of noise: no false touchdown (flat, seed 1)") {
+    SteppingScenario sc;
+    sc.faults.push_back(*poise_sim::parse_fault("bias=+3:RO@5"));
+    sc.duration = 5.0 + kAfterFault;
+    sc.seed = 1;
+    sc.force_noise = 1.0;
+    poise::Phase prev = poise::Phase::balance;
+    int touchdowns = 0, without_contact = 0;
+    std::array<int, 2> since_contact{1000, 1000};
+    sc.on_tick = [&](poise_sim::Box2DRobot&, const poise_sim::SteppingTick& t) {
+      for (std::size_t f = 0; f < 2; ++f)
+        since_contact[f] = t.sensors->truth.contact_points[f] > 0 ? 0 : since_contact[f] + 1;
+      if (t.phase == poise::Phase::touchdown_hold && poise::is_single_support(prev)) {
+        ++touchdowns;
+        const std::size_t swing = prev == poise::Phase::single_right ? 1 : 0;
+        if (since_contact[swing] > 10) ++without_contact;
+      }
+      prev = t.phase;
+    };
+    const SteppingSummary s = run_stepping(sc);
+    REQUIRE_MESSAGE(s.error.empty(), s.error);
+    CHECK(touchdowns >= 3);
+    CHECK(without_contact == 0);
+    CHECK_FALSE(s.fell);
+    CHECK(s.estimated_offsets_n[0] == doctest::Approx(3.0).epsilon(0.1));
+  }
   // 2 N of noise on 0.15 rad, seed 1: in the seventh touchdown hold the torque blend after the
   // switch added the single-support ankle torque to the landing protection's, the old
   // support ankle reached 1.0 N m on 45 N (its sole carries 0.9), the foot rolled onto its

@@ -513,9 +513,20 @@ class LateralSteppingController {
     const Duration t = machine_.phase_time();
     const bool in_air = !(t < Duration::from_seconds(cfg().sensing.offsets.swing_settle)) && t < model_.air_end();
     if (in_air && foot_readable(support)) {
+      // In the flight too, against the support foot's mean load so far: an offset that
+      // appears on a swing cell in mid-air is no contact. Under noise the in-air step test
+      // cannot take a 3 N offset before the guard's debounce ends (its threshold is 6 noise
+      // deviations), and the foot was "down" 20 ms later, 4 mm above the ground (1 N of noise;
+      // docs/robustness.md, "An offset in mid-air under noise"). A real early contact (a
+      // heavier robot than its model sags lower) takes its load from the support foot: the
+      // drop is the contact's load, and the mean moves by a few ticks' share of it only.
+      const Scalar before = s->support_air_load;
+      const bool have_reference = s->support_air_ticks > 0;
       ++s->support_air_ticks;
       s->support_air_load += (est_.foot_force(support) - s->support_air_load) / Scalar(s->support_air_ticks);
-      return own;
+      if (!have_reference) return own;
+      const Scalar drop = before - est_.foot_force(support);
+      return own < drop ? own : drop;
     }
     if (s->support_air_ticks == 0 || !foot_readable(support)) return own;
     const Scalar drop = s->support_air_load - est_.foot_force(support);
