@@ -810,7 +810,11 @@ void run_controller(const poise::LateralSteppingConfig<T>& config, std::uint64_t
   chk.seed = seed;
   Ctl ctl(config);
   REQUIRE(ctl.valid());
-  poise_examples::ScriptedPlant<T> plant(config, 0.3);
+  // The swing foot lands 0.6 s after lift-off: after the in-swing re-zeroing window (0.25-0.4
+  // s, which takes a constant reading of a foot in the air for its offset, so a scripted
+  // contact inside it vanished and that variant stepped only when a fault happened to reset
+  // it) and after the touchdown guard's min_time (0.5 s).
+  poise_examples::ScriptedPlant<T> plant(config, 0.6);
   typename Ctl::Command cmd{}, prev{};
   bool have_prev = false;
   bool seen[7] = {false, false, false, false, false, false, false};

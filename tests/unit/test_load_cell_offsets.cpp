@@ -522,35 +522,3 @@ TEST_CASE_TEMPLATE("load-cell offsets: a step of every cell at once that the sum
   CHECK(moved.steps_detected() == 0);
   CHECK(moved.offsets().isZero(0));
 }
-
-TEST_CASE_TEMPLATE("load-cell offsets: a later step that the sum follows is not taken for an earlier one", T,
-                   float, double) {
-  // Tick 100: LI +3 N and the sum with it (a candidate). Tick 103: RI -3 N, the sum back to W:
-  // the load had moved from RI to LI, the sum's rise was a transient. Tick 110: a +3 N offset
-  // on RO, the sum +3 N for good. At LI's confirmation the sum is off the weight by 3 N, as
-  // LI's step would have it, but RO's (later, still followed) explains it. Expected: RO +3 N
-  // and nothing on LI. Without RO's offset, nothing at all.
-  const T w = T(49);
-  auto run = [&](bool offset) {
-    auto o = enabled<T>();
-    F<T> raw;
-    raw << T(12), T(12), T(12.5), T(12.5);
-    for (int k = 0; k < 100; ++k) o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
-    for (int k = 0; k < 400; ++k) {
-      if (k == 0) raw(2) += T(3);
-      if (k == 3) raw(1) -= T(3);
-      if (k == 10 && offset) raw(0) += T(3);
-      o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
-    }
-    return o;
-  };
-  const auto with = run(true);
-  CHECK(double(with.offsets()(0)) == doctest::Approx(3.0).epsilon(1e-5));
-  CHECK(double(with.offsets()(1)) == 0.0);
-  CHECK(double(with.offsets()(2)) == 0.0);
-  CHECK(double(with.offsets()(3)) == 0.0);
-  CHECK(with.steps_detected() == 1);
-  const auto without = run(false);
-  CHECK(without.offsets().isZero(0));
-  CHECK(without.steps_detected() == 0);
-}

@@ -519,13 +519,19 @@ class LateralSteppingController {
       // deviations), and the foot was "down" 20 ms later, 4 mm above the ground (1 N of noise;
       // docs/robustness.md, "An offset in mid-air under noise"). A real early contact (a
       // heavier robot than its model sags lower) takes its load from the support foot: the
-      // drop is the contact's load, and the mean moves by a few ticks' share of it only.
-      const Scalar before = s->support_air_load;
-      const bool have_reference = s->support_air_ticks > 0;
-      ++s->support_air_ticks;
-      s->support_air_load += (est_.foot_force(support) - s->support_air_load) / Scalar(s->support_air_ticks);
-      if (!have_reference) return own;
-      const Scalar drop = before - est_.foot_force(support);
+      // drop is the contact's load. The mean takes only ticks on which the swing foot reads
+      // less than the smallest offset step, so a contact, or an offset, does not pull the
+      // reference down with it (at 50 Hz a contact 50 ms into the flight was averaged away
+      // before the guard's debounce ended).
+      const LoadCellOffsetConfig<Scalar>& oc = cfg().sensing.offsets;
+      const Scalar weight_share = oc.step_fraction * monitor_.weight();
+      const Scalar quiet = weight_share > oc.min_step ? weight_share : oc.min_step;
+      if (own < quiet) {
+        ++s->support_air_ticks;
+        s->support_air_load += (est_.foot_force(support) - s->support_air_load) / Scalar(s->support_air_ticks);
+      }
+      if (s->support_air_ticks == 0) return own;
+      const Scalar drop = s->support_air_load - est_.foot_force(support);
       return own < drop ? own : drop;
     }
     if (s->support_air_ticks == 0 || !foot_readable(support)) return own;
@@ -1054,10 +1060,11 @@ class LateralSteppingController {
         // it added the single-support ankle torque to the landing protection's, the old
         // support foot rolled over its outer edge and the robot fell (2 N noise, 0.15 rad;
         // docs/robustness.md, "The blend past the sole"). The allocator's J is this tick's.
-        if (ds_state() != nullptr &&
-            limit_ankles_to_soles(tau, workspace_.ns.jacobian, est_.foot_force, cfg().robot.chain.half_foot_width,
-                                  cfg().limits.blend_sole_fraction))
-          st |= Status::torque_saturated;
+        // (No status bit: like the split's own ankle bound, an allocation bound, not a joint
+        // limit; Status::torque_saturated means a torque at its joint limit.)
+        if (ds_state() != nullptr)
+          limit_ankles_to_soles(tau, workspace_.ns.jacobian, est_.foot_force, cfg().robot.chain.half_foot_width,
+                                cfg().limits.blend_sole_fraction);
       } else {
         blending_ = false;
       }

@@ -86,7 +86,10 @@ struct GuardInput {
   /// cell not yet confirmed; at most for the monitor's stuck time): a switch guard waits then.
   bool cop_valid = false;
   Side support = Side::right;        ///< support side of the current or next single support
-  Scalar swing_load = Scalar(0);     ///< [N] normal force on the swing foot
+  /// [N] normal force on the swing foot (the composed controller, with the offset estimation
+  /// on: no more than the support foot's load drop since the swing foot's flight began, so
+  /// that a cell offset on the swing foot is no contact)
+  Scalar swing_load = Scalar(0);
   /// [N] standard deviation of the noise in `swing_load` where a contact would be a surprise
   /// (the composed controller: while the swing foot is in its flight, before the approach to
   /// the ground; estimated from the cells' one-tick changes, after the force low-pass), 0 in

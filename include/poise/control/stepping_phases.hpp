@@ -69,8 +69,9 @@ struct StepState {
   Eigen::Matrix<Scalar, 4, 1> contact_tau = Eigen::Matrix<Scalar, 4, 1>::Zero();
   Scalar contact_cop = Scalar(0);
   bool contact_valid = false;
-  /// The support foot's mean load while the swing foot was surely in the air [N], and the
-  /// ticks averaged (0: none yet). A touchdown must take load off the support foot: a cell
+  /// The support foot's mean load while the swing foot was surely in the air [N], over the
+  /// ticks on which the swing foot read less than the smallest offset step, and those ticks
+  /// (0: none yet). A touchdown must take load off the support foot: a cell
   /// offset on the swing foot adds load there but takes none off the support foot.
   Scalar support_air_load = Scalar(0);
   int support_air_ticks = 0;

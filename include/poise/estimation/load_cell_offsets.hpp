@@ -28,9 +28,7 @@
 ///    is taken only once the cell reads a load again. A step of several cells in one tick,
 ///    all in one direction, that the sum follows (the other cells flat) is a shift of every
 ///    one's zero (a shared amplifier or reference): an offset of each, confirmed the same way
-///    (its own candidate slot). A candidate is not confirmed while a later one, still
-///    followed, explains the sum's change as well (the sum cannot tell them apart); the later
-///    one's confirmation then drops it. Changes are taken over
+///    (its own candidate slot). Changes are taken over
 ///    one tick and over `step_window` ticks, and up to four candidates are followed at once, so
 ///    a transient that coincides with a step does not hide it. Under noise a one-tick change
 ///    must clear `noise_factor` standard deviations of the cell's one-tick change (8.5 N at
@@ -431,15 +429,6 @@ class LoadCellOffsets {
         if (!(k.time < Scalar(2) * k.confirm)) k.cell = -1;
         continue;
       }
-      // A later step still being followed may explain the sum's change as well: the sum
-      // cannot tell which it is. Wait for that one's verdict (its confirmation clears this
-      // candidate), up to twice the confirm time. Measured: a contact transient on LI (+2.97 N
-      // with the sum) 10 ms before a +3 N offset on RO; the RO offset kept the sum off by 3 N,
-      // LI's candidate was confirmed in its place, RO's dropped, and the robot fell.
-      if (explained_by_later(static_cast<int>(&k - candidates_), c.sum())) {
-        if (!(k.time < Scalar(2) * k.confirm)) k.cell = -1;
-        continue;
-      }
       bool confirmed = false;
       if (!k.averaged) {
         // Three in four of those ticks: a transient of up to a quarter of that time passes.
@@ -605,19 +594,6 @@ class LoadCellOffsets {
         Candidate{best, delta, before, Scalar(0), Scalar(0), 0,
                   averaged > Scalar(1) ? config_.block_confirm_time : config_.confirm_time, weight,
                   averaged > Scalar(1), best_zero};
-  }
-
-  /// True when a candidate seen after candidate `index` (younger) is still followed and the
-  /// force sum `sum` is off that candidate's weight by the younger one's step (within its
-  /// confirmation tolerance).
-  bool explained_by_later(int index, const Scalar& sum) const noexcept {
-    const auto& k = candidates_[index];
-    for (const auto& j : candidates_) {
-      if (&j == &k || j.cell < 0 || !(j.time < k.time)) continue;
-      const Scalar tol = config_.confirm_tolerance * abs_value(j.delta) + config_.sum_swing;
-      if (abs_value(Scalar(sum - k.weight - j.delta)) < tol) return true;
-    }
-    return false;
   }
 
   /// A step of several cells in the same tick and the same direction, each above its
