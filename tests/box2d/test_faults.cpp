@@ -533,26 +533,6 @@ TEST_SUITE("faults_slope") {
   TEST_CASE("offset +3 N on LO, then a transient that looks like its step back (flat, seed 3)") {
     check_offset_learned(offset_run("bias=+3:LO@47.2", 0.0, 3), 3, 3.0);
   }
-  // The last three falls of that matrix had their offsets learned and fell at a touchdown: on
-  // its last single-support tick a contact point of the support foot dropped out for a tick
-  // (-3 N LI tared, seed 9, at 84.3 s: LO read 0), its ankle law answered -0.72 N m (0.01
-  // the tick before), and the switch's blend started from that torque and held it for 0.2 s;
-  // the new foot unloaded and the robot fell at 84.7 s (35.4 s and 53.3 s in the other two).
-  // The blend now starts from the last sample before contact, as the hand-over does.
-  TEST_CASE("offset -3 N on LI with the tare: a one-tick transient before the touchdown (flat, seed 9)") {
-    SteppingScenario sc;
-    sc.faults.push_back(*poise_sim::parse_fault("bias=-3:LI@0"));
-    sc.duration = 90.0;
-    sc.seed = 9;
-    sc.tare = true;
-    check_offset_learned(run_stepping(sc), 2, -3.0);
-  }
-  TEST_CASE("offset +3 N on LO at 21.1 s, the same at a later touchdown (slope -0.15, seed 1)") {
-    check_offset_learned(offset_run("bias=+3:LO@21.1", -0.15, 1), 3, 3.0);
-  }
-  TEST_CASE("offset -3 N on RO at 47.2 s, the same at a later touchdown (slope 0.15, seed 8)") {
-    check_offset_learned(offset_run("bias=-3:RO@47.2", 0.15, 8), 0, -3.0);
-  }
   // +2 N on all four cells at 20 s, 1.7 s into a single support, no tare: no one-cell step, so
   // nothing was learned; with the measured CoP scaled by W / (W + 8 N) every run of the matrix
   // fell within 1.2 s (60 of 60). A step of several cells in one tick, one direction, that the

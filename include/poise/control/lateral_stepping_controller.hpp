@@ -211,8 +211,6 @@ class LateralSteppingController {
     if (!(all_finite(last_tau_) && all_finite(prev_tau_) && all_finite(blend_offset_))) return false;
     if (const auto* d = ds_state()) {
       if (!is_finite(d->ramp.start) || !is_finite(d->ramp.target) || !is_finite(d->ramp.duration)) return false;
-      if (const auto* t = std::get_if<TouchdownState<Scalar>>(&state_))
-        if (!all_finite(t->start_tau)) return false;
     } else if (const auto* s = std::get_if<StepState<Scalar>>(&state_)) {
       if (!all_finite(s->swing_start) || !is_finite(s->swing_integral) || !all_finite(s->contact_tau) || !all_finite(s->air_tau) ||
           !is_finite(s->contact_cop) || !is_finite(s->q0.support_ankle) || !is_finite(s->q0.support_hip) ||
@@ -695,7 +693,6 @@ class LateralSteppingController {
     t.landing.active = true;
     t.landing.at = time_;
     t.landing.side = other(machine_.support());  // support() flips only after the hold
-    t.start_tau = tau0;
     state_ = t;
   }
 
@@ -1039,14 +1036,7 @@ class LateralSteppingController {
   /// `tau`: the phase's torque, finite (phase_torque).
   void blend_and_limit(bool entered, Vec4& tau, Status st, Command& cmd) noexcept {
     if ((entered || restart_blend_) && have_last_) {
-      // This tick's torque equals the last one; after a touchdown, the torques of the last
-      // sample before contact, from which the hand-over starts (enter_touchdown). The torques
-      // at detection carry the landing's transient: a contact point of the support foot that
-      // dropped out for a tick made its ankle law command -0.72 N m (0.01 a tick before), the
-      // blend held that for 0.2 s, the new foot unloaded and the robot fell
-      // (docs/robustness.md, "The blend past the sole").
-      const auto* td = entered ? std::get_if<TouchdownState<Scalar>>(&state_) : nullptr;
-      blend_offset_ = (td != nullptr ? td->start_tau : last_tau_) - tau;
+      blend_offset_ = last_tau_ - tau;  // this tick's torque equals the last one
       blend_start_ = time_;
       blending_ = true;
     }

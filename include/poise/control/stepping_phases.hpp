@@ -50,12 +50,9 @@ struct DoubleSupportState {
 template <typename Scalar>
 struct BalanceShiftState : DoubleSupportState<Scalar> {};
 
-/// Touchdown hand-over: the reference held at the CoP of the last sample before contact, and
-/// the switch's torque blend started from that sample's torques (`start_tau`).
+/// Touchdown hand-over: the reference held at the CoP of the last sample before contact.
 template <typename Scalar>
-struct TouchdownState : DoubleSupportState<Scalar> {
-  Eigen::Matrix<Scalar, 4, 1> start_tau = Eigen::Matrix<Scalar, 4, 1>::Zero();  ///< [N m] RA, RH, LH, LA
-};
+struct TouchdownState : DoubleSupportState<Scalar> {};
 
 /// Single support: law (17) on the support ankle, the swing leg along its profile.
 template <typename Scalar>

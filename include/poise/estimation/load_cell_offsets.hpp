@@ -25,8 +25,9 @@
 ///    simulator, an impact) leaves the sum where it was and is rejected, and a step that steps
 ///    back (cell and sum, the other cells changing less) before its confirmation is dropped.
 ///    A step onto a zero reading is a dead cell or an offset as large as the cell's load: it
-///    is taken only once the cell reads a load again. A step of several cells in one tick,
-///    all in one direction, that the sum follows (the other cells flat) is a shift of every
+///    is taken only once the cell reads a load again. A step of more than half of the cells
+///    (more than one foot's) in one tick, all in one direction, that the sum follows (the
+///    other cells flat) is a shift of every
 ///    one's zero (a shared amplifier or reference): an offset of each, confirmed the same way
 ///    (its own candidate slot). Changes are taken over
 ///    one tick and over `step_window` ticks, and up to four candidates are followed at once, so
@@ -596,8 +597,8 @@ class LoadCellOffsets {
                   averaged > Scalar(1), best_zero};
   }
 
-  /// A step of several cells in the same tick and the same direction, each above its
-  /// threshold, that the force sum follows (the other cells flat): a shift of every cell's
+  /// A step of more than half of the cells in the same tick and the same direction, each above
+  /// its threshold, that the force sum follows (the other cells flat): a shift of every cell's
   /// zero at once (a shared amplifier or reference; measured: +-2 N on all four cells in the
   /// last part of a swing made every run fall, docs/robustness.md, "A step of every cell").
   /// Single readings only, never onto a zero reading, not while a cell is failed or suspect;
@@ -622,7 +623,9 @@ class LoadCellOffsets {
       size += abs_value(d);
       ++count;
     }
-    if (count < 2) return;
+    // More than half of the cells, so more than one foot's: a foot landing loads its own cells
+    // together with the sum (measured: a false +1.2 N / +1.0 N on RO / RI at a touchdown).
+    if (2 * count <= Points) return;
     const Scalar sum_change = c.sum() - old.sum();
     if (!(others < config_.step_share * size) ||
         !(abs_value(Scalar(sum_change - total)) < config_.step_share * size))
