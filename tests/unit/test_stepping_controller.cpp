@@ -70,26 +70,38 @@ TEST_CASE_TEMPLATE("controller: the scripted cycle visits every phase, alternate
 }
 
 TEST_CASE_TEMPLATE("controller: bumpless switches (no torque jump at any transition)", T, float, double) {
-  // With the blend, the torque on the switching tick equals the previous tick's exactly;
-  // without it (blend_time = 0), the same script jumps by more than 0.1 N m somewhere, so the
-  // check is not vacuous.
+  // With the blend, the torque on the switching tick equals the previous tick's exactly, except
+  // that in double support an ankle beyond 0.8 l_f V of its foot's load is brought within it,
+  // its excess going to that leg's hip (limit_ankles_to_soles, its own hand-calculated unit
+  // test): here at a touchdown, where the single-support ankle torque met the new loads. So
+  // the switching tick must equal the previous tick's torques so bounded. Without the blend
+  // (blend_time = 0) the same script jumps by more than 0.1 N m somewhere, so the check is not
+  // vacuous.
   for (int variant = 0; variant < 2; ++variant) {
     poise::LateralSteppingConfig<T> c;
     c.phases.steps = 4;
     if (variant == 1) c.limits.blend_time = T(0);
     poise::LateralSteppingController<T> ctl(c);
     poise_examples::ScriptedPlant<T> plant(c);
+    const poise::ClosedChain<T> chain(c.robot.chain);
     typename poise::LateralSteppingController<T>::Command cmd, prev;
     double max_switch_jump = 0.0;
-    int switches = 0;
+    int switches = 0, bounded = 0;
     for (int k = 0; k < 25000; ++k) {
       prev = cmd;
-      cmd = ctl.update(plant.measure(cmd));
+      const auto m = plant.measure(cmd);
+      cmd = ctl.update(m);
       if (k > 0 && cmd.transition != poise::Transition::none) {
         ++switches;
-        max_switch_jump = std::fmax(max_switch_jump, double((cmd.tau - prev.tau).cwiseAbs().maxCoeff()));
+        Eigen::Matrix<T, 4, 1> expected = prev.tau;
+        if (variant == 0 && poise::is_double_support(cmd.phase) &&
+            poise::limit_ankles_to_soles(expected, chain.jacobian(m.theta).j, cmd.foot_load,
+                                         c.robot.chain.half_foot_width, c.limits.blend_sole_fraction))
+          ++bounded;
+        max_switch_jump = std::fmax(max_switch_jump, double((cmd.tau - expected).cwiseAbs().maxCoeff()));
       }
     }
+    if (variant == 0) MESSAGE("switches " << switches << ", of them with an ankle bounded " << bounded);
     CHECK(switches >= 10);
     if (variant == 0) {
       CHECK(max_switch_jump < 1e-6);
