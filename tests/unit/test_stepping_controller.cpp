@@ -3,6 +3,8 @@
 // configuration validation, the phase cycle, bumpless switches, bad input, the safe state.
 // Closed-loop balance is tested in tests/box2d (Box2D) and tests/closed_loop (RK4 models).
 #include <doctest/doctest.h>
+
+#include <type_traits>
 #include <poise/poise.hpp>
 
 #include "../../examples/scripted_plant.hpp"
@@ -99,6 +101,17 @@ TEST_CASE_TEMPLATE("controller: bumpless switches (no torque jump at any transit
                                          c.robot.chain.half_foot_width, c.limits.blend_sole_fraction))
           ++bounded;
         max_switch_jump = std::fmax(max_switch_jump, double((cmd.tau - expected).cwiseAbs().maxCoeff()));
+        if (variant == 0 && poise::is_double_support(cmd.phase)) {
+          // Independent of the bound's code: the switching tick keeps J^T tau (eq. 37) of the
+          // previous tick's torques, and each ankle within 0.8 l_f V of its foot's load.
+          const auto j = chain.jacobian(m.theta).j;
+          const double tol = std::is_same<T, float>::value ? 1e-4 : 1e-9;
+          CHECK(std::abs(double(j.dot(cmd.tau) - j.dot(prev.tau))) <= tol * (1.0 + std::abs(double(j.dot(prev.tau)))));
+          for (int f = 0; f < 2; ++f) {
+            const double cap = 0.8 * double(c.robot.chain.half_foot_width) * std::fmax(0.0, double(cmd.foot_load(f)));
+            CHECK(std::abs(double(cmd.tau(f == 0 ? 0 : 3))) <= cap * (1.0 + tol) + tol);
+          }
+        }
       }
     }
     if (variant == 0) MESSAGE("switches " << switches << ", of them with an ankle bounded " << bounded);
