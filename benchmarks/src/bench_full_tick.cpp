@@ -2,8 +2,8 @@
 // The library's full controller update, LateralSteppingController<S>::update:
 // - FullTick/<S>: the balance configuration (bench_inputs.hpp) on the recorded balance trace:
 //   the tick the baselines (bench_baselines.cpp) implement too;
-// - FullTick_RealRobot/double: the same with the opt-in load-cell offset estimation and the
-//   20 Hz force low-pass on;
+// - FullTick_RealRobot/double: the same with the library's default estimators on (the
+//   load-cell offset estimation and the 20 Hz force low-pass, which the baselines lack);
 // - FullTick_Stepping/<S>: the default (stepping) configuration on the recorded stepping
 //   trace, every phase and switch included.
 // Each iteration is one update on the next sample; at the end of a trace the controller is
@@ -23,13 +23,13 @@ template <typename S>
 void bm_full_tick(benchmark::State& state, bool stepping, bool real_robot = false) {
   const auto trace = poise_bench::cast_trace<S>(stepping ? poise_bench::stepping_trace()
                                                          : poise_bench::balance_trace());
-  poise::LateralSteppingConfig<S> config;
-  if (!stepping) {  // poise_bench::balance_config(), in S
-    config.phases.steps = 0;
-    config.limits.safe_hold = poise::SafeHold::joint;  // as the baselines
-    if (real_robot) {  // the opt-in estimators of docs/robustness.md
-      config.sensing.offsets.enabled = true;
-      config.sensing.force_filter_hz = S(20);
+  poise::LateralSteppingConfig<S> config;  // stepping: the defaults
+  if (!stepping) {
+    config = poise_bench::balance_config<S>();
+    if (real_robot) {  // the library's default estimators (docs/robustness.md)
+      const poise::LateralSteppingConfig<S> defaults;
+      config.sensing.offsets = defaults.sensing.offsets;
+      config.sensing.force_filter_hz = defaults.sensing.force_filter_hz;
     }
   }
   poise::LateralSteppingController<S> controller(config);

@@ -8,17 +8,6 @@
 
 namespace poise_bench {
 
-poise::LateralSteppingConfig<double> balance_config() {
-  poise::LateralSteppingConfig<double> c;
-  c.phases.steps = 0;
-  // The baselines implement neither the load-cell offset estimation nor the force low-pass
-  // (both off by default; FullTick_RealRobot measures the library with both on).
-  c.sensing.offsets.enabled = false;
-  c.sensing.force_filter_hz = 0.0;
-  c.limits.safe_hold = poise::SafeHold::joint;  // the baselines' safe state is the joint hold
-  return c;
-}
-
 namespace {
 
 std::vector<Measurement> record(poise_sim::SteppingScenario sc) {
@@ -44,7 +33,7 @@ const std::vector<Measurement>& balance_trace() {
     sc.seed = 1;
     sc.force_noise = 0.3;
     sc.post_fall_time = 0.0;
-    sc.configure = [](poise::LateralSteppingConfig<double>& c) { c.phases.steps = 0; };
+    sc.configure = [](poise::LateralSteppingConfig<double>& c) { make_balance(c); };
     return record(sc);
   }();
   return trace;

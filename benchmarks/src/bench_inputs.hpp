@@ -6,7 +6,7 @@
 /// Box2D example (examples/box2d) once per process, so the values vary from call to call the
 /// way they do on the robot and the compiler cannot fold them.
 ///
-/// - balance trace: the controller configured by balance_config() (defaults, no stepping)
+/// - balance trace: the controller configured by make_balance() (no stepping)
 ///   standing on a slope that changes 0 -> 0.15 -> -0.15 -> 0 rad, with 0.3 N load-cell noise
 ///   (seed 1), 20 s = 20000 ticks. FullTick and the baselines replay it.
 /// - stepping trace: the default controller stepping on 0.1 rad, 60 s = 60000 ticks with every
@@ -30,9 +30,27 @@ struct TickInput {
   double dt;            ///< [s]
 };
 
-/// The configuration of FullTick and the baselines: the defaults with phase.steps = 0 (the
-/// robot balances in double support; every other part of the tick runs as in stepping).
-poise::LateralSteppingConfig<double> balance_config();
+/// Makes `c` the balance configuration of FullTick and the baselines: phase.steps = 0 (the
+/// robot balances in double support; every other part of the tick runs as in stepping), the
+/// joint safe hold, and neither the load-cell offset estimation nor the force low-pass (the
+/// baselines implement neither; FullTick_RealRobot measures the library's defaults, with both).
+template <typename Scalar>
+void make_balance(poise::LateralSteppingConfig<Scalar>& c) {
+  c.phases.steps = 0;
+  c.sensing.offsets.enabled = false;
+  c.sensing.force_filter_hz = Scalar(0);
+  c.limits.safe_hold = poise::SafeHold::joint;  // the baselines' safe state is the joint hold
+}
+
+/// The defaults made a balance configuration (make_balance), in any scalar type: the one
+/// definition FullTick/<S>, the baselines, the callgrind count and the recorded balance trace
+/// share.
+template <typename Scalar = double>
+poise::LateralSteppingConfig<Scalar> balance_config() {
+  poise::LateralSteppingConfig<Scalar> c;
+  make_balance(c);
+  return c;
+}
 
 /// Recorded traces (built on first use; a few seconds of simulation).
 const std::vector<Measurement>& balance_trace();
