@@ -98,6 +98,9 @@ def main():
     L.append(f"- Build: `{machine.get('build', '?')}` of commit `{machine.get('commit', '?')}`; run on {machine.get('date', '?')}; load average "
              f"at the start {', '.join(f'{x:.2f}' for x in ctx.get('load_avg', []))}")
     L.append(f"- Google Benchmark: {machine.get('bench_args', '?')}; figures are medians of the repetitions")
+    L.append("- The host is shared with other virtual machines: measured on this machine, every benchmark's")
+    L.append("  median moves together by up to a third between runs minutes apart (seen on 2026-12-17), so")
+    L.append("  compare the ratios of one run; the absolute figures are this run's.")
     L.append("")
 
     def row(name):
@@ -153,6 +156,11 @@ def main():
     for _, label, measured, met in targets:
         L.append(f"| {label} | {measured} | {'yes' if met else 'no'} |")
     L.append("")
+    if lib and hand and cg_ratio is not None:
+        L.append(f"Stretch (issue 12: below the hand-written tick): in time {'yes' if lib[0] < hand[0] else 'no'} "
+                 f"({lib[0] / hand[0]:.2f} of it in this run), in instructions {'yes' if cg_ratio < 1 else 'no'} "
+                 f"({cg_ratio:.2f} of it).")
+        L.append("")
     real = med.get("FullTick_RealRobot/double")
     if lib and real:
         L.append(f"The default estimators cost {fmt_ns(real[0] - lib[0])} ns per tick in this run "
