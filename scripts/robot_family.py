@@ -56,8 +56,9 @@ def run(bin_, outdir, r, slope, duration, extra):
     cmd = [bin_] + flags(r) + ["--slope", "%g" % slope, "--duration", "%g" % duration,
                                "--summary", path] + extra
     p = subprocess.run(cmd, capture_output=True, text=True)
-    if p.returncode != 0:
-        return dict(error=(p.stderr or p.stdout).strip().splitlines()[-1:])
+    if p.returncode != 0:  # the first line says why (e.g. the settings validate() refuses)
+        lines = (p.stderr or p.stdout).strip().splitlines()
+        return dict(error=lines[0].split(": ", 1)[-1] if lines else "exit status %d" % p.returncode)
     with open(path) as f:
         return json.load(f)
 
@@ -86,7 +87,7 @@ def main():
         cells = [per[s] for s in SLOPES]
         if any(c.get("error") for c in cells):
             err = next(c["error"] for c in cells if c.get("error"))
-            print("| %.2f | %.4f | %.2f | %.3f | x%g | error: %s | | | | |" % (r["xr"], r["xr"] * r["L"], r["L"], r["lf"], r["mu"], err))
+            print("| %.2f | %.4f | %.2f | %.3f | x%g | not run: %s | | | | |" % (r["xr"], r["xr"] * r["L"], r["L"], r["lf"], r["mu"], err))
             continue
         falls = sum(1 for c in cells if c["fell"])
         steps = " / ".join(("%d" % c["steps_completed"]) + ("F%.0f" % c["fall_time_s"] if c["fell"] else "") for c in cells)

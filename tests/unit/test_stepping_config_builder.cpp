@@ -206,7 +206,56 @@ TEST_CASE("builder: a geometrically similar robot scales by weight, length and p
   CHECK(kWref == doctest::Approx(50.6196).epsilon(1e-9));
 }
 
-TEST_CASE_TEMPLATE("builder: every robot of the family validates, in float and double", T, float, double) {
+namespace {
+/// Whether the closed chain can bring its CoG to x [m] in double support, by brute force: a
+/// scan of phi in 10^5 steps of [0, pi/2] from the upright posture, stopped at the first
+/// posture inverse() does not find in range (independent of ClosedChain::cog_reach's
+/// 256 samples and bisection).
+bool cog_reaches(const poise::ClosedChainParams<double>& p, double x) {
+  const poise::ClosedChain<double> chain(p);
+  for (int k = 0; k <= 100000; ++k) {
+    const auto post = chain.inverse(1.5707963267948966 * k / 100000.0);
+    if (post.status != poise::Status::ok) return false;
+    if (chain.cog(post.theta)(0) >= x) return true;
+  }
+  return false;
+}
+}  // namespace
+
+TEST_CASE("closed chain: cog_reach against a brute-force scan and the loop's closing limit") {
+  // The reference robot reaches far beyond its ankle; a wide stance on narrow hips
+  // (x_f = 0.135, L = 0.30, l_B = 0.07 m) does not: its loop cannot close beyond
+  // x_f sin(phi) = l_B (phi = asin(0.07 / 0.135) = 0.5452 rad), and a hip leaves (0, pi)
+  // before that.
+  for (double xf : {0.05, 0.07, 0.09, 0.105, 0.135}) {
+    for (double len : {0.15, 0.20, 0.30}) {
+      poise::ClosedChainParams<double> p = poise::stepping_reference_robot<double>();
+      p.half_stance = xf;
+      p.leg_length = len;
+      p.leg_com = len / 2;
+      const poise::ClosedChain<double> chain(p);
+      const double reach = chain.cog_reach();
+      CAPTURE(xf);
+      CAPTURE(len);
+      // The brute force reaches 0.1 mm less, not 0.1 mm more.
+      CHECK(cog_reaches(p, reach - 1e-4));
+      CHECK_FALSE(cog_reaches(p, reach + 1e-4));
+    }
+  }
+  poise::ClosedChainParams<double> wide = poise::stepping_reference_robot<double>();
+  wide.half_stance = 0.135;
+  wide.leg_length = 0.30;
+  wide.leg_com = 0.15;
+  const poise::ClosedChain<double> chain(wide);
+  CHECK(chain.inverse(std::asin(0.07 / 0.135) + 1e-6).status != poise::Status::ok);  // no real root
+  CHECK(chain.cog_reach() < 0.135 - 0.02);  // not even over the sole's inner edge
+  CHECK(std::abs(chain.cog_reach(0.0)) < 1e-15);  // upright: x_G = 0
+  CHECK(chain.cog_reach(-1.0) == 0.0);  // invalid phi_max
+}
+
+TEST_CASE_TEMPLATE("builder: every robot of the family validates, in float and double, unless it cannot reach its shift target",
+                   T, float, double) {
+  int refused = 0;
   for (double xf : {0.05, 0.07, 0.09})
     for (double len : {0.15, 0.20, 0.30})
       for (double lf : {0.012, 0.02, 0.035})
@@ -225,10 +274,24 @@ TEST_CASE_TEMPLATE("builder: every robot of the family validates, in float and d
           CAPTURE(len);
           CAPTURE(lf);
           CAPTURE(mu);
+          poise::ClosedChainParams<double> pd = poise::stepping_reference_robot<double>();
+          pd.half_stance = double(p.half_stance);
+          pd.leg_length = len;
+          pd.leg_com = len / 2;
+          const bool reachable = cog_reaches(pd, double(p.half_stance));  // the shift target, inset 0
+          if (!reachable) {
+            ++refused;
+            CHECK_FALSE(c.validate().ok());
+            CHECK(c.validate().mentions("robot.chain"));
+            continue;
+          }
           CHECK(c.validate().ok());
           CHECK(info.gains_from_model);
           CHECK(c.phases.shift.threshold == doctest::Approx(double(p.half_stance) - 0.2 * lf).epsilon(1e-6));
         }
+  // Only the wide, long-legged corner: x_f / L = 0.45 at L = 0.30 m (x_f = 0.135 m), every
+  // foot and mass (the CoG reach does not depend on l_f, and the masses scale together).
+  CHECK(refused == 9);
 }
 
 TEST_CASE("validate: settings the robot cannot use are refused, by field") {

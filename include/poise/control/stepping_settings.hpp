@@ -364,6 +364,16 @@ struct LateralSteppingConfig {
     const Scalar weight = robot.weight();
     r.require(sensing.cop.min_force < weight, "sensing.cop.min_force",
               "must be below the robot's weight (M + 2 m + 2 m_f) g (the CoP would never be computed)");
+    if (r.ok()) {
+      // The shift brings the CoP, and with it the CoG, over the support foot: the robot must
+      // be able to bring its CoG that far in double support. A wide stance on narrow hips
+      // cannot (x_f = 0.135 m, L = 0.30 m, l_B = 0.07 m: the postures end at phi = 0.51 rad
+      // with the CoG 0.102 m out; docs/robustness.md, "The family's wide corners").
+      const ClosedChain<Scalar> chain(robot.chain);
+      r.require(!(chain.cog_reach() < double_support.shift_target(robot)), "robot.chain",
+                "the CoG cannot reach the shift target x_f - inset in double support (ClosedChain::cog_reach: the "
+                "closed chain's postures end before it): this robot cannot shift its weight over one foot");
+    }
     if constexpr (std::is_same<ShiftGuard, CopThresholdGuard<Scalar>>::value) {
       // The shipped guard lifts off when the CoP passes its threshold: it must be reachable.
       r.require(phases.shift.threshold < double_support.shift_target(robot), "phases.shift.threshold",

@@ -160,6 +160,40 @@ class ClosedChain {
            (Scalar(-sin(s) * cos(ph) * ds) - Scalar(cos(s) * sin(ph)));  // Eq. (39): G = dV/dphi
   }
 
+  /// How far to one side the robot can bring its CoG in double support, quasi-statically on
+  /// level ground: the largest x_G [m] (eq. 21) over the closed-chain postures of inverse()
+  /// with 0 <= phi <= phi_max [rad] that are reachable from the upright posture (the interval
+  /// of phi from 0 on which inverse() returns Status::ok; beyond its end the loop cannot close,
+  /// |x_f sin(phi)| > l_B, or a hip leaves (0, pi)). x_G is sampled at 256 points of
+  /// [0, phi_max] and at the interval's end, found by bisection (50 halvings). For the
+  /// symmetric chain the reach toward -x is the same. 0 for invalid parameters, a non-finite
+  /// or negative phi_max, or no posture at phi = 0. Off the hot path (validation).
+  Scalar cog_reach(const Scalar& phi_max = pi<Scalar>() / Scalar(2)) const noexcept {
+    if (!params_ok_ || !is_finite(phi_max) || phi_max < Scalar(0)) return Scalar(0);
+    const auto x_at = [this](const Scalar& ph) { return cog(inverse(ph).theta)(0); };  // Eq. (21)
+    if (inverse(Scalar(0)).status != Status::ok) return Scalar(0);
+    constexpr int samples = 256;
+    Scalar best = x_at(Scalar(0));
+    Scalar ok_phi = Scalar(0);
+    for (int k = 1; k <= samples; ++k) {
+      const Scalar ph = phi_max * Scalar(k) / Scalar(samples);
+      if (inverse(ph).status != Status::ok) {
+        Scalar bad = ph;  // the interval ends in (ok_phi, bad]
+        for (int it = 0; it < 50; ++it) {
+          const Scalar mid = (ok_phi + bad) / Scalar(2);
+          if (inverse(mid).status == Status::ok) ok_phi = mid; else bad = mid;
+        }
+        const Scalar x = x_at(ok_phi);
+        if (best < x) best = x;
+        break;
+      }
+      ok_phi = ph;
+      const Scalar x = x_at(ph);
+      if (best < x) best = x;
+    }
+    return best;
+  }
+
   /// Eq. (20): phi = atan(x_G / y_G) from the CoG (equals eq. 25 for this mass model).
   Scalar phi_from_cog(const Joints& theta) const noexcept {
     using std::atan2;
