@@ -77,7 +77,7 @@ fi
     echo
   fi
   echo "Raw data: \`episodes.csv\` (one row per episode and controller), \`map_bins.csv\`,"
-  echo "\`slope_sweep.csv\`, \`push_sweep.csv\`, \`dead_cell_sweep.csv\`, \`latency_sweep.csv\` in the"
+  echo "\`slope_sweep.csv\`, \`push_sweep.csv\`, \`dead_cell_sweep.csv\`, \`latency_sweep.csv\`, \`family_sweep.csv\` in the"
   echo "output directory of the script (default \`out/stability/\`, not committed)."
   echo
   cat "${outdir}/report.md"

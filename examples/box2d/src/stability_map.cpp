@@ -2,6 +2,7 @@
 #include <poise_sim/stability_map.hpp>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -37,7 +38,30 @@ struct SweepGrid {
   std::vector<double> latency_slopes;
   int latency_max = 8;
   double latency_duration = 30.0;
+  // Robot family: (x_f / L, L, l_f, mass scale) x slopes.
+  std::vector<std::array<double, 4>> family_robots;
+  std::vector<double> family_slopes;
+  double family_duration = 120.0;
 };
+
+// The family of docs/robustness.md (scripts/robot_family.py --set all): the reference robot,
+// one dimension at a time at its ends, and the 16 corners of x_f / L in [0.25, 0.45],
+// L in [0.15, 0.30] m, l_f in [0.012, 0.035] m, masses x[0.5, 2].
+std::vector<std::array<double, 4>> family_robots() {
+  const std::array<double, 4> ref{0.35, 0.20, 0.02, 1.0};
+  const double ends[4][2] = {{0.25, 0.45}, {0.15, 0.30}, {0.012, 0.035}, {0.5, 2.0}};
+  std::vector<std::array<double, 4>> out{ref};
+  for (int d = 0; d < 4; ++d) {
+    for (const double v : ends[d]) {
+      std::array<double, 4> r = ref;
+      r[static_cast<std::size_t>(d)] = v;
+      out.push_back(r);
+    }
+  }
+  for (int k = 0; k < 16; ++k)
+    out.push_back({ends[0][k >> 3 & 1], ends[1][k >> 2 & 1], ends[2][k >> 1 & 1], ends[3][k & 1]});
+  return out;
+}
 
 SweepGrid make_grid(SweepSet set) {
   SweepGrid g;
@@ -56,6 +80,9 @@ SweepGrid make_grid(SweepSet set) {
     g.latency_slopes = {0.0};
     g.latency_max = 1;
     g.latency_duration = 2.0;
+    g.family_robots = {{0.35, 0.20, 0.02, 1.0}, {0.45, 0.30, 0.02, 1.0}};  // one stands, one is refused
+    g.family_slopes = {0.0};
+    g.family_duration = 2.0;
     return g;
   }
   for (int i = 0; i <= 50; ++i) g.slope_magnitudes.push_back(0.01 * i);
@@ -63,6 +90,8 @@ SweepGrid make_grid(SweepSet set) {
   g.dead_slopes = {-0.2, -0.1, 0.0, 0.1, 0.2};
   for (int i = 0; i < 10; ++i) g.dead_times.push_back(2.0 + 1.0 * i);
   g.latency_slopes = {0.0, 0.1, 0.2};
+  g.family_robots = family_robots();
+  g.family_slopes = {0.0, 0.15, -0.15};
   return g;
 }
 
@@ -284,6 +313,7 @@ StabilityMapResult run_stability_map(const StabilityMapConfig& config) {
   out.push_sweep_after = grid.push_after;
   out.dead_cell_duration = grid.dead_duration;
   out.latency_duration = grid.latency_duration;
+  out.family_duration = grid.family_duration;
 
   std::vector<SteppingController> controllers;
   if (config.run_cop) controllers.push_back(SteppingController::cop);
@@ -337,6 +367,20 @@ StabilityMapResult run_stability_map(const StabilityMapConfig& config) {
     for (const double a : grid.latency_slopes) {
       for (int k = 0; k <= grid.latency_max; ++k)
         out.latency_sweep.push_back(LatencyPoint{c, a, k, RunOutcome{}});
+    }
+  }
+
+  if (config.run_cop) {
+    for (const auto& fr : grid.family_robots) {
+      for (const double a : grid.family_slopes) {
+        FamilyPoint f;
+        f.stance_ratio = fr[0];
+        f.leg_length = fr[1];
+        f.half_foot_width = fr[2];
+        f.mass_scale = fr[3];
+        f.slope = a;
+        out.family_sweep.push_back(f);
+      }
     }
   }
 
@@ -425,6 +469,24 @@ StabilityMapResult run_stability_map(const StabilityMapConfig& config) {
       SteppingScenario sc = nominal(p.controller, p.slope, grid.latency_duration);
       sc.latency_ticks = p.ticks;
       run_into(p.run, sc);
+    });
+  }
+  for (FamilyPoint& f : out.family_sweep) {
+    jobs.emplace_back([&f, &grid, &nominal, &run_into]() {
+      SteppingScenario sc = nominal(SteppingController::cop, f.slope, grid.family_duration);
+      sc.robot.leg_length = f.leg_length;
+      sc.robot.leg_com = f.leg_length / 2.0;
+      sc.robot.half_stance = f.stance_ratio * f.leg_length;
+      sc.robot.half_foot_width = f.half_foot_width;
+      sc.robot.mass_scale = f.mass_scale;
+      // The controller is told the plant (no model overrides): refused settings are not run.
+      const poise::ValidationReport v = poise::make_stepping_config(sc.robot.to_closed_chain_params(true)).validate();
+      if (!v.ok()) {
+        const std::string text = v.to_string();
+        f.refused = text.substr(0, text.find('\n'));
+        return;
+      }
+      run_into(f.run, sc);
     });
   }
   for (EpisodeResult& e : out.episodes) {
@@ -595,6 +657,21 @@ std::string latency_csv(const StabilityMapResult& r) {
     s += std::string(controller_name(p.controller)) + "," + fmt(p.slope, 3) + "," + std::to_string(p.ticks) + "," +
          p.run.outcome + "," + (p.run.fell ? "1" : "0") + "," + optional_number(p.run.fall_time_s) + "," +
          (p.run.safe ? "1" : "0") + "," + std::to_string(p.run.steps) + "\n";
+  }
+  return s;
+}
+
+std::string family_csv(const StabilityMapResult& r) {
+  std::string s =
+      "stance_ratio,half_stance,leg_length,half_foot_width,mass_scale,slope,refused,outcome,fell,fall_time_s,steps,"
+      "cop_rms_mm,max_foot_slip_mm\n";
+  for (const FamilyPoint& f : r.family_sweep) {
+    s += fmt(f.stance_ratio, 3) + "," + fmt(f.stance_ratio * f.leg_length, 5) + "," + fmt(f.leg_length, 3) + "," +
+         fmt(f.half_foot_width, 4) + "," + fmt(f.mass_scale, 2) + "," + fmt(f.slope, 3) + "," +
+         (f.refused.empty() ? "0" : "1") + "," + (f.refused.empty() ? f.run.outcome : std::string("refused")) + "," +
+         (f.run.fell ? "1" : "0") + "," + optional_number(f.run.fall_time_s) + "," + std::to_string(f.run.steps) +
+         "," + (f.refused.empty() ? fmt(f.run.cop_rms_mm, 3) : std::string()) + "," +
+         (f.refused.empty() ? fmt(f.run.max_foot_slip_mm, 2) : std::string()) + "\n";
   }
   return s;
 }
@@ -976,6 +1053,70 @@ std::string stability_report(const StabilityMapResult& r, const StabilityMapConf
     }
     o << "\n(latency in control periods of 1 ms; `fell T`: fell at T s.)\n\n";
   }
+
+  if (!r.family_sweep.empty()) {
+    // Per robot: its runs in slope order; the target: no fall and at least family_min_steps
+    // steps on every slope.
+    std::vector<std::array<double, 4>> robots;
+    std::map<std::array<double, 4>, std::vector<const FamilyPoint*>> by_robot;
+    for (const FamilyPoint& f : r.family_sweep) {
+      const std::array<double, 4> key{f.stance_ratio, f.leg_length, f.half_foot_width, f.mass_scale};
+      if (by_robot.count(key) == 0) robots.push_back(key);
+      by_robot[key].push_back(&f);
+    }
+    Tally runs;
+    int refused = 0;
+    int meets = 0;
+    int robots_falling = 0;
+    std::string rows;
+    for (const auto& key : robots) {
+      const auto& v = by_robot[key];
+      std::string why;
+      for (const FamilyPoint* f : v)
+        if (!f->refused.empty()) why = f->refused;
+      rows += "| " + fmt(key[0], 2) + " | " + fmt(key[0] * key[1], 4) + " | " + fmt(key[1], 2) + " | " + fmt(key[2], 3) +
+              " | x" + format_number(key[3]) + " | ";
+      if (!why.empty()) {
+        ++refused;
+        rows += "refused: " + why + " | - |\n";
+        continue;
+      }
+      bool ok = true;
+      bool fell = false;
+      std::string cells;
+      for (const FamilyPoint* f : v) {
+        runs.add(f->run);
+        if (!f->run.error.empty()) {
+          ok = false;
+          cells += (cells.empty() ? "" : " / ") + std::string("error");
+          continue;
+        }
+        fell = fell || f->run.fell;
+        ok = ok && !f->run.fell && f->run.steps >= r.family_min_steps;
+        cells += (cells.empty() ? "" : " / ") + std::to_string(f->run.steps) +
+                 (f->run.fell ? "F" + (f->run.fall_time_s ? fmt(*f->run.fall_time_s, 0) : std::string("?"))
+                              : (f->run.safe ? std::string("S") : std::string()));
+      }
+      if (ok) ++meets;
+      if (fell) ++robots_falling;
+      rows += cells + " | " + (ok ? "yes" : "no") + " |\n";
+    }
+    o << "## Robot family (`cop`, each robot described by its dimensions to plant and controller, "
+      << format_number(r.family_duration) << " s per run)\n\n";
+    o << "x_f/L, L, l_f and the masses of docs/robustness.md (\"Any robot from its dimensions\"), l = L / 2, "
+         "l_B = 0.07 m, settings from `make_stepping_config`; slopes";
+    std::vector<double> slopes;
+    for (const FamilyPoint* f : by_robot[robots.front()]) slopes.push_back(f->slope);
+    for (std::size_t i = 0; i < slopes.size(); ++i) o << (i ? ", " : " ") << fmt(slopes[i], 2);
+    o << " rad. " << robots.size() << " robots: " << refused << " refused by `validate()` (not run); of the "
+      << runs.n << " runs of the others " << runs.fell << " fell (" << percent(runs.fell, runs.n) << ", 95 % CI "
+      << wilson(runs.fell, runs.n) << "), on " << robots_falling << " robots; " << meets << " of "
+      << robots.size() - static_cast<std::size_t>(refused) << " meet the target (no fall and at least "
+      << r.family_min_steps << " steps on every slope).\n\n";
+    o << "| x_f/L | x_f [m] | L [m] | l_f [m] | mass | steps per slope (F T: fell at T s, S: safe state) | "
+         "target met |\n|---:|---:|---:|---:|---|---|---|\n";
+    o << rows << "\n";
+  }
   return o.str();
 }
 
@@ -996,6 +1137,7 @@ bool write_stability_outputs(const StabilityMapResult& r, const StabilityMapConf
            write_file(d / "push_sweep.csv", push_sweep_csv(r), error) &&
            write_file(d / "dead_cell_sweep.csv", dead_cell_csv(r), error) &&
            write_file(d / "latency_sweep.csv", latency_csv(r), error) &&
+           write_file(d / "family_sweep.csv", family_csv(r), error) &&
            write_file(d / "report.md", stability_report(r, c), error);
   } catch (const std::exception& e) {
     error = std::string("writing the outputs failed: ") + e.what();

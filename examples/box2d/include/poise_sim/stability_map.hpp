@@ -6,8 +6,8 @@
 /// scripts/update_stability_map.sh, docs/stability.md): seeded episodes over a random slope,
 /// mass mismatch, load-cell noise, one load-cell fault and one push, each run with the `cop`
 /// and the `replay` controller; and deterministic sweeps: the largest slope, the largest push
-/// and the largest measurement latency survived, and a dead load cell at every corner and
-/// time of a step cycle. Every run is one SteppingScenario (one Box2D world) on a thread of a
+/// and the largest measurement latency survived, a dead load cell at every corner and
+/// time of a step cycle, and the robot family (25 robots built from their dimensions). Every run is one SteppingScenario (one Box2D world) on a thread of a
 /// pool; the results depend only on the configuration (seeds), never on the thread count.
 
 #include <poise_sim/disturbances.hpp>
@@ -134,16 +134,33 @@ struct LatencyPoint {
   RunOutcome run;
 };
 
+/// Robot-family sweep: one robot of the family of docs/robustness.md ("Any robot from its
+/// dimensions"), described by its dimensions to plant and controller alike (the controller's
+/// settings from poise::make_stepping_config), cop controller, one constant slope, no fault.
+struct FamilyPoint {
+  double stance_ratio = 0.35;      ///< x_f / L [-]
+  double leg_length = 0.20;        ///< L [m] (l = L / 2, l_B = 0.07 m)
+  double half_foot_width = 0.02;   ///< l_f [m]
+  double mass_scale = 1.0;         ///< every mass x this [-]
+  double slope = 0.0;              ///< [rad]
+  /// Non-empty: validate() refuses the settings built for this robot (the first issue); not run.
+  std::string refused;
+  RunOutcome run;
+};
+
 struct StabilityMapResult {
   std::vector<EpisodeResult> episodes;  ///< episode-major, cop before replay
   std::vector<SlopePoint> slope_sweep;
   std::vector<PushBisection> push_sweep;
   std::vector<DeadCellPoint> dead_cell_sweep;
   std::vector<LatencyPoint> latency_sweep;
+  std::vector<FamilyPoint> family_sweep;
   double slope_sweep_duration = 0.0;  ///< [s] simulated per run
   double push_sweep_after = 0.0;      ///< [s] simulated after the push
   double dead_cell_duration = 0.0;
   double latency_duration = 0.0;
+  double family_duration = 0.0;
+  int family_min_steps = 20;  ///< a robot meets the family target with no fall and at least this many steps on each slope
   double wall_time_s = 0.0;
   double simulated_s = 0.0;  ///< total simulated time of all runs (replay's flat recordings not counted)
   int threads = 0;
@@ -159,7 +176,7 @@ SteppingScenario episode_scenario(const EpisodeSpec& spec, SteppingController co
 StabilityMapResult run_stability_map(const StabilityMapConfig& config);
 
 /// Writes into `dir` (created): episodes.csv, map_bins.csv, slope_sweep.csv,
-/// push_sweep.csv, dead_cell_sweep.csv, latency_sweep.csv, report.md. False and `error` on
+/// push_sweep.csv, dead_cell_sweep.csv, latency_sweep.csv, family_sweep.csv, report.md. False and `error` on
 /// I/O failure.
 bool write_stability_outputs(const StabilityMapResult& result, const StabilityMapConfig& config,
                              const std::string& dir, std::string& error);
