@@ -2,7 +2,7 @@
 # SPDX-License-Identifier: MIT
 # The test command of README.md (.ci/run runs it, then the main job, then --extended):
 #
-#   scripts/run_tests.sh             the default suite, about 7 minutes on 2 cores from a clean
+#   scripts/run_tests.sh             the default suite, about 11 minutes on 2 cores from a clean
 #                                    clone (build included): the `dev` workflow. Debug build
 #                                    with warnings as errors; unit and closed-loop tests (C++17),
 #                                    every public header compiled alone as C++17 and C++20, the
