@@ -134,6 +134,30 @@ TEST_SUITE("stepping_robustness") {
     }
   }
 
+  TEST_CASE("cop controller keeps stepping with the plant's stance 1 cm off the model's on +-0.2 rad") {
+    // Issue target: a plant stance +-1 cm from the model's, no fall. The controller is told
+    // x_f = 0.07 m; the plant's ankles are 0.06 or 0.08 m from the midpoint.
+    for (const double stance : {0.06, 0.08}) {
+      for (const double alpha : {-0.2, 0.2}) {
+        SteppingScenario sc;
+        sc.controller = SteppingController::cop;
+        sc.robot.half_stance = stance;
+        sc.model.half_stance = 0.07;
+        sc.slope = SlopeSchedule::constant(alpha);
+        sc.duration = kDuration;
+        const SteppingSummary s = run_stepping(sc);
+        REQUIRE_MESSAGE(s.error.empty(), s.error);
+        CAPTURE(stance);
+        CAPTURE(alpha);
+        report("plant stance " + std::to_string(stance) + ", alpha " + std::to_string(alpha), s);
+        CHECK_FALSE(s.fell);
+        CHECK(s.steps_completed >= 20);
+        CHECK(s.cop_tracking_rms_mm <= 2.0);
+        CHECK(std::fabs(s.mean_phi_rad - alpha) <= 0.1 * std::fabs(alpha));  // lean = slope within 10 %
+      }
+    }
+  }
+
   TEST_CASE("cop controller follows the slope schedule 0 -> 0.2 -> -0.2 -> 0 rad") {
     SteppingScenario sc;
     std::string error;
