@@ -364,7 +364,7 @@ struct LateralSteppingConfig {
     const Scalar weight = robot.weight();
     r.require(sensing.cop.min_force < weight, "sensing.cop.min_force",
               "must be below the robot's weight (M + 2 m + 2 m_f) g (the CoP would never be computed)");
-    if (r.ok()) {
+    if (robot.validate().ok() && is_finite(double_support.shift_target_inset)) {  // a chain to ask
       // The shift brings the CoP, and with it the CoG, over the support foot: the robot must
       // be able to bring its CoG that far in double support. A wide stance on narrow hips
       // cannot (x_f = 0.135 m, L = 0.30 m, l_B = 0.07 m: the postures end at phi = 0.51 rad
