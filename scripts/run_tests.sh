@@ -18,7 +18,7 @@
 #                                    after the default suite): `ci-release` (Release with
 #                                    warnings as errors, the unit suite also as C++20), `asan`
 #                                    (the suite under AddressSanitizer + UBSan) and `fuzz`
-#                                    (10^6 libFuzzer executions). About 20 minutes here.
+#                                    (10^6 libFuzzer executions). About 35 minutes here.
 #
 # Each workflow builds in build/<preset>. Any failure stops the script with a non-zero status.
 set -euo pipefail
