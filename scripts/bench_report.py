@@ -98,9 +98,8 @@ def main():
     L.append(f"- Build: `{machine.get('build', '?')}` of commit `{machine.get('commit', '?')}`; run on {machine.get('date', '?')}; load average "
              f"at the start {', '.join(f'{x:.2f}' for x in ctx.get('load_avg', []))}")
     L.append(f"- Google Benchmark: {machine.get('bench_args', '?')}; figures are medians of the repetitions")
-    L.append("- The host is shared with other virtual machines: measured on this machine, every benchmark's")
-    L.append("  median moves together by up to a third between runs minutes apart (seen on 2026-12-17), so")
-    L.append("  compare the ratios of one run; the absolute figures are this run's.")
+    L.append("- The host is shared with other virtual machines: every benchmark's median moves with the")
+    L.append("  host's load between runs, so compare the ratios of one run; the absolute figures are this run's.")
     L.append("")
 
     def row(name):

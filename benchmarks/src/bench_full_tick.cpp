@@ -23,15 +23,10 @@ template <typename S>
 void bm_full_tick(benchmark::State& state, bool stepping, bool real_robot = false) {
   const auto trace = poise_bench::cast_trace<S>(stepping ? poise_bench::stepping_trace()
                                                          : poise_bench::balance_trace());
-  poise::LateralSteppingConfig<S> config;  // stepping: the defaults
-  if (!stepping) {
-    config = poise_bench::balance_config<S>();
-    if (real_robot) {  // the library's default estimators (docs/robustness.md)
-      const poise::LateralSteppingConfig<S> defaults;
-      config.sensing.offsets = defaults.sensing.offsets;
-      config.sensing.force_filter_hz = defaults.sensing.force_filter_hz;
-    }
-  }
+  // Stepping: the defaults; balance: poise_bench::balance_config, with the library's default
+  // estimators for FullTick_RealRobot (docs/robustness.md).
+  const poise::LateralSteppingConfig<S> config =
+      stepping ? poise::LateralSteppingConfig<S>() : poise_bench::balance_config<S>(real_robot);
   poise::LateralSteppingController<S> controller(config);
   if (!controller.valid()) {
     state.SkipWithError("invalid configuration");

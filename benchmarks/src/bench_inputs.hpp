@@ -33,22 +33,25 @@ struct TickInput {
 /// Makes `c` the balance configuration of FullTick and the baselines: phase.steps = 0 (the
 /// robot balances in double support; every other part of the tick runs as in stepping), the
 /// joint safe hold, and neither the load-cell offset estimation nor the force low-pass (the
-/// baselines implement neither; FullTick_RealRobot measures the library's defaults, with both).
+/// baselines implement neither). `default_estimators = true` leaves those two as the
+/// library's defaults have them (FullTick_RealRobot).
 template <typename Scalar>
-void make_balance(poise::LateralSteppingConfig<Scalar>& c) {
+void make_balance(poise::LateralSteppingConfig<Scalar>& c, bool default_estimators = false) {
   c.phases.steps = 0;
-  c.sensing.offsets.enabled = false;
-  c.sensing.force_filter_hz = Scalar(0);
+  if (!default_estimators) {
+    c.sensing.offsets.enabled = false;
+    c.sensing.force_filter_hz = Scalar(0);
+  }
   c.limits.safe_hold = poise::SafeHold::joint;  // the baselines' safe state is the joint hold
 }
 
 /// The defaults made a balance configuration (make_balance), in any scalar type: the one
-/// definition FullTick/<S>, the baselines, the callgrind count and the recorded balance trace
-/// share.
+/// definition FullTick/<S>, FullTick_RealRobot (default_estimators), the baselines, the
+/// callgrind count and the recorded balance trace share.
 template <typename Scalar = double>
-poise::LateralSteppingConfig<Scalar> balance_config() {
+poise::LateralSteppingConfig<Scalar> balance_config(bool default_estimators = false) {
   poise::LateralSteppingConfig<Scalar> c;
-  make_balance(c);
+  make_balance(c, default_estimators);
   return c;
 }
 

@@ -472,21 +472,24 @@ StabilityMapResult run_stability_map(const StabilityMapConfig& config) {
     });
   }
   for (FamilyPoint& f : out.family_sweep) {
-    jobs.emplace_back([&f, &grid, &nominal, &run_into]() {
+    jobs.emplace_back([&f, &grid, &nominal, &account]() {
       SteppingScenario sc = nominal(SteppingController::cop, f.slope, grid.family_duration);
       sc.robot.leg_length = f.leg_length;
       sc.robot.leg_com = f.leg_length / 2.0;
       sc.robot.half_stance = f.stance_ratio * f.leg_length;
       sc.robot.half_foot_width = f.half_foot_width;
       sc.robot.mass_scale = f.mass_scale;
-      // The controller is told the plant (no model overrides): refused settings are not run.
-      const poise::ValidationReport v = poise::make_stepping_config(sc.robot.to_closed_chain_params(true)).validate();
-      if (!v.ok()) {
-        const std::string text = v.to_string();
-        f.refused = text.substr(0, text.find('\n'));
+      // The controller is told the plant (no model overrides); the runner refuses settings
+      // validate() rejects, before any tick.
+      const SteppingSummary s = run_stepping(sc);
+      if (s.config_refused) {  // nothing ran: not counted as a run
+        const std::string prefix = "controller configuration: ";
+        const std::string why = s.error.rfind(prefix, 0) == 0 ? s.error.substr(prefix.size()) : s.error;
+        f.refused = why.substr(0, why.find('\n'));
         return;
       }
-      run_into(f.run, sc);
+      account(s);
+      f.run = to_outcome(s);
     });
   }
   for (EpisodeResult& e : out.episodes) {

@@ -380,6 +380,7 @@ SteppingSummary run_loop(const SteppingScenario& sc, SteppingController kind,
     ctl = std::make_unique<ScenarioController>(sc, kind);
     if (!ctl->valid()) {
       out.error = "controller configuration: " + ctl->validation();
+      out.config_refused = true;
       return out;
     }
   }

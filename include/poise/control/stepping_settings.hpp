@@ -356,6 +356,7 @@ struct LateralSteppingConfig {
   /// Every group's own checks, then the checks across groups. Reports every invalid field.
   ValidationReport validate() const noexcept {
     ValidationReport r = robot.validate();
+    const bool robot_ok = r.ok();
     r.merge(sensing.validate());
     r.merge(double_support.validate(robot));
     r.merge(single_support.validate(robot));
@@ -364,7 +365,7 @@ struct LateralSteppingConfig {
     const Scalar weight = robot.weight();
     r.require(sensing.cop.min_force < weight, "sensing.cop.min_force",
               "must be below the robot's weight (M + 2 m + 2 m_f) g (the CoP would never be computed)");
-    if (robot.validate().ok() && is_finite(double_support.shift_target_inset)) {  // a chain to ask
+    if (robot_ok && is_finite(double_support.shift_target_inset)) {  // a chain to ask
       // The shift brings the CoP, and with it the CoG, over the support foot: the robot must
       // be able to bring its CoG that far in double support. A wide stance on narrow hips
       // cannot (x_f = 0.135 m, L = 0.30 m, l_B = 0.07 m: the postures end at phi = 0.51 rad

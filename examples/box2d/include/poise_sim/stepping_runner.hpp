@@ -215,6 +215,9 @@ struct SteppingScenario {
 /// Result of run_stepping().
 struct SteppingSummary {
   std::string error;          ///< non-empty: invalid scenario or internal error (nothing ran)
+  /// The controller refused the settings built for its model (LateralSteppingConfig::
+  /// validate(); `error` says which): nothing ran. A property of the robot, not a failure.
+  bool config_refused = false;
   std::string controller;     ///< "cop", "experiment", "replay"
   std::string scalar;         ///< the controller's scalar: "double" or "float" (replay: "double")
   std::string slope;          ///< slope label (number or schedule text)
