@@ -6,6 +6,9 @@
 // leg's torques is 1 / (L cos theta_A) = 6.25 N/(N m) (right; -6.25 left) and a load V adds
 // V tan(theta_A) = 0.75 V to H (right; -0.75 V left). The leg weight and foot weight terms
 // do not depend on V or tau and cancel against the air reference.
+//
+// And in the controller: a tick without load after the first contact (a bounce) is not
+// limited, checked against a second controller that never saw the contact.
 #include <doctest/doctest.h>
 
 #include <poise/control/landing_protection.hpp>
