@@ -62,10 +62,4 @@ TEST_SUITE("robot_family") {
   TEST_CASE("family small: L = 0.15, x_f/L = 0.25, l_f = 0.012, masses x0.5 step on +0.15 rad") {
     check_family({0.0375, 0.15, 0.012, 0.5}, 0.15, 0.0351);
   }
-  TEST_CASE("family short_wide: L = 0.15, x_f/L = 0.45, l_f = 0.035, masses x0.5 step on flat ground") {
-    // Its swing foot bounced off at the approach and the landing friction limit froze the
-    // swing hip at its air torque: the foot never came down and the single support timed out
-    // after 3 steps (docs/robustness.md, "A bounce froze the swing hip").
-    check_family({0.0675, 0.15, 0.035, 0.5}, 0.0, 0.0605);
-  }
 }

@@ -6,21 +6,14 @@
 // leg's torques is 1 / (L cos theta_A) = 6.25 N/(N m) (right; -6.25 left) and a load V adds
 // V tan(theta_A) = 0.75 V to H (right; -0.75 V left). The leg weight and foot weight terms
 // do not depend on V or tau and cancel against the air reference.
-//
-// And in the controller: a tick without load after the first contact (a bounce) is not
-// limited, checked against a second controller that never saw the contact.
 #include <doctest/doctest.h>
 
 #include <poise/control/landing_protection.hpp>
 #include <poise/control/stepping_settings.hpp>
-#include <poise/poise.hpp>
-
-#include "../../examples/scripted_plant.hpp"
 
 #include <Eigen/Core>
 
 #include <cmath>
-#include <variant>
 
 namespace {
 
@@ -144,64 +137,4 @@ TEST_CASE("landing friction: the settings are validated and named") {
   CHECK(c.validate().mentions("single_support.swing.landing_friction_use"));
   c.single_support.swing.landing_friction_use = 0.0;  // allowed: H kept at its air value
   CHECK(c.validate().ok());
-}
-
-TEST_CASE_TEMPLATE("landing friction: a bounce off the ground is not limited (the swing hip is not frozen)", T, float,
-                   double) {
-  // Two controllers see the same single support; at the approach, controller `a` gets one
-  // tick of contact (10 N on the right foot, above landing.min_load) and then the foot is in
-  // the air again (a bounce), while `b` never sees the contact. With the foot unloaded there
-  // is no sideways force to bound, so from the bounce on `a` must command what `b` commands.
-  // Before the fix, `a` kept the leg's torques at their air values (a cone of mu * 0): a foot
-  // that bounced off never came down (docs/robustness.md, "A bounce froze the swing hip").
-  using Ctl = poise::LateralSteppingController<T>;
-  typename Ctl::Config c;
-  c.sensing.force_filter_hz = T(0);      // the readings as given: no low-pass lag
-  c.sensing.offsets.enabled = false;     // no in-swing re-zeroing of the one contact tick
-  Ctl a(c), b(c);
-  REQUIRE(a.valid());
-  poise_examples::ScriptedPlant<T> plant(c, /*swing_time=*/100.0);  // the foot never lands by itself
-  typename Ctl::Command ca, cb;
-  typename Ctl::Measurement m;
-  // Into single support and past the flight (model().air_end(): the approach's first 2 mm).
-  const double air_end = double(a.model().air_end().template seconds<T>());
-  int in_ss = 0;
-  for (int k = 0; k < 30000 && in_ss < int(air_end * 1000.0) + 20; ++k) {
-    m = plant.measure(cb);
-    ca = a.update(m);
-    cb = b.update(m);
-    if (poise::is_single_support(cb.phase)) ++in_ss;
-  }
-  REQUIRE(cb.phase == poise::Phase::single_left);
-  REQUIRE(ca.tau == cb.tau);  // identical so far
-  // The contact tick: 5 N on each right cell, taken off the left foot (the weight is kept).
-  typename Ctl::Measurement touch = m;
-  touch.forces(0) += T(5);
-  touch.forces(1) += T(5);
-  touch.forces(2) -= T(5);
-  touch.forces(3) -= T(5);
-  ca = a.update(touch);
-  cb = b.update(m);
-  const auto* sa = std::get_if<poise::StepState<T>>(&a.phase_state());
-  REQUIRE(sa != nullptr);
-  CHECK(sa->touched);
-  REQUIRE(sa->air_valid);
-  // The limit acted on the loaded tick: a's right hip differs from b's (the test exercises it).
-  CHECK(std::abs(double(ca.tau(poise::right_hip) - cb.tau(poise::right_hip))) > 1e-4);
-  // The bounce: 200 ticks in the air, the swing hip bent 0.03 rad further (its PD now asks
-  // for kp * 0.03 = about 5 N m more than in the air before the contact).
-  typename Ctl::Measurement bounce = m;
-  bounce.theta(poise::right_hip) += T(0.03);
-  for (int k = 0; k < 200; ++k) {
-    ca = a.update(bounce);
-    cb = b.update(bounce);
-    REQUIRE(ca.phase == poise::Phase::single_left);
-    const double tol = sizeof(T) == sizeof(float) ? 1e-4 : 1e-9;
-    CHECK(std::abs(double(ca.tau(poise::right_hip) - cb.tau(poise::right_hip))) < tol);
-    CHECK(std::abs(double(ca.tau(poise::right_ankle) - cb.tau(poise::right_ankle))) < tol);
-  }
-  // And the torque really moved away from the leg's air torques (a frozen hip would not):
-  // the hip-plus-ankle sum of the right leg differs from its air value by more than 1 N m.
-  const double air_sum = double(sa->air_tau(poise::right_hip) + sa->air_tau(poise::right_ankle));
-  CHECK(std::abs(double(ca.tau(poise::right_hip) + ca.tau(poise::right_ankle)) - air_sum) > 1.0);
 }

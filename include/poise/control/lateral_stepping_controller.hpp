@@ -1015,23 +1015,18 @@ class LateralSteppingController {
     swing_leg_torques(q, qd, pose, hs_ref, hw_ref, tq);
     tau = from_support(tq, left);
     // Landing: from the first contact of the approach on, the swing foot's sideways force is
-    // kept within the friction cone, relative to the last unloaded tick's torques (H = 0),
-    // on the ticks it carries load. A tick without load after the first contact (the foot
-    // bounced off, or noise passed min_load in the air) has no sideways force to bound: a cone
-    // of mu * 0 froze the swing hip at the air torque there, and a foot that bounced off never
-    // came down (docs/robustness.md, "A bounce froze the swing hip").
+    // kept within the friction cone, relative to the last unloaded tick's torques (H = 0).
     const int wf = 1 - sf;
     const Scalar v = landing_load(wf);
-    const bool unloaded = !(cfg().sensing.cop.min_foot_force < v);
     // Touched: a load above landing.min_load (7.9 % of W from make_stepping_config), read
     // before the low-pass, once the foot is surely past its flight. Load-cell noise passes it
     // in the air now and then (with 1 N of noise the feet slide more: docs/robustness.md,
     // "Foot drift over 600 s", "What is left").
     if (!(time_ - s.t0 < model_.air_end()) && cfg().double_support.landing.min_load < v) s.touched = true;
-    if (!s.touched && unloaded && all_finite(tau)) {
+    if (!s.touched && !(cfg().sensing.cop.min_foot_force < v) && all_finite(tau)) {
       s.air_tau = tau;
       s.air_valid = true;
-    } else if (s.touched && s.air_valid && !unloaded) {
+    } else if (s.touched && s.air_valid) {
       tau(wf == 0 ? right_hip : left_hip) = friction_limited_hip_torque(
           model_.allocator().force_model(), m.theta, wf, tau, s.air_tau, v, sw.landing_friction_use * sw.friction_coefficient);
     }

@@ -75,8 +75,7 @@ struct StepState {
   /// The torques of the last tick the swing foot was unloaded before its touchdown (H = 0
   /// then), once there was one (`air_valid`): the reference of the landing friction limit,
   /// which acts from the touchdown on (`touched`: a load above landing.min_load after the
-  /// flight) on the ticks the foot carries load; a bounce keeps `touched` and this reference
-  /// but is not limited (docs/robustness.md, "A bounce froze the swing hip").
+  /// flight; bounces included).
   Eigen::Matrix<Scalar, 4, 1> air_tau = Eigen::Matrix<Scalar, 4, 1>::Zero();
   bool air_valid = false;
   bool touched = false;

@@ -218,11 +218,10 @@ struct SwingSettings {
   /// as the load-aware split's friction_coefficient), > 0.
   Scalar friction_coefficient = Scalar(1);
   /// [-] in [0, 1]: from the swing foot's touchdown (a load above double_support.landing.
-  /// min_load once its flight is over) until the touchdown guard ends single support, on
-  /// every tick the foot carries load (V above sensing.cop.min_foot_force), its sideways
-  /// force is kept within landing_friction_use * mu * V (friction_limited_hip_torque,
+  /// min_load once its flight is over) until the touchdown guard ends single support
+  /// (bounces included), its sideways force is kept
+  /// within landing_friction_use * mu * V (friction_limited_hip_torque,
   /// landing_protection.hpp): the swing hip's push no longer slides the lightly loaded foot.
-  /// A tick without load (a bounce) is not limited: there is no sideways force to bound.
   /// 0 keeps H at its air value (zero). Robot-independent (a fraction of the friction cone).
   Scalar landing_friction_use = Scalar(0.5);
 };
