@@ -6,12 +6,16 @@ controller's settings built by make_stepping_config) and run on 0 and +-0.15 rad
 
     scripts/robot_family.py BIN OUTDIR [--duration S] [--jobs N] [--set corners|axes|all]
                             [--extra "FLAGS"]
+    scripts/robot_family.py --list [--set corners|axes|all]
+
 
 Family: x_f/L in {0.25, 0.35, 0.45}, L in {0.15, 0.20, 0.30} m, l_f in {0.012, 0.02,
 0.035} m, masses x{0.5, 1, 2}; l = L / 2, l_B = 0.07 m. `axes`: the reference robot and
 one dimension at a time at its ends (9 robots); `corners`: the 16 corners of the box;
 `all`: both. Prints a Markdown table (falls of 3 slopes, steps per slope, CoP RMS, drift)
-and writes OUTDIR/NAME_SLOPE.summary.json.
+and writes OUTDIR/NAME_SLOPE.summary.json. `--list` prints the robots only, one a line
+(x_f/L L l_f mass_scale), as `poise-stability-map --list-family` prints the map's sweep:
+the CTest box2d_family_lists_agree compares the two (`--set all`).
 """
 import argparse
 import concurrent.futures
@@ -65,13 +69,20 @@ def run(bin_, outdir, r, slope, duration, extra):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("bin")
-    ap.add_argument("outdir")
+    ap.add_argument("bin", nargs="?")
+    ap.add_argument("outdir", nargs="?")
+    ap.add_argument("--list", action="store_true", help="print the robots and exit")
     ap.add_argument("--duration", type=float, default=120.0)
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--set", default="all", choices=("axes", "corners", "all"))
     ap.add_argument("--extra", default="")
     a = ap.parse_args()
+    if a.list:
+        for r in robots(a.set):
+            print("%.3f %.3f %.3f %.1f" % (r["xr"], r["L"], r["lf"], r["mu"]))
+        return 0
+    if a.bin is None or a.outdir is None:
+        ap.error("BIN and OUTDIR are required (or --list)")
     os.makedirs(a.outdir, exist_ok=True)
     extra = a.extra.split()
     rs = robots(a.set)

@@ -76,3 +76,15 @@ if(TARGET poise_stability_map)
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/test_stability_map_smoke.cmake)
   set_tests_properties(box2d_stability_map_smoke PROPERTIES LABELS "box2d;example" TIMEOUT 120)
 endif()
+
+# The robot family is listed twice: in the map's sweep (poise_sim::family_robots) and in
+# scripts/robot_family.py, which makes the tables of docs/robustness.md. The two lists must
+# be the same robots in the same order.
+find_package(Python3 COMPONENTS Interpreter QUIET)
+if(TARGET poise_stability_map AND Python3_Interpreter_FOUND)
+  add_test(NAME box2d_family_lists_agree
+           COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:poise_stability_map> -DPYTHON=${Python3_EXECUTABLE}
+                   -DSCRIPT=${PROJECT_SOURCE_DIR}/scripts/robot_family.py
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/test_family_lists.cmake)
+  set_tests_properties(box2d_family_lists_agree PROPERTIES LABELS "box2d;example" TIMEOUT 60)
+endif()

@@ -44,25 +44,6 @@ struct SweepGrid {
   double family_duration = 120.0;
 };
 
-// The family of docs/robustness.md (scripts/robot_family.py --set all): the reference robot,
-// one dimension at a time at its ends, and the 16 corners of x_f / L in [0.25, 0.45],
-// L in [0.15, 0.30] m, l_f in [0.012, 0.035] m, masses x[0.5, 2].
-std::vector<std::array<double, 4>> family_robots() {
-  const std::array<double, 4> ref{0.35, 0.20, 0.02, 1.0};
-  const double ends[4][2] = {{0.25, 0.45}, {0.15, 0.30}, {0.012, 0.035}, {0.5, 2.0}};
-  std::vector<std::array<double, 4>> out{ref};
-  for (int d = 0; d < 4; ++d) {
-    for (const double v : ends[d]) {
-      std::array<double, 4> r = ref;
-      r[static_cast<std::size_t>(d)] = v;
-      out.push_back(r);
-    }
-  }
-  for (int k = 0; k < 16; ++k)
-    out.push_back({ends[0][k >> 3 & 1], ends[1][k >> 2 & 1], ends[2][k >> 1 & 1], ends[3][k & 1]});
-  return out;
-}
-
 SweepGrid make_grid(SweepSet set) {
   SweepGrid g;
   if (set == SweepSet::none) return g;
@@ -193,6 +174,25 @@ struct Tally {
 };
 
 }  // namespace
+
+// x_f / L in [0.25, 0.45], L in [0.15, 0.30] m, l_f in [0.012, 0.035] m, masses x[0.5, 2]
+// (scripts/robot_family.py --set all lists the same robots in the same order).
+std::vector<std::array<double, 4>> family_robots() {
+  const std::array<double, 4> ref{0.35, 0.20, 0.02, 1.0};
+  const double ends[4][2] = {{0.25, 0.45}, {0.15, 0.30}, {0.012, 0.035}, {0.5, 2.0}};
+  std::vector<std::array<double, 4>> out{ref};
+  for (int d = 0; d < 4; ++d) {
+    for (const double v : ends[d]) {
+      std::array<double, 4> r = ref;
+      r[static_cast<std::size_t>(d)] = v;
+      out.push_back(r);
+    }
+  }
+  for (int k = 0; k < 16; ++k)
+    out.push_back({ends[0][k >> 3 & 1], ends[1][k >> 2 & 1], ends[2][k >> 1 & 1], ends[3][k & 1]});
+  return out;
+}
+
 
 std::string StabilityMapConfig::validate() const {
   std::string r;

@@ -50,6 +50,8 @@ std::string usage(const std::string& program) {
          "  --out DIR         output directory (default stability_out): episodes.csv,\n"
          "                    map_bins.csv, slope_sweep.csv, push_sweep.csv,\n"
          "                    dead_cell_sweep.csv, latency_sweep.csv, report.md\n"
+         "  --list-family     print the robot family of the full sweep, one robot a line\n"
+         "                    (x_f/L L l_f mass_scale), and exit\n"
          "  --quiet           no progress lines on stderr\n"
          "  -h, --help        this text\n"
          "\n"
@@ -76,6 +78,9 @@ int run(int argc, char** argv) {
     if (arg == "-h" || arg == "--help") {
       if (has_inline) return bad(arg + ": takes no value");
       std::fputs(usage(program).c_str(), stdout);
+      return kExitOk;
+    } else if (arg == "--list-family") {
+      for (const auto& r : poise_sim::family_robots()) std::printf("%.3f %.3f %.3f %.1f\n", r[0], r[1], r[2], r[3]);
       return kExitOk;
     } else if (arg == "--quiet") {
       if (has_inline) return bad(arg + ": takes no value");

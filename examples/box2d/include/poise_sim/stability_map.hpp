@@ -13,6 +13,7 @@
 #include <poise_sim/disturbances.hpp>
 #include <poise_sim/stepping_runner.hpp>
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -166,6 +167,12 @@ struct StabilityMapResult {
   int threads = 0;
   long long runs = 0;
 };
+
+/// The robot family of the full sweep, as (x_f / L, L [m], l_f [m], mass scale): the reference
+/// robot, one dimension at a time at its ends, then the 16 corners (docs/robustness.md, "Any
+/// robot from its dimensions"). scripts/robot_family.py lists the same robots; the CTest
+/// box2d_family_lists_agree compares the two lists.
+std::vector<std::array<double, 4>> family_robots();
 
 /// Episode i of the configuration (pure function of config and i).
 EpisodeSpec sample_episode(const StabilityMapConfig& config, long long index);
