@@ -8,7 +8,6 @@ controller's settings built by make_stepping_config) and run on 0 and +-0.15 rad
                             [--extra "FLAGS"]
     scripts/robot_family.py --list [--set corners|axes|all]
 
-
 Family: x_f/L in {0.25, 0.35, 0.45}, L in {0.15, 0.20, 0.30} m, l_f in {0.012, 0.02,
 0.035} m, masses x{0.5, 1, 2}; l = L / 2, l_B = 0.07 m. `axes`: the reference robot and
 one dimension at a time at its ends (9 robots); `corners`: the 16 corners of the box;
@@ -79,7 +78,7 @@ def main():
     a = ap.parse_args()
     if a.list:
         for r in robots(a.set):
-            print("%.3f %.3f %.3f %.1f" % (r["xr"], r["L"], r["lf"], r["mu"]))
+            print("%.6g %.6g %.6g %.6g" % (r["xr"], r["L"], r["lf"], r["mu"]))
         return 0
     if a.bin is None or a.outdir is None:
         ap.error("BIN and OUTDIR are required (or --list)")

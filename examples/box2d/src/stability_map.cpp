@@ -193,7 +193,6 @@ std::vector<std::array<double, 4>> family_robots() {
   return out;
 }
 
-
 std::string StabilityMapConfig::validate() const {
   std::string r;
   const auto require = [&r](bool ok, const char* field, const char* reason) {

@@ -80,7 +80,8 @@ int run(int argc, char** argv) {
       std::fputs(usage(program).c_str(), stdout);
       return kExitOk;
     } else if (arg == "--list-family") {
-      for (const auto& r : poise_sim::family_robots()) std::printf("%.3f %.3f %.3f %.1f\n", r[0], r[1], r[2], r[3]);
+      if (has_inline) return bad(arg + ": takes no value");
+      for (const auto& r : poise_sim::family_robots()) std::printf("%.6g %.6g %.6g %.6g\n", r[0], r[1], r[2], r[3]);
       return kExitOk;
     } else if (arg == "--quiet") {
       if (has_inline) return bad(arg + ": takes no value");
