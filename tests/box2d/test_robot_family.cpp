@@ -59,6 +59,13 @@ TEST_SUITE("robot_family") {
   TEST_CASE("family heavy: masses x2 step on -0.15 rad") {
     check_family({0.07, 0.20, 0.02, 2.0}, -0.15, 0.066);
   }
+  TEST_CASE("family short_wide: L = 0.15, x_f/L = 0.45, l_f = 0.035, masses x2 step on flat ground") {
+    // Its swing foot bounced off at the first touchdown, and with the landing friction
+    // limit's air reference held (bounce_release_time = +inf) it hung above the ground until
+    // the single support timed out: 0 steps, the safe state (docs/robustness.md, "A bounce
+    // freezes the swing hip"). Threshold x_f - 0.2 l_f = 0.0675 - 0.007.
+    check_family({0.0675, 0.15, 0.035, 2.0}, 0.0, 0.0605);
+  }
   TEST_CASE("family small: L = 0.15, x_f/L = 0.25, l_f = 0.012, masses x0.5 step on +0.15 rad") {
     check_family({0.0375, 0.15, 0.012, 0.5}, 0.15, 0.0351);
   }

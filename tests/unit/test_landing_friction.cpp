@@ -14,6 +14,7 @@
 #include <Eigen/Core>
 
 #include <cmath>
+#include <limits>
 
 namespace {
 
@@ -136,5 +137,63 @@ TEST_CASE("landing friction: the settings are validated and named") {
   c.single_support.swing.landing_friction_use = -0.1;
   CHECK(c.validate().mentions("single_support.swing.landing_friction_use"));
   c.single_support.swing.landing_friction_use = 0.0;  // allowed: H kept at its air value
+  CHECK(c.validate().ok());
+}
+
+TEST_CASE_TEMPLATE("landing friction: in a bounce the air reference follows the swing torques (first-order lag)", T,
+                   float, double) {
+  // dt = 1 ms, T = 19 ms: a = dt / (T + dt) = 0.05 per tick, so after k ticks the reference
+  // is tau - (tau - tau_air,0) 0.95^k. By hand: 0.95^20 = exp(20 ln 0.95) = 0.358486.
+  Vec4<T> air, tau;
+  air << T(0), T(0.5), T(0.5), T(0);
+  tau << T(0.1), T(1.5), T(0.5), T(0);
+  const T dt = T(0.001), tb = T(0.019);
+  REQUIRE(poise::release_air_reference(air, tau, dt, tb));
+  CHECK(std::abs(air(poise::right_ankle) - T(0.005)) < tol<T>());
+  CHECK(std::abs(air(poise::right_hip) - T(0.55)) < tol<T>());
+  CHECK(air(poise::left_hip) == T(0.5));  // no difference, no change
+  for (int k = 1; k < 20; ++k) poise::release_air_reference(air, tau, dt, tb);
+  CHECK(std::abs(air(poise::right_hip) - T(1.5 - 1.0 * 0.358486)) < T(2e-6) + tol<T>());
+  // A foot that bounced off for good: after 0.2 s (0.95^200 = 3.5e-5) the unloaded foot's
+  // limited hip torque is the swing PD's (1.5 N m), not the held 0.5 N m.
+  for (int k = 20; k < 200; ++k) poise::release_air_reference(air, tau, dt, tb);
+  const T h = poise::friction_limited_hip_torque(model<T>(), tilted<T>(), 0, tau, air, T(0), T(0.5));
+  CHECK(std::abs(h - T(1.5)) < T(1e-4));
+}
+
+TEST_CASE_TEMPLATE("landing friction: the bounce release holds on +inf and refuses bad input", T, float, double) {
+  Vec4<T> air, tau;
+  air << T(0), T(0.5), T(0.5), T(0);
+  tau << T(0.1), T(1.5), T(0.5), T(0);
+  const Vec4<T> before = air;
+  CHECK(poise::release_air_reference(air, tau, T(0.001), std::numeric_limits<T>::infinity()));
+  CHECK(air == before);  // T = +inf: the reference is held
+  CHECK_FALSE(poise::release_air_reference(air, tau, T(0.001), T(0)));
+  CHECK_FALSE(poise::release_air_reference(air, tau, T(0.001), std::numeric_limits<T>::quiet_NaN()));
+  CHECK_FALSE(poise::release_air_reference(air, tau, T(0), T(0.02)));
+  CHECK_FALSE(poise::release_air_reference(air, tau, std::numeric_limits<T>::infinity(), T(0.02)));
+  Vec4<T> bad = tau;
+  bad(poise::right_hip) = std::numeric_limits<T>::quiet_NaN();
+  CHECK_FALSE(poise::release_air_reference(air, bad, T(0.001), T(0.02)));
+  CHECK(air == before);
+}
+
+TEST_CASE("landing friction: bounce_hold_time and bounce_release_time are validated and named") {
+  poise::LateralSteppingConfig<double> c;
+  CHECK(c.single_support.swing.bounce_release_time == doctest::Approx(0.02));
+  c.single_support.swing.bounce_release_time = 0.0;
+  CHECK(c.validate().mentions("single_support.swing.bounce_release_time"));
+  c.single_support.swing.bounce_release_time = std::nan("");
+  CHECK(c.validate().mentions("single_support.swing.bounce_release_time"));
+  c.single_support.swing.bounce_release_time = -0.01;
+  CHECK(c.validate().mentions("single_support.swing.bounce_release_time"));
+  c.single_support.swing.bounce_release_time = std::numeric_limits<double>::infinity();  // allowed: held
+  CHECK(c.validate().ok());
+  CHECK(c.single_support.swing.bounce_hold_time == doctest::Approx(0.01));
+  c.single_support.swing.bounce_hold_time = -0.001;
+  CHECK(c.validate().mentions("single_support.swing.bounce_hold_time"));
+  c.single_support.swing.bounce_hold_time = std::numeric_limits<double>::infinity();
+  CHECK(c.validate().mentions("single_support.swing.bounce_hold_time"));
+  c.single_support.swing.bounce_hold_time = 0.0;  // allowed: released from the first unloaded tick
   CHECK(c.validate().ok());
 }

@@ -172,4 +172,23 @@ Scalar friction_limited_hip_torque(const SidewaysForceModel<Scalar>& model, cons
   return out;
 }
 
+/// A bounce: the swing foot unloaded again after its touchdown. The air reference of
+/// friction_limited_hip_torque then follows the swing control's torques `tau` through a
+/// first-order lag of time constant `release_time` T [s]:
+///   tau_air <- tau_air + dt / (T + dt) (tau - tau_air)
+/// With the reference held (T = +inf), an unloaded foot's cone is a point and its hip stays at
+/// the air torque: a foot that bounced off for good hung above the ground until the single
+/// support timed out (docs/robustness.md, "A bounce freezes the swing hip"). A bounce of k
+/// ticks moves the reference by 1 - (T / (T + dt))^k of the difference (k dt / T for short
+/// ones), so a landing that comes straight back keeps its reference. Returns false, tau_air
+/// untouched, when tau is not finite, dt is not > 0 or T is not > 0 (NaN included).
+template <typename Scalar>
+bool release_air_reference(Eigen::Matrix<Scalar, 4, 1>& tau_air, const Eigen::Matrix<Scalar, 4, 1>& tau,
+                           const Scalar& dt, const Scalar& release_time) noexcept {
+  if (!(dt > Scalar(0)) || !is_finite(dt) || !(release_time > Scalar(0)) || !all_finite(tau)) return false;
+  const Scalar a = dt / (release_time + dt);  // 0 for T = +inf
+  tau_air += a * (tau - tau_air);
+  return true;
+}
+
 }  // namespace poise

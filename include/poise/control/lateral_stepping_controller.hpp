@@ -1027,6 +1027,16 @@ class LateralSteppingController {
       s.air_tau = tau;
       s.air_valid = true;
     } else if (s.touched && s.air_valid) {
+      // A bounce (unloaded again after the touchdown) that lasts: the reference follows the
+      // swing PD (stepping_settings.hpp, bounce_hold_time).
+      if (cfg().sensing.cop.min_foot_force < v) {
+        s.unloaded = false;
+      } else if (!s.unloaded) {
+        s.unloaded = true;
+        s.unloaded_since = time_;
+      }
+      if (s.unloaded && !(time_ - s.unloaded_since < model_.bounce_hold()))
+        release_air_reference(s.air_tau, tau, m.dt, sw.bounce_release_time);
       tau(wf == 0 ? right_hip : left_hip) = friction_limited_hip_torque(
           model_.allocator().force_model(), m.theta, wf, tau, s.air_tau, v, sw.landing_friction_use * sw.friction_coefficient);
     }

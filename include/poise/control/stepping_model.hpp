@@ -68,6 +68,7 @@ class SteppingModel {
     allocator_.set_landing_protection(lp);
     validation_.merge(allocator_.validate());
     blend_time_ = Duration::threshold(config_.limits.blend_time);
+    bounce_hold_ = Duration::threshold(config_.single_support.swing.bounce_hold_time);
     landing_active_ = Duration::threshold(config_.double_support.landing.active_time);
     landing_end_ = landing_active_ + Duration::threshold(config_.double_support.landing.fade_time);
     {  // the swing foot is surely in the air until 50 ms before its approach (2 mm up)
@@ -105,6 +106,8 @@ class SteppingModel {
   /// before the approach to the ground; joint-space swing: half way through the hip's
   /// return): load-cell offsets of that foot are taken at once until then.
   Duration air_end() const noexcept { return air_end_; }
+  /// single_support.swing.bounce_hold_time as a threshold.
+  Duration bounce_hold() const noexcept { return bounce_hold_; }
 
   /// The level-ground terms of law (26) for a CoP reference: phi_d, dphi_d/dP and the
   /// feedforward G(phi_d) of eq. (39); all zero without feedforward.
@@ -135,6 +138,7 @@ class SteppingModel {
   Duration landing_active_{};
   Duration landing_end_{};
   Duration air_end_{};
+  Duration bounce_hold_{};
 };
 
 }  // namespace poise

@@ -79,6 +79,9 @@ struct StepState {
   Eigen::Matrix<Scalar, 4, 1> air_tau = Eigen::Matrix<Scalar, 4, 1>::Zero();
   bool air_valid = false;
   bool touched = false;
+  /// A bounce: touched, then unloaded on every tick since `unloaded_since` (`unloaded`).
+  bool unloaded = false;
+  Duration unloaded_since{};
 };
 
 /// Safe state (latched). Entered in single support, it first puts the swing foot down

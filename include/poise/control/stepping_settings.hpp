@@ -224,6 +224,20 @@ struct SwingSettings {
   /// landing_protection.hpp): the swing hip's push no longer slides the lightly loaded foot.
   /// 0 keeps H at its air value (zero). Robot-independent (a fraction of the friction cone).
   Scalar landing_friction_use = Scalar(0.5);
+  /// A bounce: the swing foot, touched down, unloaded again (a load at most
+  /// sensing.cop.min_foot_force). Once it has read so on consecutive ticks for
+  /// bounce_hold_time, the limit's air reference follows the swing control's torques with
+  /// the time constant bounce_release_time (release_air_reference, landing_protection.hpp),
+  /// so a foot that bounced off comes back down under the swing PD. Held (the air torques
+  /// kept), such a foot hung above the ground until the single support timed out
+  /// (docs/robustness.md, "A bounce freezes the swing hip").
+  /// [s] >= 0. Robot-independent: longer than a bounce that comes straight back (1-4 ms on
+  /// every robot of the family that steps) and than load-cell noise reading a loaded foot as
+  /// unloaded now and then (released from the first unloaded tick, 2 N noise runs fell).
+  Scalar bounce_hold_time = Scalar(0.01);
+  /// [s] > 0, +inf: never released (the behaviour before these two settings). Robot-
+  /// independent: short against the swing's lowering and the single-support timeout.
+  Scalar bounce_release_time = Scalar(0.02);
 };
 
 /// Single support: law (17) on the support ankle (or the experiment variant) and the swing.
@@ -272,6 +286,10 @@ struct SingleSupportSettings {
               "must be finite and > 0");
     r.require(non_negative(swing.landing_friction_use) && !(Scalar(1) < swing.landing_friction_use),
               "single_support.swing.landing_friction_use", "must be in [0, 1]");
+    r.require(non_negative(swing.bounce_hold_time), "single_support.swing.bounce_hold_time",
+              "must be finite and >= 0");
+    r.require(swing.bounce_release_time > Scalar(0), "single_support.swing.bounce_release_time",
+              "must be > 0 (+inf: the air torques are held)");
     return r;
   }
 };
