@@ -488,6 +488,35 @@ TEST_CASE_TEMPLATE("load-cell offsets: a contact transient at the confirmation o
   }
 }
 
+TEST_CASE_TEMPLATE("load-cell offsets: a step soon after a contact transient is not lost to the transient's candidates",
+                   T, float, double) {
+  // A contact transient recorded in Box2D (+0.15 rad, in a shift, W = 50.07 N: the readings
+  // of six ticks), then the readings as before it; 87 ticks after its start RO steps +3 N and
+  // the sum with it (an offset). The transient's ticks make five candidates (45 N and 23 N on
+  // RI, -7.5 N on RO, -3.9 N on LI, a common step); none can be confirmed, but held to their
+  // confirm time (0.1 s) they filled every slot and the step was not followed (the run fell
+  // at the next lift-off). Expected: +3 N on RO, nothing else.
+  const T w = T(50.07);
+  F<T> base;
+  base << T(22.05), T(21.99), T(3.02), T(3.01);  // sum 50.07
+  const T transient[6][4] = {{T(16.826), T(0.000), T(1.174), T(1.158)},   {T(28.687), T(45.359), T(0.000), T(0.042)},
+                             {T(27.563), T(27.515), T(0.000), T(3.288)},  {T(20.082), T(20.027), T(7.565), T(4.093)},
+                             {T(20.791), T(20.729), T(3.628), T(3.592)},  {T(21.745), T(21.685), T(2.853), T(2.815)}};
+  auto o = enabled<T>();
+  for (int k = 0; k < 300; ++k) o.update(base, 0u, poise::Duration(), ms(0), T(0.001), w, true);
+  for (int k = 0; k < 400; ++k) {
+    F<T> raw = base;
+    if (k < 6) raw << transient[k][0], transient[k][1], transient[k][2], transient[k][3];
+    if (k >= 87) raw(0) += T(3);
+    o.update(raw, 0u, poise::Duration(), ms(0), T(0.001), w, true);
+  }
+  CHECK(o.steps_detected() == 1);
+  CHECK(double(o.offsets()(0)) == doctest::Approx(3.0).epsilon(1e-4));
+  CHECK(o.offsets()(1) == T(0));
+  CHECK(o.offsets()(2) == T(0));
+  CHECK(o.offsets()(3) == T(0));
+}
+
 TEST_CASE_TEMPLATE("load-cell offsets: a step of every cell at once that the sum follows is an offset of each", T,
                    float, double) {
   // A shift of every cell's zero (a shared amplifier or reference): all four +2 N in one tick,

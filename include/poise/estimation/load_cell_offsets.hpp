@@ -405,6 +405,19 @@ class LoadCellOffsets {
         ++k.seen;
         if (abs_value(Scalar(sum - k.weight - k.delta)) < tol_w && abs_value(Scalar(sum - k.sum_before - k.delta)) < tol)
           ++k.good;
+        // Beyond saving: with enough ticks seen that it will be judged at the confirm time
+        // (no wait for more, below), even all ticks left until then good would leave fewer
+        // than three in four. Its slot is freed now: a contact transient makes several
+        // candidates at once, and held to their confirm time they filled every slot, so an
+        // offset that appeared 87 ms after one was not followed and the robot fell at the
+        // next lift-off (docs/robustness.md, "A step hidden by a transient's candidates").
+        if (!k.onto_zero && !(Scalar(k.seen) * dt < k.confirm / Scalar(4)) && k.time < k.confirm) {
+          const Scalar left = (k.confirm - k.time) / dt + Scalar(1);  // ticks until the judgement, at most
+          if (left < Scalar(3 * k.seen - 4 * k.good)) {
+            k.cell = -1;
+            continue;
+          }
+        }
       }
       if (k.time < k.confirm) continue;
       if (k.onto_zero) {
@@ -535,6 +548,9 @@ class LoadCellOffsets {
       // means.
       const bool zero = abs_value(Scalar(c(i) + offsets_(i))) < config_.min_step;
       if ((zero && averaged > Scalar(1)) || (!zero && (suspect_ & bit(i)))) continue;
+      // A change that would take the offset beyond max_offset is never applied (apply): not
+      // followed either (a contact transient's jumps of 20-45 N held candidate slots).
+      if (config_.max_offset < abs_value(Scalar(offsets_(i) + d))) continue;
       // In block means the other cells' noise enters the miss too: two of its standard deviations.
       const Scalar miss = abs_value(Scalar(sum_change - d));
       const Scalar allowance = averaged > Scalar(1) ? Scalar(Scalar(2) * change_noise(i, averaged)) : Scalar(0);
