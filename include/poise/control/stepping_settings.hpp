@@ -232,8 +232,9 @@ struct SwingSettings {
   /// kept), such a foot hung above the ground until the single support timed out
   /// (docs/robustness.md, "A bounce freezes the swing hip").
   /// [s] >= 0. Robot-independent: longer than a bounce that comes straight back (1-4 ms on
-  /// every robot of the family that steps) and than load-cell noise reading a loaded foot as
-  /// unloaded now and then (released from the first unloaded tick, 2 N noise runs fell).
+  /// the reference robot; with 10 ms no robot of the family that stepped before changed its
+  /// run, with 5 ms one fell) and than load-cell noise reading a loaded foot as unloaded now
+  /// and then (released from the first unloaded tick, 2 N noise runs fell).
   Scalar bounce_hold_time = Scalar(0.01);
   /// [s] > 0, +inf: never released (the behaviour before these two settings). Robot-
   /// independent: short against the swing's lowering and the single-support timeout.
