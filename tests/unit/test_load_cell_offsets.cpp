@@ -492,10 +492,13 @@ TEST_CASE_TEMPLATE("load-cell offsets: a step soon after a contact transient is 
                    T, float, double) {
   // A contact transient recorded in Box2D (+0.15 rad, in a shift, W = 50.07 N: the readings
   // of six ticks), then the readings as before it; 87 ticks after its start RO steps +3 N and
-  // the sum with it (an offset). The transient's ticks make five candidates (45 N and 23 N on
+  // the sum with it (an offset). In Box2D the transient made five candidates (45 N and 23 N on
   // RI, -7.5 N on RO, -3.9 N on LI, a common step); none can be confirmed, but held to their
   // confirm time (0.1 s) they filled every slot and the step was not followed (the run fell
-  // at the next lift-off). Expected: +3 N on RO, nothing else.
+  // at the next lift-off). Replayed here on a constant base, the code before the change
+  // learned nothing either. What passes it is the early drop of hopeless candidates: with the
+  // max_offset rule alone it fails, with the early drop alone it passes (measured on copies
+  // of the header). Expected: +3 N on RO, nothing else.
   const T w = T(50.07);
   F<T> base;
   base << T(22.05), T(21.99), T(3.02), T(3.01);  // sum 50.07

@@ -549,7 +549,9 @@ class LoadCellOffsets {
       const bool zero = abs_value(Scalar(c(i) + offsets_(i))) < config_.min_step;
       if ((zero && averaged > Scalar(1)) || (!zero && (suspect_ & bit(i)))) continue;
       // A change that would take the offset beyond max_offset is never applied (apply): not
-      // followed either (a contact transient's jumps of 20-45 N held candidate slots).
+      // followed either (a contact transient's jumps of 20-45 N held candidate slots). Not what
+      // freed the slots in the traced run (the early drop above did; its unit test passes
+      // without this rule and fails with this rule alone); no test isolates it.
       if (config_.max_offset < abs_value(Scalar(offsets_(i) + d))) continue;
       // In block means the other cells' noise enters the miss too: two of its standard deviations.
       const Scalar miss = abs_value(Scalar(sum_change - d));
