@@ -66,6 +66,13 @@ TEST_SUITE("robot_family") {
     // freezes the swing hip"). Threshold x_f - 0.2 l_f = 0.0675 - 0.007.
     check_family({0.0675, 0.15, 0.035, 2.0}, 0.0, 0.0605);
   }
+  TEST_CASE("family short_narrow: L = 0.15, x_f/L = 0.45, l_f = 0.012, masses x0.5 step on -0.15 rad") {
+    // With the split's friction weight 3 its unloading foot reached |H| = mu V at the end of
+    // the first shift, slid 18.6 mm inward and the robot fell at lift-off (3.9 s, 0 steps;
+    // docs/robustness.md, "The unloading foot slid in the shift"). Threshold x_f - 0.2 l_f =
+    // 0.0675 - 0.0024.
+    check_family({0.0675, 0.15, 0.012, 0.5}, -0.15, 0.0651);
+  }
   TEST_CASE("family small: L = 0.15, x_f/L = 0.25, l_f = 0.012, masses x0.5 step on +0.15 rad") {
     check_family({0.0375, 0.15, 0.012, 0.5}, 0.15, 0.0351);
   }

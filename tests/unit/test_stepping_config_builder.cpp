@@ -349,3 +349,59 @@ TEST_CASE("validate: settings the robot cannot use are refused, by field") {
   // The paper's settings still validate (x_f = 0.05 there: the 38 mm switch on the sole).
   CHECK(Config::paper().validate().ok());
 }
+
+TEST_CASE("builder: the default split keeps the unloading foot off its friction limit at the end of a shift") {
+  // The short, narrow-footed robot of the family (x_f / L = 0.45, L = 0.15 m, l_f = 0.012 m,
+  // masses x0.5) on -0.15 rad, the last 0.3 s of its first shift (docs/robustness.md, "The
+  // unloading foot slid in the shift"): the sway angle, the logged torques (their J^T tau is
+  // the tau_phi to split) and the loads of two ticks of the traced run, which used friction
+  // weight 3. There the right foot read |H| = V (mu = 1 in Box2D), slid 18.6 mm inward and the
+  // robot fell at lift-off. The allocator's H model is checked against whole-robot statics in
+  // test_torque_allocator.cpp.
+  Params p = similar(1.0, 0.5);
+  p.leg_length = 0.15;
+  p.leg_com = 0.075;
+  p.half_stance = 0.0675;
+  p.half_foot_width = 0.012;
+  const poise::ClosedChain<double> chain(p);
+  struct Tick {
+    double phi;
+    double tau[4];  // RA, RH, LH, LA [N m]
+    double v_right, v_left;  // [N]
+  };
+  const Tick ticks[] = {{0.394858, {-0.0055757, -0.35221, 0.92089, 0.20688}, 1.4653 + 1.9769, 2.1611 + 19.426},
+                        {0.432088, {-0.0035025, -0.29575, 1.0573, 0.21268}, 1.2813 + 1.6159, 2.2061 + 19.959}};
+  auto friction_use = [&](double weight, const Tick& k) {
+    auto c = poise::make_stepping_config(p);
+    REQUIRE(c.validate().ok());
+    c.double_support.split.friction_weight = weight;
+    using Model = poise::SteppingModel<double>;
+    typename Model::Allocator::Config ac;
+    ac.model = c.robot.chain;
+    ac.torque_limit = c.limits.torque;
+    ac.gravity = c.robot.gravity;
+    ac.min_foot_load = c.sensing.cop.min_foot_force;
+    const typename Model::Allocator alloc(ac, c.double_support.inverse, c.double_support.split);
+    const auto post = chain.inverse(k.phi);
+    REQUIRE(post.status == poise::Status::ok);
+    const Eigen::Vector4d logged(k.tau[0], k.tau[1], k.tau[2], k.tau[3]);
+    typename Model::Allocator::Input in;
+    in.theta = post.theta;
+    in.tau_phi = chain.jacobian(post.theta).j.dot(logged);
+    in.foot_load << k.v_right, k.v_left;
+    const auto o = alloc.update(in);
+    CHECK(o.tau_phi_achieved == doctest::Approx(in.tau_phi).epsilon(1e-9));  // eq. (37)
+    // Both ankles within the split's 0.8 l_f V.
+    CHECK(std::abs(o.tau(0)) <= 0.8 * p.half_foot_width * k.v_right + 1e-12);
+    CHECK(std::abs(o.tau(3)) <= 0.8 * p.half_foot_width * k.v_left + 1e-12);
+    return std::abs(o.sideways_force(0)) / k.v_right;  // |H_R| / V_R; mu = 1
+  };
+  for (const Tick& k : ticks) {
+    CAPTURE(k.phi);
+    const double old_use = friction_use(3.0, k);
+    const double use = friction_use(poise::LateralSteppingConfig<double>().double_support.split.friction_weight, k);
+    MESSAGE("phi " << k.phi << ": |H_R| / V_R = " << old_use << " with weight 3, " << use << " with the default");
+    CHECK(old_use > 0.7);  // the model sees what the run measured (0.89 and 1.00 there)
+    CHECK(use < 0.25);     // the default leaves the unloading foot far inside its cone
+  }
+}

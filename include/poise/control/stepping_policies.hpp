@@ -98,12 +98,16 @@ struct SteppingPolicyMembersCheck {
 };
 
 /// The default null-space policy object of a configuration: the load-aware split with
-/// friction use weighted 3x (with 1 the trailing foot slid on slopes when the robot was 50 %
-/// heavier than modelled), any other policy default-constructed.
+/// friction use weighted 30x, any other policy default-constructed. With 1 the trailing foot
+/// slid on slopes when the robot was 50 % heavier than modelled; with 3 the unloading foot of
+/// a short, narrow-footed robot reached |H| = mu V at the end of a shift on 0.15 rad, slid and
+/// the robot fell at lift-off (docs/robustness.md, "The unloading foot slid in the shift").
+/// The friction terms are already relative to each foot's mu (V + eps), so the weight is the
+/// same for every robot.
 template <typename Scalar, typename NullSpace>
 NullSpace default_null_space() noexcept {
   NullSpace n{};
-  if constexpr (std::is_same<NullSpace, LoadAwareSplit<Scalar>>::value) n.friction_weight = Scalar(3);
+  if constexpr (std::is_same<NullSpace, LoadAwareSplit<Scalar>>::value) n.friction_weight = Scalar(30);
   return n;
 }
 

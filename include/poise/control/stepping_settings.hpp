@@ -149,8 +149,7 @@ struct DoubleSupportSettings {
   /// Generalized inverse of eq. (38) (Policies::Inverse).
   Inverse inverse{};
   /// Null-space policy of eq. (38) (Policies::NullSpace; the default is the load-aware split
-  /// with friction use weighted 3x: with 1 the trailing foot slid on slopes when the robot
-  /// was 50 % heavier than modelled).
+  /// with friction use weighted 30x: default_null_space, stepping_policies.hpp).
   NullSpace split = default_null_space<Scalar, NullSpace>();
   LandingSettings<Scalar> landing{};
 
