@@ -1112,7 +1112,7 @@ std::string stability_report(const StabilityMapResult& r, const StabilityMapConf
     for (std::size_t i = 0; i < slopes.size(); ++i) o << (i ? ", " : " ") << fmt(slopes[i], 2);
     o << " rad. " << robots.size() << " robots: " << refused << " refused by `validate()` (not run); of the "
       << runs.n << " runs of the others " << runs.fell << " fell (" << percent(runs.fell, runs.n) << ", 95 % CI "
-      << wilson(runs.fell, runs.n) << "), on " << robots_falling << " robots; " << meets << " of "
+      << wilson(runs.fell, runs.n) << "), on " << robots_falling << (robots_falling == 1 ? " robot; " : " robots; ") << meets << " of "
       << robots.size() - static_cast<std::size_t>(refused) << " meet the target (no fall and at least "
       << r.family_min_steps << " steps on every slope).\n\n";
     o << "| x_f/L | x_f [m] | L [m] | l_f [m] | mass | steps per slope (F T: fell at T s, S: safe state) | "
