@@ -375,17 +375,13 @@ TEST_CASE("builder: the default split keeps the unloading foot off its friction 
     auto c = poise::make_stepping_config(p);
     REQUIRE(c.validate().ok());
     c.double_support.split.friction_weight = weight;
-    using Model = poise::SteppingModel<double>;
-    typename Model::Allocator::Config ac;
-    ac.model = c.robot.chain;
-    ac.torque_limit = c.limits.torque;
-    ac.gravity = c.robot.gravity;
-    ac.min_foot_load = c.sensing.cop.min_foot_force;
-    const typename Model::Allocator alloc(ac, c.double_support.inverse, c.double_support.split);
+    const poise::SteppingModel<double> model(c);  // the controller's allocator, as it builds it
+    REQUIRE(model.validation().ok());
+    const auto& alloc = model.allocator();
     const auto post = chain.inverse(k.phi);
     REQUIRE(post.status == poise::Status::ok);
     const Eigen::Vector4d logged(k.tau[0], k.tau[1], k.tau[2], k.tau[3]);
-    typename Model::Allocator::Input in;
+    typename poise::SteppingModel<double>::Allocator::Input in;
     in.theta = post.theta;
     in.tau_phi = chain.jacobian(post.theta).j.dot(logged);
     in.foot_load << k.v_right, k.v_left;
