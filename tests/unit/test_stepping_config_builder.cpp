@@ -5,8 +5,11 @@
 #include <doctest/doctest.h>
 #include <poise/poise.hpp>
 
+#include <Eigen/Geometry>
+
 #include <cmath>
 #include <complex>
+#include <limits>
 
 namespace {
 
@@ -210,13 +213,16 @@ namespace {
 /// Whether the closed chain can bring its CoG to x [m] in double support, by brute force: a
 /// scan of phi in 10^5 steps of [0, pi/2] from the upright posture, stopped at the first
 /// posture inverse() does not find in range (independent of ClosedChain::cog_reach's
-/// 256 samples and bisection).
-bool cog_reaches(const poise::ClosedChainParams<double>& p, double x) {
+/// 256 samples and bisection). On a slope alpha [rad], x is a horizontal distance toward the
+/// uphill foot: the ground frame's CoG (x_G, y_G) rotated by alpha, the uphill (+x) end up,
+/// puts the CoG at x_G cos alpha - y_G sin alpha.
+bool cog_reaches(const poise::ClosedChainParams<double>& p, double x, double alpha = 0.0) {
   const poise::ClosedChain<double> chain(p);
+  const Eigen::Rotation2D<double> ground(alpha);  // ground frame -> world
   for (int k = 0; k <= 100000; ++k) {
     const auto post = chain.inverse(1.5707963267948966 * k / 100000.0);
     if (post.status != poise::Status::ok) return false;
-    if (chain.cog(post.theta)(0) >= x) return true;
+    if ((ground * chain.cog(post.theta))(0) >= x) return true;
   }
   return false;
 }
@@ -251,6 +257,43 @@ TEST_CASE("closed chain: cog_reach against a brute-force scan and the loop's clo
   CHECK(chain.cog_reach() < 0.135 - 0.02);  // not even over the sole's inner edge
   CHECK(std::abs(chain.cog_reach(0.0)) < 1e-15);  // upright: x_G = 0
   CHECK(chain.cog_reach(-1.0) == 0.0);  // invalid phi_max
+}
+
+TEST_CASE("closed chain: cog_reach on a slope, toward the uphill foot, against a brute-force scan") {
+  for (double alpha : {0.15, 0.2}) {
+    for (double xf : {0.05, 0.09, 0.105}) {
+      for (double len : {0.15, 0.30}) {
+        poise::ClosedChainParams<double> p = poise::stepping_reference_robot<double>();
+        p.half_stance = xf;
+        p.leg_length = len;
+        p.leg_com = len / 2;
+        const poise::ClosedChain<double> chain(p);
+        const double reach = chain.cog_reach(1.5707963267948966, alpha);
+        CAPTURE(alpha);
+        CAPTURE(xf);
+        CAPTURE(len);
+        CHECK(reach == chain.cog_reach(1.5707963267948966, -alpha));  // the harder side either way
+        CHECK(reach < chain.cog_reach());                              // harder than level ground
+        CHECK(cog_reaches(p, reach - 1e-4, alpha));
+        CHECK_FALSE(cog_reaches(p, reach + 1e-4, alpha));
+        // The downhill side reaches further: the mirror, the ground tilted the other way.
+        CHECK(cog_reaches(p, reach + 1e-4, -alpha));
+      }
+    }
+  }
+  // x_f / L = 0.45 at L = 0.20 m (docs/robustness.md, "the chain's reach"): on 0.15 rad its
+  // CoG gets 3.7 mm past the uphill ankle (x_f cos alpha) and on 0.2 rad it falls 1.0 mm
+  // short of it; the reference robot has 72 mm to spare on 0.2 rad.
+  poise::ClosedChainParams<double> wide = poise::stepping_reference_robot<double>();
+  wide.half_stance = 0.09;
+  const poise::ClosedChain<double> w(wide);
+  CHECK(w.cog_reach(1.5707963267948966, 0.15) - 0.09 * std::cos(0.15) == doctest::Approx(0.0037).epsilon(0.05));
+  CHECK(w.cog_reach(1.5707963267948966, 0.2) - 0.09 * std::cos(0.2) == doctest::Approx(-0.0010).epsilon(0.1));
+  const poise::ClosedChain<double> ref(poise::stepping_reference_robot<double>());
+  CHECK(ref.cog_reach(1.5707963267948966, 0.2) - 0.07 * std::cos(0.2) > 0.07);
+  // Bad slopes: 0 (as for a bad phi_max).
+  CHECK(w.cog_reach(1.5707963267948966, std::numeric_limits<double>::quiet_NaN()) == 0.0);
+  CHECK(w.cog_reach(1.5707963267948966, 1.6) == 0.0);
 }
 
 TEST_CASE_TEMPLATE("builder: every robot of the family validates, in float and double, unless it cannot reach its shift target",

@@ -168,9 +168,25 @@ class ClosedChain {
   /// [0, phi_max] and at the interval's end, found by bisection (50 halvings). For the
   /// symmetric chain the reach toward -x is the same. 0 for invalid parameters, a non-finite
   /// or negative phi_max, or no posture at phi = 0. Off the hot path (validation).
-  Scalar cog_reach(const Scalar& phi_max = pi<Scalar>() / Scalar(2)) const noexcept {
+  ///
+  /// On a slope (`slope` [rad], the ground of eqs. 21-22 tilted by it, |slope| < pi/2) the
+  /// CoG must come over the support ankle along gravity, and the uphill side is the harder
+  /// one: the result is then the largest x_G cos|slope| - y_G sin|slope| [m] over the same
+  /// postures, the CoG's horizontal distance from the ankle midpoint toward the uphill
+  /// foot, to compare with that ankle's x_f cos|slope| (docs/robustness.md, "the chain's
+  /// reach"). 0 for a non-finite slope or |slope| >= pi/2. The controller does not know the
+  /// slope, so validate() uses slope 0.
+  Scalar cog_reach(const Scalar& phi_max = pi<Scalar>() / Scalar(2), const Scalar& slope = Scalar(0)) const noexcept {
+    using std::abs;
+    using std::cos;
+    using std::sin;
     if (!params_ok_ || !is_finite(phi_max) || phi_max < Scalar(0)) return Scalar(0);
-    const auto x_at = [this](const Scalar& ph) { return cog(inverse(ph).theta)(0); };  // Eq. (21)
+    if (!is_finite(slope) || !(abs(slope) < pi<Scalar>() / Scalar(2))) return Scalar(0);
+    const Scalar ca = cos(abs(slope)), sa = sin(abs(slope));
+    const auto x_at = [this, &ca, &sa](const Scalar& ph) {
+      const Vec2 g = cog(inverse(ph).theta);  // Eqs. (21)-(22)
+      return Scalar(g(0) * ca - g(1) * sa);
+    };
     if (inverse(Scalar(0)).status != Status::ok) return Scalar(0);
     constexpr int samples = 256;
     Scalar best = x_at(Scalar(0));
