@@ -395,10 +395,10 @@ TEST_CASE("validate: settings the robot cannot use are refused, by field") {
 
 TEST_CASE("builder: the default split keeps the unloading foot off its friction limit at the end of a shift") {
   // The short, narrow-footed robot of the family (x_f / L = 0.45, L = 0.15 m, l_f = 0.012 m,
-  // masses x0.5) on -0.15 rad, the last 0.3 s of its first shift (docs/robustness.md, "The
-  // unloading foot slid in the shift"): the sway angle, the logged torques (their J^T tau is
-  // the tau_phi to split) and the loads of two ticks of the traced run, which used friction
-  // weight 3. There the right foot read |H| = V (mu = 1 in Box2D), slid 18.6 mm inward and the
+  // masses x0.5) on -0.15 rad, 0.45 and 0.3 s before the first lift-off (docs/robustness.md,
+  // "The unloading foot slid in the shift"): the sway angle, the logged torques (their J^T tau
+  // is the tau_phi to split) and the loads of two ticks of the traced run, which used
+  // friction weight 3. There the right foot read |H| = V (mu = 1 in Box2D), slid 18.6 mm inward and the
   // robot fell at lift-off. The allocator's H model is checked against whole-robot statics in
   // test_torque_allocator.cpp.
   Params p = similar(1.0, 0.5);
