@@ -6,6 +6,8 @@
 // singular postures and bad input.
 #include <doctest/doctest.h>
 
+#include <poise/analysis/stepping_config_builder.hpp>
+#include <poise/control/stepping_model.hpp>
 #include <poise/control/torque_allocator.hpp>
 #include <poise/core/autodiff.hpp>
 
@@ -108,18 +110,19 @@ bool newton_posture(double phi, const poise::ClosedChainParams<double>& p, Vec4d
 /// leg weight, joint torques with the sign facts of the brief).
 Vec2d test_sideways_force(const Vec4d& th, const Vec4d& tau, const Vec2d& v,
                           const poise::ClosedChainParams<double>& p, double g) {
-  const double L = p.leg_length, l = p.leg_com, m = p.leg_mass;
+  const double L = p.leg_length, l = p.leg_com, m = p.leg_mass, mf = p.foot_mass;
   auto cross = [](const Vec2d& a, const Vec2d& b) { return a(0) * b(1) - a(1) * b(0); };
-  // Right leg, hip at the origin: ankle at -L u, CoM at -(L - l) u, u = (sin, cos)(th_RA).
+  // Right leg, hip at the origin: ankle at -L u, CoM at -(L - l) u, u = (sin, cos)(th_RA);
+  // the foot's weight m_f g acts at the ankle (V is read under the foot).
   const Vec2d ur(std::sin(th(0)), std::cos(th(0)));
-  // moment(H) = cross(-L ur, (H, V)) + cross(-(L-l) ur, (0, -m g)) - tau_RA - tau_RH = 0,
+  // moment(H) = cross(-L ur, (H, V - m_f g)) + cross(-(L-l) ur, (0, -m g)) - tau_RA - tau_RH = 0,
   // linear in H: cross(-L ur, (1, 0)) H + rest = 0.
-  const double rest_r = cross(-L * ur, Vec2d(0, v(0))) + cross(-(L - l) * ur, Vec2d(0, -m * g)) -
+  const double rest_r = cross(-L * ur, Vec2d(0, v(0) - mf * g)) + cross(-(L - l) * ur, Vec2d(0, -m * g)) -
                         tau(0) - tau(1);
   const double hr = -rest_r / cross(-L * ur, Vec2d(1, 0));
   // Left leg: u = (-sin, cos)(th_LA); joint moments on it: +tau_LA + tau_LH.
   const Vec2d ul(-std::sin(th(3)), std::cos(th(3)));
-  const double rest_l = cross(-L * ul, Vec2d(0, v(1))) + cross(-(L - l) * ul, Vec2d(0, -m * g)) +
+  const double rest_l = cross(-L * ul, Vec2d(0, v(1) - mf * g)) + cross(-(L - l) * ul, Vec2d(0, -m * g)) +
                         tau(3) + tau(2);
   const double hl = -rest_l / cross(-L * ul, Vec2d(1, 0));
   return Vec2d(hr, hl);
@@ -958,4 +961,63 @@ TEST_CASE_TEMPLATE("allocator: limit_ankles_to_soles keeps |tau_A| <= f l_f V an
   CHECK(poise::limit_ankles_to_soles(tau, j, load, T(0.02), T(0.8)));
   CHECK(double(tau(3)) == doctest::Approx(0.72).epsilon(tol));
   CHECK(double(tau(2)) == 2.0);
+}
+
+TEST_CASE("allocator: the default split keeps the unloading foot off its friction limit at the end of a shift") {
+  // The short, narrow-footed robot of the family (x_f / L = 0.45, L = 0.15 m, l_f = 0.012 m,
+  // masses x0.5) on -0.15 rad, 0.45 and 0.3 s before the first lift-off (docs/robustness.md,
+  // "The unloading foot slid in the shift"): the sway angle, the logged torques (their J^T tau
+  // is the tau_phi to split) and the loads of two ticks of the traced run, which used
+  // friction weight 3. There the right foot read |H| = V (mu = 1 in Box2D), slid 18.6 mm inward and the
+  // robot fell at lift-off. The split's H is checked against this file's own leg moment
+  // balance (test_sideways_force), which is checked against whole-robot statics above.
+  poise::ClosedChainParams<double> p = poise::stepping_reference_robot<double>();
+  p.body_mass *= 0.5;
+  p.leg_mass *= 0.5;
+  p.foot_mass *= 0.5;
+  p.leg_length = 0.15;
+  p.leg_com = 0.075;
+  p.half_stance = 0.0675;
+  p.half_foot_width = 0.012;
+  const poise::ClosedChain<double> chain(p);
+  struct Tick {
+    double phi;
+    double tau[4];  // RA, RH, LH, LA [N m]
+    double v_right, v_left;  // [N]
+  };
+  const Tick ticks[] = {{0.394858, {-0.0055757, -0.35221, 0.92089, 0.20688}, 1.4653 + 1.9769, 2.1611 + 19.426},
+                        {0.432088, {-0.0035025, -0.29575, 1.0573, 0.21268}, 1.2813 + 1.6159, 2.2061 + 19.959}};
+  auto friction_use = [&](double weight, const Tick& k) {
+    auto c = poise::make_stepping_config(p);
+    REQUIRE(c.validate().ok());
+    c.double_support.split.friction_weight = weight;
+    const poise::SteppingModel<double> model(c);  // the controller's allocator, as it builds it
+    REQUIRE(model.validation().ok());
+    const auto& alloc = model.allocator();
+    const auto post = chain.inverse(k.phi);
+    REQUIRE(post.status == poise::Status::ok);
+    const Eigen::Vector4d logged(k.tau[0], k.tau[1], k.tau[2], k.tau[3]);
+    typename poise::SteppingModel<double>::Allocator::Input in;
+    in.theta = post.theta;
+    in.tau_phi = chain.jacobian(post.theta).j.dot(logged);
+    in.foot_load << k.v_right, k.v_left;
+    const auto o = alloc.update(in);
+    CHECK(o.tau_phi_achieved == doctest::Approx(in.tau_phi).epsilon(1e-9));  // eq. (37)
+    // Both ankles within the split's 0.8 l_f V.
+    CHECK(std::abs(o.tau(0)) <= 0.8 * p.half_foot_width * k.v_right + 1e-12);
+    CHECK(std::abs(o.tau(3)) <= 0.8 * p.half_foot_width * k.v_left + 1e-12);
+    // The same H from the independent leg moment balance, for the split's torques.
+    const Vec2d h = test_sideways_force(post.theta, o.tau, Vec2d(k.v_right, k.v_left), p, c.robot.gravity);
+    CHECK(double(o.sideways_force(0)) == doctest::Approx(h(0)).epsilon(1e-9).scale(1.0));
+    CHECK(double(o.sideways_force(1)) == doctest::Approx(h(1)).epsilon(1e-9).scale(1.0));
+    return std::abs(h(0)) / k.v_right;  // |H_R| / V_R; mu = 1
+  };
+  for (const Tick& k : ticks) {
+    CAPTURE(k.phi);
+    const double old_use = friction_use(3.0, k);
+    const double use = friction_use(poise::LateralSteppingConfig<double>().double_support.split.friction_weight, k);
+    MESSAGE("phi " << k.phi << ": |H_R| / V_R = " << old_use << " with weight 3, " << use << " with the default");
+    CHECK(old_use > 0.7);  // the model sees what the run measured (0.89 and 1.00 there)
+    CHECK(use < 0.25);     // the default leaves the unloading foot far inside its cone
+  }
 }
