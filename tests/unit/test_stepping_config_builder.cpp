@@ -259,6 +259,63 @@ TEST_CASE("closed chain: cog_reach against a brute-force scan and the loop's clo
   CHECK(chain.cog_reach(-1.0) == 0.0);  // invalid phi_max
 }
 
+namespace {
+/// The most the CoG gets past the uphill ankle on a slope alpha [rad], x_f cos alpha
+/// subtracted, from the geometry alone (no ClosedChain): ankle angles theta_RA = s + phi,
+/// theta_LA = s - phi (eq. 25), legs along (sin theta_RA, cos theta_RA) from (-x_f, 0) and
+/// (-sin theta_LA, cos theta_LA) from (x_f, 0); s from the loop's closure |hip_L - hip_R| =
+/// 2 l_B by Newton, continued from upright in steps of 1e-5 rad of phi; the scan ends where
+/// the closure has no root or a hip's angle between leg and body leaves (0, pi) (the cross
+/// product changes sign). CoG: each leg's mass l from its ankle, the body's at the hips'
+/// midpoint, the feet's at the ankles; rotated by alpha into the world.
+double margin_by_geometry(const poise::ClosedChainParams<double>& p, double alpha) {
+  const double L = p.leg_length, l = p.leg_com, xf = p.half_stance, lb = p.half_hip_width;
+  const double total = p.body_mass + 2 * p.leg_mass + 2 * p.foot_mass;
+  auto cross = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a(0) * b(1) - a(1) * b(0); };
+  struct Pose {
+    Eigen::Vector2d ar, al, hr, hl;
+  };
+  auto pose = [&](double s, double phi) {
+    Pose q;
+    q.ar = Eigen::Vector2d(-xf, 0);
+    q.al = Eigen::Vector2d(xf, 0);
+    q.hr = q.ar + L * Eigen::Vector2d(std::sin(s + phi), std::cos(s + phi));
+    q.hl = q.al + L * Eigen::Vector2d(-std::sin(s - phi), std::cos(s - phi));
+    return q;
+  };
+  auto closure = [&](double s, double phi) {
+    const Pose q = pose(s, phi);
+    return (q.hl - q.hr).norm() - 2 * lb;
+  };
+  double s = std::asin((xf - lb) / L);  // upright: 2 x_f - 2 L sin s = 2 l_B
+  const Pose up = pose(s, 0);
+  const double sign_r = cross(up.hl - up.hr, up.ar - up.hr), sign_l = cross(up.hr - up.hl, up.al - up.hl);
+  double best = -1e9;
+  for (int k = 0; k <= 157080; ++k) {
+    const double phi = 1e-5 * k;
+    bool ok = false;
+    for (int it = 0; it < 30; ++it) {
+      const double f0 = closure(s, phi), d = (closure(s + 1e-7, phi) - closure(s - 1e-7, phi)) / 2e-7;
+      if (!(std::abs(d) > 1e-9)) break;
+      const double step = f0 / d;
+      s -= step;
+      if (std::abs(step) < 1e-13) {
+        ok = std::abs(closure(s, phi)) < 1e-10;
+        break;
+      }
+    }
+    if (!ok) break;
+    const Pose q = pose(s, phi);
+    if (cross(q.hl - q.hr, q.ar - q.hr) * sign_r <= 0 || cross(q.hr - q.hl, q.al - q.hl) * sign_l <= 0) break;
+    const Eigen::Vector2d ur = (q.hr - q.ar) / L, ul = (q.hl - q.al) / L;
+    const Eigen::Vector2d g = (p.leg_mass * (q.ar + l * ur + q.al + l * ul) + p.body_mass * 0.5 * (q.hr + q.hl) +
+                               p.foot_mass * (q.ar + q.al)) / total;
+    best = std::max(best, g(0) * std::cos(alpha) - g(1) * std::sin(alpha));
+  }
+  return best - xf * std::cos(alpha);
+}
+}  // namespace
+
 TEST_CASE("closed chain: cog_reach on a slope, toward the uphill foot, against a brute-force scan") {
   for (double alpha : {0.15, 0.2}) {
     for (double xf : {0.05, 0.09, 0.105}) {
@@ -291,6 +348,18 @@ TEST_CASE("closed chain: cog_reach on a slope, toward the uphill foot, against a
   CHECK(w.cog_reach(1.5707963267948966, 0.2) - 0.09 * std::cos(0.2) == doctest::Approx(-0.0010).epsilon(0.1));
   const poise::ClosedChain<double> ref(poise::stepping_reference_robot<double>());
   CHECK(ref.cog_reach(1.5707963267948966, 0.2) - 0.07 * std::cos(0.2) > 0.07);
+  // The same margins from the geometry alone, without ClosedChain (margin_by_geometry).
+  for (double alpha : {0.0, 0.15, 0.2}) {
+    CAPTURE(alpha);
+    const double geometric = margin_by_geometry(wide, alpha);
+    const double library = w.cog_reach(1.5707963267948966, alpha) - 0.09 * std::cos(alpha);
+    MESSAGE("alpha " << alpha << ": margin " << library * 1e3 << " mm (cog_reach), " << geometric * 1e3
+                     << " mm (geometry)");
+    CHECK(library == doctest::Approx(geometric).epsilon(1e-5).scale(1.0));  // within 0.01 mm
+  }
+  CHECK(margin_by_geometry(wide, 0.0) == doctest::Approx(0.0177).epsilon(0.01));
+  CHECK(margin_by_geometry(wide, 0.15) == doctest::Approx(0.0037).epsilon(0.05));
+  CHECK(margin_by_geometry(wide, 0.2) == doctest::Approx(-0.0010).epsilon(0.1));
   // Bad slopes: 0 (as for a bad phi_max).
   CHECK(w.cog_reach(1.5707963267948966, std::numeric_limits<double>::quiet_NaN()) == 0.0);
   CHECK(w.cog_reach(1.5707963267948966, 1.6) == 0.0);
