@@ -46,7 +46,7 @@ foreach(suite stepping_slopes stepping_robustness stepping_runner fault_injectio
   set_tests_properties(box2d_${suite} PROPERTIES LABELS box2d TIMEOUT 300)
 endforeach()
 # The robot family (docs/robustness.md): one CTest test per robot, 120 s each.
-foreach(robot wide_stance wide_feet heavy small short_wide short_narrow)
+foreach(robot wide_stance wide_feet heavy small short_wide short_narrow long_narrow)
   add_test(NAME box2d_family_${robot}
            COMMAND poise_box2d_stepping_tests --test-suite=robot_family "--test-case=family ${robot}:*")
   # Exactly one test case must have run and passed (a filter that matches nothing passes).

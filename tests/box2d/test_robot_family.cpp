@@ -73,6 +73,14 @@ TEST_SUITE("robot_family") {
     // 0.0675 - 0.0024.
     check_family({0.0675, 0.15, 0.012, 0.5}, -0.15, 0.0651);
   }
+  TEST_CASE("family long_narrow: L = 0.30, x_f/L = 0.25, l_f = 0.012, masses x2 step on +0.15 rad") {
+    // A contact glitch 20 ms before a lift-off made a one-tick step on the support foot's LO
+    // that the force sum followed; the lift's own rise of the sum (the swing leg's upward
+    // acceleration, +4.3 N) confirmed it, a false +3.3 N offset, and the robot fell at the
+    // next lift-off (108.6 s, 22 steps; docs/robustness.md, "The lift's own force-sum rise").
+    // Threshold x_f - 0.2 l_f = 0.075 - 0.0024.
+    check_family({0.075, 0.30, 0.012, 2.0}, 0.15, 0.0726);
+  }
   TEST_CASE("family small: L = 0.15, x_f/L = 0.25, l_f = 0.012, masses x0.5 step on +0.15 rad") {
     check_family({0.0375, 0.15, 0.012, 0.5}, 0.15, 0.0351);
   }

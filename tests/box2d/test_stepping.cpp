@@ -134,6 +134,35 @@ TEST_SUITE("stepping_robustness") {
     }
   }
 
+  TEST_CASE("cop controller keeps stepping with a measurement latency told (4 ticks) and not told (1 tick)") {
+    // Issue targets: up to 5 ticks told, 3 not told, on 0 and +-0.2 rad. Two runs the latency
+    // matrix of docs/robustness.md ("Latency") once lost: 4 ticks told, flat, seed 7 (a contact
+    // glitch's one-tick torque spike carried into the single support, fell at 113.0 s), and
+    // 1 tick not told, -0.2 rad, seed 9 (a lift-off on a glitch's rebuilt CoP, fell at 43.6 s,
+    // with the spike fix alone).
+    struct Case {
+      int latency, told, seed;
+      double alpha;
+    };
+    for (const Case c : {Case{4, 4, 7, 0.0}, Case{1, 0, 9, -0.2}}) {
+      SteppingScenario sc;
+      sc.controller = SteppingController::cop;
+      sc.latency_ticks = c.latency;
+      sc.model_latency_ticks = c.told;
+      sc.seed = c.seed;
+      sc.slope = SlopeSchedule::constant(c.alpha);
+      sc.duration = kDuration;
+      const SteppingSummary s = run_stepping(sc);
+      REQUIRE_MESSAGE(s.error.empty(), s.error);
+      CAPTURE(c.latency);
+      CAPTURE(c.told);
+      report("latency " + std::to_string(c.latency) + " told " + std::to_string(c.told), s);
+      CHECK_FALSE(s.fell);
+      CHECK(s.steps_completed >= 20);
+      CHECK(s.cop_tracking_rms_mm <= 2.0);
+    }
+  }
+
   TEST_CASE("cop controller keeps stepping with the plant's stance 1 cm off the model's on +-0.2 rad") {
     // Issue target: a plant stance +-1 cm from the model's, no fall. The controller is told
     // x_f = 0.07 m; the plant's ankles are 0.06 or 0.08 m from the midpoint.

@@ -217,6 +217,67 @@ TEST_CASE_TEMPLATE("load-cell offsets: a step between swings is taken only if th
   CHECK(o.offsets().isZero(0));
 }
 
+TEST_CASE_TEMPLATE("load-cell offsets: the swing foot's lift does not confirm a step between swings", T, float,
+                   double) {
+  // Traced in Box2D: a contact glitch made a +3.3 N one-tick step on the support foot's LO that
+  // the sum followed, 20 ms before a lift-off; the lift raised the force sum by 3-4 N (the
+  // swing leg's upward acceleration) for the next 0.17 s, the step was confirmed on that rise,
+  // and the robot fell at the next lift-off. Here the same sequence by hand: LO +3.3 N from
+  // tick 0, the right foot lifted at tick 20 (its 8 N move to the left foot in one tick, the sum
+  // unchanged), and LO back at tick 190 (the rise over) or never (a real offset).
+  const T w = T(100);
+  auto run = [&](bool offset) {
+    auto o = enabled<T>();
+    F<T> raw;
+    raw << T(4), T(4), T(10), T(82);  // double support, near the end of a shift to the left
+    for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(2000), T(0.001), w, true);
+    raw(3) += T(3.3);
+    for (int k = 0; k < 600; ++k) {
+      if (k == 20) {  // lift-off of the right foot
+        raw(0) = raw(1) = T(0);
+        raw(2) += T(4);
+        raw(3) += T(4);
+      }
+      if (!offset && k == 190) raw(3) -= T(3.3);
+      const bool swinging = k >= 20;
+      o.update(raw, swinging ? 0x3u : 0u, swinging ? ms(k - 20) : ms(0), ms(2000), T(0.001), w, true);
+      // Before the lift's transient is over (swing_settle, 0.25 s) nothing is taken.
+      if (k == 20 + 249) CHECK(o.offsets().isZero(0));
+    }
+    return o;
+  };
+  const auto rise = run(false);
+  CHECK(rise.offsets().isZero(0));
+  CHECK(rise.steps_detected() == 0);
+  const auto kept = run(true);  // judged on the sum after the transient: taken
+  CHECK(double(kept.offsets()(3)) == doctest::Approx(3.3).epsilon(1e-4));
+  CHECK(kept.steps_detected() == 1);
+  CHECK(double(kept.offsets().template head<3>().cwiseAbs().maxCoeff()) < 1e-6);
+  // A step of a cell of the foot that lifts: dropped at the lift, the re-zeroing measures the
+  // cell in the air (a step judged after the lift's transient fell inside the re-zeroing's
+  // window, 0.25-0.4 s into the swing, and the window mixed readings before and after it:
+  // 1.3 + 1.3/3 here).
+  // (The reference robot's weight, 50 N: the step threshold is then 1 N.)
+  auto o = enabled<T>();
+  F<T> raw;
+  raw << T(2), T(2), T(5), T(41);
+  for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(2000), T(0.001), T(50), true);
+  raw(0) += T(1.3);  // RO: +1.3 N, the sum follows
+  for (int k = 0; k < 600; ++k) {
+    if (k == 20) {  // lift-off: RO reads its offset in the air
+      raw(0) = T(1.3);
+      raw(1) = T(0);
+      raw(2) += T(2);
+      raw(3) += T(2);
+    }
+    const bool swinging = k >= 20;
+    o.update(raw, swinging ? 0x3u : 0u, swinging ? ms(k - 20) : ms(0), ms(2000), T(0.001), T(50), true);
+  }
+  CHECK(double(o.offsets()(0)) == doctest::Approx(1.3).epsilon(1e-4));
+  CHECK(o.steps_detected() == 0);
+  CHECK(o.rezeroed() >= 1);
+}
+
 TEST_CASE_TEMPLATE("load-cell offsets: a step that returns is no offset, whatever the sum does after it", T,
                    float, double) {
   // LO +2.44 N in one tick with the sum (a candidate), back 3 ticks later with the sum; from

@@ -652,6 +652,33 @@ TEST_CASE_TEMPLATE("phase machine / CopThresholdGuard: invalid ticks neither cou
   }
 }
 
+TEST_CASE_TEMPLATE("phase machine / CopThresholdGuard: a contact transient's ticks neither count nor reset", T,
+                   float, double) {
+  // The Box2D trace of docs/robustness.md ("A lift-off amid a contact transient"): the count at
+  // debounce - 1, then the force sum at 6 %, 173 % and 130 % of the weight for three ticks
+  // (deviations 0.94, 0.73, 0.30 against max_load_deviation 0.25), then back near the weight.
+  auto c = cop_config<T>();
+  CHECK(c.max_load_deviation == T(0.25));  // the default
+  poise::CopThresholdGuard<T> g;
+  for (int i = 0; i < c.debounce_ticks - 1; ++i) CHECK_FALSE(g.update(cop_input<T>(T(0.06)), c));
+  for (T dev : {T(0.94), T(0.73), T(0.30)}) {
+    GuardInput<T> in = cop_input<T>(T(0.06));
+    in.load_deviation = dev;
+    CHECK_FALSE(g.update(in, c));  // would have switched on the first of them
+    in.cop = T(0);                 // nor reset, whatever the CoP then
+    CHECK_FALSE(g.update(in, c));
+    CHECK(g.count() == c.debounce_ticks - 1);
+  }
+  GuardInput<T> in = cop_input<T>(T(0.06));
+  in.load_deviation = T(0.25);  // at the limit: a tick like any other
+  CHECK(g.update(in, c));
+  // The limit is validated.
+  for (T bad : {T(0), T(-0.1), std::numeric_limits<T>::quiet_NaN(), std::numeric_limits<T>::infinity()}) {
+    c.max_load_deviation = bad;
+    CHECK_FALSE(c.validate().ok());
+  }
+}
+
 TEST_CASE_TEMPLATE("phase machine / CopThresholdGuard: sign of the support side", T, float,
                    double) {
   const auto c = cop_config<T>();

@@ -2,6 +2,7 @@
 // The composed stepping controller on the scripted plant (examples/scripted_plant.hpp):
 // configuration validation, the phase cycle, bumpless switches, bad input, the safe state.
 // Closed-loop balance is tested in tests/box2d (Box2D) and tests/closed_loop (RK4 models).
+#include <algorithm>
 #include <doctest/doctest.h>
 
 #include <type_traits>
@@ -72,11 +73,13 @@ TEST_CASE_TEMPLATE("controller: the scripted cycle visits every phase, alternate
 }
 
 TEST_CASE_TEMPLATE("controller: bumpless switches (no torque jump at any transition)", T, float, double) {
-  // With the blend, the torque on the switching tick equals the previous tick's exactly, except
+  // With the blend, the torque on the switching tick equals, per joint, the median of the last
+  // three ticks' torques exactly (one tick older than the last for a smooth torque; a one-tick
+  // spike is not carried: the next test case), except
   // that in double support an ankle beyond 0.8 l_f V of its foot's load is brought within it,
   // its excess going to that leg's hip (limit_ankles_to_soles, its own hand-calculated unit
   // test): here at a touchdown, where the single-support ankle torque met the new loads. So
-  // the switching tick must equal the previous tick's torques so bounded. Without the blend
+  // the switching tick must equal that median so bounded. Without the blend
   // (blend_time = 0) the same script jumps by more than 0.1 N m somewhere, so the check is not
   // vacuous.
   for (int variant = 0; variant < 2; ++variant) {
@@ -86,27 +89,35 @@ TEST_CASE_TEMPLATE("controller: bumpless switches (no torque jump at any transit
     poise::LateralSteppingController<T> ctl(c);
     poise_examples::ScriptedPlant<T> plant(c);
     const poise::ClosedChain<T> chain(c.robot.chain);
-    typename poise::LateralSteppingController<T>::Command cmd, prev;
+    typename poise::LateralSteppingController<T>::Command cmd, prev, prev2, prev3;
     double max_switch_jump = 0.0;
     int switches = 0, bounded = 0;
     for (int k = 0; k < 25000; ++k) {
+      prev3 = prev2;
+      prev2 = prev;
       prev = cmd;
       const auto m = plant.measure(cmd);
       cmd = ctl.update(m);
-      if (k > 0 && cmd.transition != poise::Transition::none) {
+      if (k > 2 && cmd.transition != poise::Transition::none) {
         ++switches;
-        Eigen::Matrix<T, 4, 1> expected = prev.tau;
+        Eigen::Matrix<T, 4, 1> expected;  // per joint, the median of the last three ticks' torques
+        for (int i = 0; i < 4; ++i) {
+          T v[3] = {prev.tau(i), prev2.tau(i), prev3.tau(i)};
+          std::sort(v, v + 3);
+          expected(i) = v[1];
+        }
+        const Eigen::Matrix<T, 4, 1> median = expected;
         if (variant == 0 && poise::is_double_support(cmd.phase) &&
             poise::limit_ankles_to_soles(expected, chain.jacobian(m.theta).j, cmd.foot_load,
                                          c.robot.chain.half_foot_width, c.limits.blend_sole_fraction))
           ++bounded;
         max_switch_jump = std::fmax(max_switch_jump, double((cmd.tau - expected).cwiseAbs().maxCoeff()));
         if (variant == 0 && poise::is_double_support(cmd.phase)) {
-          // Independent of the bound's code: the switching tick keeps J^T tau (eq. 37) of the
-          // previous tick's torques, and each ankle within 0.8 l_f V of its foot's load.
+          // Independent of the bound's code: the switching tick keeps J^T tau (eq. 37) of that
+          // median, and each ankle within 0.8 l_f V of its foot's load.
           const auto j = chain.jacobian(m.theta).j;
           const double tol = std::is_same<T, float>::value ? 1e-4 : 1e-9;
-          CHECK(std::abs(double(j.dot(cmd.tau) - j.dot(prev.tau))) <= tol * (1.0 + std::abs(double(j.dot(prev.tau)))));
+          CHECK(std::abs(double(j.dot(cmd.tau) - j.dot(median))) <= tol * (1.0 + std::abs(double(j.dot(median)))));
           for (int f = 0; f < 2; ++f) {
             const double cap = 0.8 * double(c.robot.chain.half_foot_width) * std::fmax(0.0, double(cmd.foot_load(f)));
             CHECK(std::abs(double(cmd.tau(f == 0 ? 0 : 3))) <= cap * (1.0 + tol) + tol);
@@ -121,6 +132,78 @@ TEST_CASE_TEMPLATE("controller: bumpless switches (no torque jump at any transit
     } else {
       CHECK(max_switch_jump > 0.1);
     }
+  }
+}
+
+TEST_CASE_TEMPLATE("controller: no lift-off on a contact glitch's readings", T, float, double) {
+  // Box2D: a contact glitch read 0 N on the support foot's LO for one tick and the others at a
+  // fifth of their load; the monitor failed LO and rebuilt it from the weight, that CoP passed
+  // the switch threshold, and the lift-off came amid the transient. Here the scripted run
+  // twice, the second with such a reading on the tick of the first run's lift-off: the
+  // lift-off waits for a reading near the robot's weight (the next tick here).
+  using Ctl = poise::LateralSteppingController<T>;
+  typename Ctl::Config c;
+  c.phases.steps = 1;
+  int lift = -1, lift2 = -1;
+  for (int run = 0; run < 2; ++run) {
+    Ctl ctl(c);
+    poise_examples::ScriptedPlant<T> plant(c);
+    typename Ctl::Command cmd;
+    for (int k = 0; k < 20000 && (run == 0 ? lift < 0 : lift2 < 0); ++k) {
+      auto m = plant.measure(cmd);
+      if (run == 1 && k == lift) {
+        const int lo = cmd.support == poise::Side::left ? 3 : 0;  // the support foot's outer cell
+        m.forces *= T(0.2);
+        m.forces(lo) = T(0);
+      }
+      cmd = ctl.update(m);
+      if (cmd.transition == poise::Transition::cop_threshold) (run == 0 ? lift : lift2) = k;
+    }
+    REQUIRE(lift > 0);
+  }
+  CHECK(lift2 > lift);
+  CHECK(lift2 <= lift + 12);  // within the monitor's settle time (10 ms) and a tick or two
+}
+
+TEST_CASE_TEMPLATE("controller: a one-tick torque spike on the tick before a lift-off is not carried into the single support", T, float, double) {
+  // A contact glitch jolted the joint rates for one tick; the law's damping made tau_phi jump
+  // 4 N m on the tick before a lift-off, and the single support, blended from that tick's
+  // torque, began with its hips 2.9 N m off (Box2D, 4 ticks of latency). The switch continues
+  // from the median of the last three ticks' torques instead. Here: the same scripted run
+  // twice, the second with a rate spike on the tick before the first lift-off.
+  using Ctl = poise::LateralSteppingController<T>;
+  typename Ctl::Config c;
+  c.phases.steps = 1;
+  int lift = -1;
+  Eigen::Matrix<T, 4, 1> ref_before, ref_switch, ref_after;
+  for (int run = 0; run < 2; ++run) {
+    Ctl ctl(c);
+    poise_examples::ScriptedPlant<T> plant(c);
+    typename Ctl::Command cmd;
+    for (int k = 0; k < 20000; ++k) {
+      auto m = plant.measure(cmd);
+      if (run == 1 && k == lift - 1) m.theta_dot(0) += T(3);  // [rad/s] one tick, the right ankle (eq. 28: phi_dot)
+      cmd = ctl.update(m);
+      if (run == 0 && lift < 0 && cmd.transition == poise::Transition::cop_threshold) lift = k;
+      if (k == lift - 1) {
+        if (run == 0) ref_before = cmd.tau;
+        else CHECK((cmd.tau - ref_before).cwiseAbs().maxCoeff() > T(0.3));  // the spike reaches the torque
+      }
+      if (k == lift) {
+        if (run == 0) {
+          ref_switch = cmd.tau;
+        } else {
+          CHECK(cmd.transition == poise::Transition::cop_threshold);  // the lift-off is where it was
+          CHECK((cmd.tau - ref_switch).cwiseAbs().maxCoeff() < T(0.01));
+        }
+      }
+      if (k == lift + 20) {  // inside the blend (blend_time 0.05 s)
+        if (run == 0) ref_after = cmd.tau;
+        else CHECK((cmd.tau - ref_after).cwiseAbs().maxCoeff() < T(0.02));
+        if (run == 1) break;
+      }
+    }
+    REQUIRE(lift > 3);
   }
 }
 

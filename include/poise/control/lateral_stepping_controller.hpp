@@ -157,6 +157,10 @@ class LateralSteppingController {
     have_last_ = false;
     last_tau_.setZero();
     prev_tau_.setZero();
+    prev2_tau_.setZero();
+    tau_ticks_ = 0;
+    fault_set_ = 0;
+    fault_changed_at_ = Duration();
     last_cop_ = prev_cop_ = last_phi_ = Scalar(0);
     blend_offset_.setZero();
     blending_ = false;
@@ -208,7 +212,7 @@ class LateralSteppingController {
     for (const Scalar& v : values)
       if (!is_finite(v)) return false;
     if (!is_finite(monitor_.weight())) return false;
-    if (!(all_finite(last_tau_) && all_finite(prev_tau_) && all_finite(blend_offset_))) return false;
+    if (!(all_finite(last_tau_) && all_finite(prev_tau_) && all_finite(prev2_tau_) && all_finite(blend_offset_))) return false;
     if (const auto* d = ds_state()) {
       if (!is_finite(d->ramp.start) || !is_finite(d->ramp.target) || !is_finite(d->ramp.duration)) return false;
     } else if (const auto* s = std::get_if<StepState<Scalar>>(&state_)) {
@@ -295,6 +299,10 @@ class LateralSteppingController {
       have_check_ = true;
       if (!m.stale) track_dead_cells(m);
     }
+    if ((check_.failed_mask | dead_mask_) != fault_set_) {  // for load_deviation()
+      fault_set_ = check_.failed_mask | dead_mask_;
+      fault_changed_at_ = time_;
+    }
     cmd.sensor_status = check_.status;
     cmd.failed_points = check_.failed_mask;
     sensors_ok_ = !has(check_.status, Status::sensor_lost);
@@ -322,6 +330,7 @@ class LateralSteppingController {
     gi.swing_load = touchdown_load();
     gi.swing_load_noise = touchdown_noise();
     gi.total_load = est_.total_force;
+    gi.load_deviation = load_deviation();
     gi.input_valid = control_ok_ && sensors_ok_;  // sensor_lost latches safe like bad input
     gi.phi = phi_;
     const Transition tr = machine_.update(gi, step_);
@@ -491,12 +500,43 @@ class LateralSteppingController {
   /// good one (the safe state captures its posture then).
   void hold_last(Status st, Command& cmd) noexcept {
     cmd.tau = last_tau_;
+    if (have_last_) {  // the held torque is this tick's too (switch_torque(): the last ticks')
+      prev2_tau_ = prev_tau_;
+      prev_tau_ = last_tau_;
+      if (tau_ticks_ < 3) ++tau_ticks_;
+    }
     cmd.status = st | (cmd.phase == Phase::safe ? Status::safe_state : Status::ok);
     clear_phase_diagnostics(cmd);
     cmd.cop_ref = Scalar(0);
     cmd.elapsed = time_;
     cmd.time = time_.seconds<Scalar>();
   }
+
+  /// GuardInput::load_deviation: (|sum of this tick's readings (less offsets, before the
+  /// low-pass) - weight| - 4 sigma of the sum's noise, at least 0) / weight; 0 while the monitor's weight is not valid. Every cell
+  /// counts, a failed one too, for fault_settle_time after the set of failed (or dead) cells
+  /// last changed: a contact glitch read 0 N on a loaded cell for one tick, the monitor failed
+  /// it and rebuilt it from the weight, the CoP so rebuilt passed the switch threshold and the
+  /// lift-off came amid the transient (docs/robustness.md, "A lift-off amid a contact
+  /// transient"). Later, with a failed or dead cell (the sum misses its load), 0: a dead cell
+  /// delays a lift-off by fault_settle_time at most.
+  Scalar load_deviation() const noexcept {
+    if (!monitor_.weight_valid() || !have_check_) return Scalar(0);
+    const bool settled = !(time_ - fault_changed_at_ < Duration::from_seconds(fault_settle_time));
+    if (settled && (check_.failed_mask | dead_mask_) != 0u) return Scalar(0);
+    const Scalar w = monitor_.weight();
+    if (!(w > Scalar(0)) || !all_finite(unfiltered_)) return Scalar(0);
+    // Less four standard deviations of the sum's noise (the offset estimation's per-cell noise
+    // estimates; 0 with it off): noise alone is no transient (2 N on each cell of a 25 N
+    // robot is 16 % of its weight, one standard deviation).
+    using std::sqrt;
+    Scalar var = Scalar(0);
+    for (int i = 0; i < points; ++i) var += offsets_.noise_std(i) * offsets_.noise_std(i);
+    const Scalar off = abs_value(Scalar(unfiltered_.sum() - w)) - Scalar(4) * Scalar(sqrt(var));
+    return off > Scalar(0) ? Scalar(off / w) : Scalar(0);
+  }
+  /// [s] see load_deviation(): the contact transient measured lasted 6 ms.
+  static constexpr double fault_settle_time = 0.01;
 
   /// The load the touchdown guard sees in single support: the swing foot's load, but (with
   /// sensing.offsets.enabled) no more than the support foot has lost since the swing foot was in the air (the weight does not
@@ -1046,7 +1086,7 @@ class LateralSteppingController {
   /// `tau`: the phase's torque, finite (phase_torque).
   void blend_and_limit(bool entered, Vec4& tau, Status st, Command& cmd) noexcept {
     if ((entered || restart_blend_) && have_last_) {
-      blend_offset_ = last_tau_ - tau;  // this tick's torque equals the last one
+      blend_offset_ = switch_torque() - tau;  // this tick's torque continues the last ones
       blend_start_ = time_;
       blending_ = true;
     }
@@ -1079,15 +1119,35 @@ class LateralSteppingController {
         st |= Status::torque_saturated;
       }
     }
+    prev2_tau_ = prev_tau_;
     prev_tau_ = last_tau_;
     prev_cop_ = last_cop_;
     last_tau_ = tau;
+    if (tau_ticks_ < 3) ++tau_ticks_;
     last_cop_ = est_.cop;
     have_last_ = true;
     cmd.tau = tau;
     cmd.status = st;
     cmd.elapsed = time_;
     cmd.time = time_.seconds<Scalar>();
+  }
+
+  /// The torque a phase switch continues from (the blend's start): per joint, the median of
+  /// the last three ticks' torques (the last one until three exist). A one-tick outlier is
+  /// not carried into the new phase for blend_time: a contact glitch of Box2D jolted the joint
+  /// rates for one tick, the law's damping turned it into a 4 N m jump of tau_phi on the tick
+  /// before a lift-off, and the single support, blended from it, started with its hips 2.9 N m
+  /// off and the swing foot pressed down (4 ticks of latency; docs/robustness.md, "A one-tick
+  /// torque spike at the switch"). For a smooth torque it is one tick older than the last.
+  Vec4 switch_torque() const noexcept {
+    if (tau_ticks_ < 3) return last_tau_;
+    Vec4 out;
+    for (int i = 0; i < 4; ++i) {
+      const Scalar a = prev2_tau_(i), b = prev_tau_(i), c = last_tau_(i);
+      const Scalar lo = a < b ? a : b, hi = a < b ? b : a;
+      out(i) = c < lo ? lo : (hi < c ? hi : c);  // the median of a, b, c
+    }
+    return out;
   }
 
   // The immutable model.
@@ -1125,6 +1185,10 @@ class LateralSteppingController {
   bool have_last_ = false;
   Vec4 last_tau_ = Vec4::Zero();
   Vec4 prev_tau_ = Vec4::Zero();
+  Vec4 prev2_tau_ = Vec4::Zero();  ///< the torque of the tick before prev_tau_'s
+  int tau_ticks_ = 0;             ///< ticks of torque history (0..3; switch_torque())
+  std::uint32_t fault_set_ = 0;   ///< failed or dead cells as of the last tick (load_deviation())
+  Duration fault_changed_at_{};   ///< time_ when fault_set_ last changed
   Scalar last_cop_ = Scalar(0);
   Scalar prev_cop_ = Scalar(0);
   Scalar last_phi_ = Scalar(0);

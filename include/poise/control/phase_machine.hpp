@@ -96,6 +96,12 @@ struct GuardInput {
   /// the approach and where no noise is known.
   Scalar swing_load_noise = Scalar(0);
   Scalar total_load = Scalar(0);     ///< [N] total normal force
+  /// |sum of this tick's readings - weight| / weight, the readings before the force low-pass
+  /// (the composed controller: less four standard deviations of the sum's noise; 0 while the
+  /// weight is not known, or with a cell failed or dead for more than 10 ms): a contact
+  /// transient moves the sum off the robot's weight for a few ticks (Box2D: 6 ticks from 6 %
+  /// to 173 % of the weight), a quasi-static shift does not.
+  Scalar load_deviation = Scalar(0);
   bool input_valid = true;           ///< the measurement passed validation this tick
   Scalar phi = Scalar(0);            ///< [rad] sway angle (eq. 25)
 };
@@ -104,6 +110,11 @@ struct GuardInput {
 /// foot (side * P > threshold) on `debounce_ticks` consecutive valid ticks, and the shift
 /// has lasted at least `min_dwell`. Hysteresis: the count restarts only once side * P drops
 /// below threshold - hysteresis (single-sample glitches in between neither count nor reset).
+/// Nor do ticks of a contact transient (GuardInput::load_deviation above
+/// `max_load_deviation`): the switch is not taken amid one. Measured in Box2D: a lift-off on
+/// the tick a contact glitch's reading arrived (the force sum 6 % of the weight, then 130-173 %
+/// for 5 ticks) began the single support amid those readings, the support foot's loads
+/// oscillating, and the robot fell (docs/robustness.md, "A lift-off amid a contact transient").
 template <typename Scalar>
 struct CopThresholdGuard {
   struct Config {
@@ -113,10 +124,16 @@ struct CopThresholdGuard {
     Scalar hysteresis = Scalar(0.002); ///< [m] >= 0. Relative: 0.1 l_f
     int debounce_ticks = 20;           ///< consecutive ticks above the threshold, >= 1. Robot-independent
     Scalar min_dwell = Scalar(0.9);    ///< [s] minimum time in the shift, >= 0. Robot-independent
+    /// > 0: ticks whose GuardInput::load_deviation exceeds this neither count nor reset.
+    /// Robot-independent (a fraction of the weight): the lift's own rise of the force sum is
+    /// 4 % of the weight, 2 N of noise on each cell of a 25 N robot 16 % (one standard deviation).
+    Scalar max_load_deviation = Scalar(0.25);
 
     ValidationReport validate() const noexcept {
       ValidationReport r;
       r.require(is_finite(threshold) && threshold > Scalar(0), "shift_guard.threshold",
+                "must be finite and > 0");
+      r.require(is_finite(max_load_deviation) && max_load_deviation > Scalar(0), "shift_guard.max_load_deviation",
                 "must be finite and > 0");
       r.require(is_finite(hysteresis) && !(hysteresis < Scalar(0)), "shift_guard.hysteresis",
                 "must be finite and >= 0");
@@ -129,7 +146,8 @@ struct CopThresholdGuard {
 
   void reset() noexcept { count_ = 0; }
   bool update(const GuardInput<Scalar>& in, const Config& c) noexcept {
-    if (!in.cop_valid || !in.input_valid) return false;  // invalid ticks neither count nor reset
+    // Invalid ticks and a contact transient's neither count nor reset (a NaN deviation: none).
+    if (!in.cop_valid || !in.input_valid || c.max_load_deviation < in.load_deviation) return false;
     const Scalar toward = side_sign<Scalar>(in.support) * in.cop;
     if (toward > c.threshold) {
       if (count_ < c.debounce_ticks) ++count_;

@@ -255,7 +255,20 @@ class LoadCellOffsets {
     } else {
       clear_air_pending();
     }
-    if (config_.step_detection) detect_step(c, dt, weight, weight_valid);
+    // The lift of a swing foot moves the force sum by itself: the swing leg's upward
+    // acceleration (measured: +4.3 N, 4 % of the weight, peaking 85 ms after the lift-off, back
+    // within 0.17 s, on the family's heaviest, longest-legged robot). A step judged across it
+    // takes that rise for an offset (a false +3.3 N on the support foot's LO from a contact
+    // glitch 20 ms before the lift-off; the robot fell at the next lift-off,
+    // docs/robustness.md, "The lift's own force-sum rise"). Until swing_settle into the swing
+    // the support cells' candidates' clocks stand still, so that their judgement rests on the
+    // sum after it; the swing cells' are dropped and none is taken then (the foot leaves the
+    // ground: the re-zeroing, source 2, measures those cells next, in the window after
+    // swing_settle, which a step of theirs judged in it would corrupt: measured, a false
+    // +1.27 N on RO then 0.85 N after the re-zeroing, and a fall 11 s later).
+    const std::uint32_t lifting = swing_mask != 0u && in_swing < Duration::from_seconds(config_.swing_settle)
+                                      ? swing_mask : 0u;
+    if (config_.step_detection) detect_step(c, dt, weight, weight_valid, lifting);
   }
 
   const Forces& offsets() const noexcept { return offsets_; }
@@ -374,7 +387,9 @@ class LoadCellOffsets {
   /// sum by about d. Each is confirmed when, `confirm_time` later, the sum still differs by
   /// about d from the sum before the step (block candidates: `block_confirm_time` later, the
   /// sum averaged over that time).
-  void detect_step(const Forces& c, const Scalar& dt, const Scalar& weight, bool weight_valid) noexcept {
+  /// `lifting`: the swing cells while the swing foot is being lifted (update()), else 0.
+  void detect_step(const Forces& c, const Scalar& dt, const Scalar& weight, bool weight_valid,
+                   std::uint32_t lifting = 0u) noexcept {
     const int n = config_.step_window;
     if (history_count_ > 0) track_noise(c, history_[(head_ + n) % (n + 1)], dt);
     history_[head_] = c;
@@ -385,6 +400,17 @@ class LoadCellOffsets {
     const Forces& old = history_[head_];
     for (Candidate& k : candidates_) {
       if (k.cell < 0) continue;
+      if (lifting != 0u) {  // the lift's transient: no time, no tick counted (see update())
+        if (k.cell == common_step || (lifting & bit(k.cell))) {
+          k.cell = -1;
+          continue;
+        }
+        if (k.confirm / Scalar(2) < k.time) k.time = k.confirm / Scalar(2);
+        k.seen = k.good = 0;
+        k.sum_acc = Scalar(0);
+        k.ticks = 0;
+        continue;
+      }
       k.time += dt;
       k.sum_acc += c.sum();
       ++k.ticks;
@@ -483,7 +509,7 @@ class LoadCellOffsets {
     // With a failed cell, nothing; with suspects, only their own steps onto zero.
     if (!weight_valid || history_count_ < 2 || (failed_ & ~suspect_) != 0u || noise_ticks_ < min_noise_ticks)
       return;
-    const std::uint32_t allowed = suspect_ != 0u ? suspect_ : ~0u;
+    const std::uint32_t allowed = (suspect_ != 0u ? suspect_ : ~0u) & ~lifting;
     // Over one tick (a step amid fast load changes) and over the whole window (a step amid a
     // contact transient of a few ticks).
     const Forces& last = history_[(head_ + n - 1) % (n + 1)];  // the previous tick
