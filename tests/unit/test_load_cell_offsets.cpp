@@ -278,6 +278,33 @@ TEST_CASE_TEMPLATE("load-cell offsets: the swing foot's lift does not confirm a 
   CHECK(o.rezeroed() >= 1);
 }
 
+TEST_CASE_TEMPLATE("load-cell offsets: a transient's candidate is not confirmed by a later step's sum", T, float,
+                   double) {
+  // Traced in Box2D: a contact transient left a +3.1 N candidate on LO (its return shared with
+  // other cells, so not taken as a step back); 24 ms later a real +3 N offset appeared on RO.
+  // LO's confirmation saw the sum off by RO's step, took the false offset, and cleared RO's
+  // candidate. By hand: LO +3 N at tick 0, back at tick 20 with 1.6 N moving from RI to LI,
+  // RO +3 N for good at tick 24.
+  const T w = T(50);
+  auto o = enabled<T>();
+  F<T> raw;
+  raw << T(12), T(12), T(13), T(13);
+  for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+  for (int k = 0; k < 400; ++k) {
+    if (k == 0) raw(3) += T(3);
+    if (k == 20) {
+      raw(3) -= T(3);
+      raw(2) += T(1.6);
+      raw(1) -= T(1.6);
+    }
+    if (k == 24) raw(0) += T(3);
+    o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+  }
+  CHECK(double(o.offsets()(0)) == doctest::Approx(3.0).epsilon(1e-4));
+  CHECK(double(o.offsets().template tail<3>().cwiseAbs().maxCoeff()) < 1e-6);
+  CHECK(o.steps_detected() == 1);
+}
+
 TEST_CASE_TEMPLATE("load-cell offsets: a step that returns is no offset, whatever the sum does after it", T,
                    float, double) {
   // LO +2.44 N in one tick with the sum (a candidate), back 3 ticks later with the sum; from

@@ -446,6 +446,19 @@ class LoadCellOffsets {
         }
       }
       if (k.time < k.confirm) continue;
+      // A later step of another cell, still followed, moves the sum too: judged now, the sum
+      // would confirm this one by that one's change (measured: a contact transient's
+      // candidate, +3.1 N on LO, taken on the sum of a real +3 N offset on RO that appeared
+      // 24 ms later; the confirmation cleared RO's candidate and the robot fell 2.6 s later,
+      // docs/robustness.md, "Two candidates in one window"). Wait until it is resolved, up
+      // to twice the confirm time.
+      bool later = false;
+      for (const Candidate& j : candidates_)
+        later = later || (&j != &k && j.cell >= 0 && j.cell != k.cell && j.time < k.time);
+      if (later) {
+        if (!(k.time < Scalar(2) * k.confirm)) k.cell = -1;
+        continue;
+      }
       if (k.onto_zero) {
         // A step onto a zero reading is a dead cell or an offset as large as the cell's load:
         // only a cell that reads a load again is alive. Wait for that, and for no cell to be
