@@ -446,15 +446,18 @@ class LoadCellOffsets {
         }
       }
       if (k.time < k.confirm) continue;
-      // A later step of another cell, still followed, moves the sum too: judged now, the sum
-      // would confirm this one by that one's change (measured: a contact transient's
-      // candidate, +3.1 N on LO, taken on the sum of a real +3 N offset on RO that appeared
-      // 24 ms later; the confirmation cleared RO's candidate and the robot fell 2.6 s later,
-      // docs/robustness.md, "Two candidates in one window"). Wait until it is resolved, up
-      // to twice the confirm time.
+      // A later step of another cell, still followed and about as large, moves the sum by
+      // about as much: judged now, the sum would confirm this one by that one's change
+      // (measured: a contact transient's candidate, +3.1 N on LO, taken on the sum of a real
+      // +3 N offset on RO that appeared 24 ms later; the confirmation cleared RO's candidate
+      // and the robot fell 2.6 s later, docs/robustness.md, "Two candidates in one window").
+      // Wait until it is resolved, up to twice the confirm time. A later step of another size
+      // does not wait it: the sum tells the two apart (waiting on a contact transient's
+      // +9.5 N, a real -3 N offset was dropped at twice the confirm time, measured).
       bool later = false;
       for (const Candidate& j : candidates_)
-        later = later || (&j != &k && j.cell >= 0 && j.cell != k.cell && j.time < k.time);
+        later = later || (&j != &k && j.cell >= 0 && j.cell != k.cell && j.time < k.time &&
+                          abs_value(Scalar(j.delta - k.delta)) < tol);
       if (later) {
         if (!(k.time < Scalar(2) * k.confirm)) k.cell = -1;
         continue;
