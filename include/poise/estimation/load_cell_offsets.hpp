@@ -262,10 +262,10 @@ class LoadCellOffsets {
     // glitch 20 ms before the lift-off; the robot fell at the next lift-off,
     // docs/robustness.md, "The lift's own force-sum rise"). Until swing_settle into the swing
     // the support cells' candidates' clocks stand still, so that their judgement rests on the
-    // sum after it; the swing cells' are dropped and none is taken then (the foot leaves the
-    // ground: the re-zeroing, source 2, measures those cells next, in the window after
-    // swing_settle, which a step of theirs judged in it would corrupt: measured, a false
-    // +1.27 N on RO then 0.85 N after the re-zeroing, and a fall 11 s later).
+    // sum after it; the swing cells' are dropped (the foot leaves the ground: the re-zeroing,
+    // source 2, measures those cells next, in the window after swing_settle, which a step of
+    // theirs judged in it would corrupt: measured, a false +1.27 N on RO then 0.85 N after
+    // the re-zeroing, and a fall 11 s later); no candidate is taken then (detect_step).
     const std::uint32_t lifting = swing_mask != 0u && in_swing < Duration::from_seconds(config_.swing_settle)
                                       ? swing_mask : 0u;
     if (config_.step_detection) detect_step(c, dt, weight, weight_valid, lifting);
@@ -525,7 +525,12 @@ class LoadCellOffsets {
     // With a failed cell, nothing; with suspects, only their own steps onto zero.
     if (!weight_valid || history_count_ < 2 || (failed_ & ~suspect_) != 0u || noise_ticks_ < min_noise_ticks)
       return;
-    const std::uint32_t allowed = (suspect_ != 0u ? suspect_ : ~0u) & ~lifting;
+    // While a foot is being lifted no candidate is taken at all: the sum is no measure of the
+    // weight then (a contact transient 0.22 s into a swing left a +2.2 N candidate on the
+    // support foot's RO, judged after the lift on the single support's swinging sum: a false
+    // offset, and a fall 5.5 s later).
+    if (lifting != 0u) return;
+    const std::uint32_t allowed = suspect_ != 0u ? suspect_ : ~0u;
     // Over one tick (a step amid fast load changes) and over the whole window (a step amid a
     // contact transient of a few ticks).
     const Forces& last = history_[(head_ + n - 1) % (n + 1)];  // the previous tick
