@@ -276,6 +276,23 @@ TEST_CASE_TEMPLATE("load-cell offsets: the swing foot's lift does not confirm a 
   CHECK(double(o.offsets()(0)) == doctest::Approx(1.3).epsilon(1e-4));
   CHECK(o.steps_detected() == 0);
   CHECK(o.rezeroed() >= 1);
+  // No candidate is taken while the foot is being lifted, a real step of a support cell
+  // neither (the price of the rule: that cell is learned at its own foot's next re-zeroing).
+  auto p = enabled<T>();
+  raw << T(2), T(2), T(5), T(41);
+  for (int k = 0; k < 200; ++k) p.update(raw, 0u, ms(0), ms(2000), T(0.001), T(50), true);
+  for (int k = 0; k < 600; ++k) {
+    if (k == 20) {  // lift-off of the right foot
+      raw(0) = raw(1) = T(0);
+      raw(2) += T(2);
+      raw(3) += T(2);
+    }
+    if (k == 120) raw(3) += T(3);  // LO +3 N for good, 0.1 s into the swing
+    const bool swinging = k >= 20;
+    p.update(raw, swinging ? 0x3u : 0u, swinging ? ms(k - 20) : ms(0), ms(2000), T(0.001), T(50), true);
+  }
+  CHECK(p.offsets().isZero(0));
+  CHECK(p.steps_detected() == 0);
 }
 
 TEST_CASE_TEMPLATE("load-cell offsets: a transient's candidate is not confirmed by a later step's sum", T, float,
