@@ -77,7 +77,7 @@ TEST_SUITE("robot_family") {
     // A contact glitch 20 ms before a lift-off made a one-tick step on the support foot's LO
     // that the force sum followed; the lift's own rise of the sum (the swing leg's upward
     // acceleration, +4.3 N) confirmed it, a false +3.3 N offset, and the robot fell at the
-    // next lift-off (108.6 s, 22 steps; docs/robustness.md, "The lift's own force-sum rise").
+    // next lift-off (108.6 s, 22 steps; docs/robustness.md, "Contact transients at the switches", 1).
     // Threshold x_f - 0.2 l_f = 0.075 - 0.0024.
     check_family({0.075, 0.30, 0.012, 2.0}, 0.15, 0.0726);
   }

@@ -654,7 +654,7 @@ TEST_CASE_TEMPLATE("phase machine / CopThresholdGuard: invalid ticks neither cou
 
 TEST_CASE_TEMPLATE("phase machine / CopThresholdGuard: a contact transient's ticks neither count nor reset", T,
                    float, double) {
-  // The Box2D trace of docs/robustness.md ("A lift-off amid a contact transient"): the count at
+  // The Box2D trace of docs/robustness.md ("Contact transients at the switches", 3): the count at
   // debounce - 1, then the force sum at 6 %, 173 % and 130 % of the weight for three ticks
   // (deviations 0.94, 0.73, 0.30 against max_load_deviation 0.25), then back near the weight.
   auto c = cop_config<T>();

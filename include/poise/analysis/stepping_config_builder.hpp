@@ -42,8 +42,8 @@
 /// a choice, and a 3 s shift is quasi-static for every robot of the family (s_t 0.87-1.22);
 /// the angles (phi_limit, hip extension, experiment ankle profile, max_joint_angle); the
 /// fractions already relative (ankle_load_fraction, landing.cop_fraction,
-/// ankle_limit_fraction, the shift guard's max_load_deviation); the landing approach (touch and floor heights, speed: the ground's
-/// uncertainty and the impact, not the robot's size); the swing ankle's PD (the foot's
+/// ankle_limit_fraction, the shift guard's max_load_deviation); the landing approach (touch
+/// and floor heights, speed: the ground's uncertainty and the impact, not the robot's size); the swing ankle's PD (the foot's
 /// inertia and its actuator, which the chain model does not describe); the swing width gain;
 /// the sensor properties (CoP negative tolerance and range, every SensorMonitor threshold
 /// except min_weight: noise, offsets, range are the load cells'; the offset estimation's

@@ -513,12 +513,12 @@ class LateralSteppingController {
   }
 
   /// GuardInput::load_deviation: (|sum of this tick's readings (less offsets, before the
-  /// low-pass) - weight| - 4 sigma of the sum's noise, at least 0) / weight; 0 while the monitor's weight is not valid. Every cell
-  /// counts, a failed one too, for fault_settle_time after the set of failed (or dead) cells
+  /// low-pass) - weight| - 4 sigma of the sum's noise, at least 0) / weight; 0 while the
+  /// monitor's weight is not valid. Every cell counts, a failed one too, for fault_settle_time after the set of failed (or dead) cells
   /// last changed: a contact glitch read 0 N on a loaded cell for one tick, the monitor failed
   /// it and rebuilt it from the weight, the CoP so rebuilt passed the switch threshold and the
-  /// lift-off came amid the transient (docs/robustness.md, "A lift-off amid a contact
-  /// transient"). Later, with a failed or dead cell (the sum misses its load), 0: a dead cell
+  /// lift-off came amid the transient (docs/robustness.md, "Contact transients at the
+  /// switches", 3). Later, with a failed or dead cell (the sum misses its load), 0: a dead cell
   /// delays a lift-off by fault_settle_time at most.
   Scalar load_deviation() const noexcept {
     if (!monitor_.weight_valid() || !have_check_) return Scalar(0);
@@ -1137,8 +1137,8 @@ class LateralSteppingController {
   /// not carried into the new phase for blend_time: a contact glitch of Box2D jolted the joint
   /// rates for one tick, the law's damping turned it into a 4 N m jump of tau_phi on the tick
   /// before a lift-off, and the single support, blended from it, started with its hips 2.9 N m
-  /// off and the swing foot pressed down (4 ticks of latency; docs/robustness.md, "A one-tick
-  /// torque spike at the switch"). For a smooth torque it is one tick older than the last.
+  /// off and the swing foot pressed down (4 ticks of latency; docs/robustness.md, "Contact
+  /// transients at the switches", 2). For a smooth torque it is one tick older than the last.
   Vec4 switch_torque() const noexcept {
     if (tau_ticks_ < 3) return last_tau_;
     Vec4 out;

@@ -114,7 +114,7 @@ struct GuardInput {
 /// `max_load_deviation`): the switch is not taken amid one. Measured in Box2D: a lift-off on
 /// the tick a contact glitch's reading arrived (the force sum 6 % of the weight, then 130-173 %
 /// for 5 ticks) began the single support amid those readings, the support foot's loads
-/// oscillating, and the robot fell (docs/robustness.md, "A lift-off amid a contact transient").
+/// oscillating, and the robot fell (docs/robustness.md, "Contact transients at the switches", 3).
 template <typename Scalar>
 struct CopThresholdGuard {
   struct Config {

@@ -260,7 +260,7 @@ class LoadCellOffsets {
     // within 0.17 s, on the family's heaviest, longest-legged robot). A step judged across it
     // takes that rise for an offset (a false +3.3 N on the support foot's LO from a contact
     // glitch 20 ms before the lift-off; the robot fell at the next lift-off,
-    // docs/robustness.md, "The lift's own force-sum rise"). Until swing_settle into the swing
+    // docs/robustness.md, "Contact transients at the switches", 1). Until swing_settle into the swing
     // the support cells' candidates' clocks stand still, so that their judgement rests on the
     // sum after it; the swing cells' are dropped (the foot leaves the ground: the re-zeroing,
     // source 2, measures those cells next, in the window after swing_settle, which a step of
@@ -450,7 +450,7 @@ class LoadCellOffsets {
       // about as much: judged now, the sum would confirm this one by that one's change
       // (measured: a contact transient's candidate, +3.1 N on LO, taken on the sum of a real
       // +3 N offset on RO that appeared 24 ms later; the confirmation cleared RO's candidate
-      // and the robot fell 2.6 s later, docs/robustness.md, "Two candidates in one window").
+      // and the robot fell 2.6 s later, docs/robustness.md, "Contact transients at the switches", 4).
       // Wait until it is resolved, up to twice the confirm time. A later step of another size
       // does not wait it: the sum tells the two apart (waiting on a contact transient's
       // +9.5 N, a real -3 N offset was dropped at twice the confirm time, measured).
