@@ -50,6 +50,7 @@
 #include <poise/control/lateral_stepping_controller.hpp>  // setup only (make_hand_written_params)
 
 #include <cmath>
+#include <utility>
 #include <cstdint>
 
 namespace poise_bench {
@@ -504,6 +505,7 @@ class HandWrittenTick {
     time_ns_ = 0;
     ds_started_ = false;
     have_last_ = false;
+    tau_ticks_ = 0;
     safe_ = false;
     integral_ = 0.0;
     law_last_tau_ = 0.0;
@@ -513,6 +515,8 @@ class HandWrittenTick {
     entry_pending_ = false;
     for (int i = 0; i < 4; ++i) {
       last_tau_[i] = 0.0;
+      prev_tau_[i] = 0.0;
+      prev2_tau_[i] = 0.0;
       blend_offset_[i] = 0.0;
     }
   }
@@ -547,6 +551,13 @@ class HandWrittenTick {
         if (invalid_count_ >= p_.invalid_ticks) safe_ = entry_pending_ = true;
       }
       for (int i = 0; i < 4; ++i) tau_out[i] = last_tau_[i];  // hold the last valid torques
+      if (have_last_) {  // the held torque is this tick's too (the switch's median)
+        for (int i = 0; i < 4; ++i) {
+          prev2_tau_[i] = prev_tau_[i];
+          prev_tau_[i] = last_tau_[i];
+        }
+        if (tau_ticks_ < 3) ++tau_ticks_;
+      }
       return;
     }
 
@@ -623,7 +634,18 @@ class HandWrittenTick {
     for (int i = 0; i < 4; ++i)
       if (!std::isfinite(tau[i])) tau[i] = 0.0;
     if ((entered_safe || pending) && have_last_) {
-      for (int i = 0; i < 4; ++i) blend_offset_[i] = last_tau_[i] - tau[i];
+      // From the median of the last three ticks' torques (the last one until three exist).
+      for (int i = 0; i < 4; ++i) {
+        double from = last_tau_[i];
+        if (tau_ticks_ >= 3) {
+          double v[3] = {prev2_tau_[i], prev_tau_[i], last_tau_[i]};
+          if (v[1] < v[0]) std::swap(v[0], v[1]);
+          if (v[2] < v[1]) std::swap(v[1], v[2]);
+          if (v[1] < v[0]) std::swap(v[0], v[1]);
+          from = v[1];
+        }
+        blend_offset_[i] = from - tau[i];
+      }
       blend_start_ns_ = time_ns_;
       blending_ = true;
     }
@@ -638,9 +660,12 @@ class HandWrittenTick {
     }
     for (int i = 0; i < 4; ++i) tau[i] = limit(tau[i], p_.torque_limit[i]);
     for (int i = 0; i < 4; ++i) {
+      prev2_tau_[i] = prev_tau_[i];
+      prev_tau_[i] = last_tau_[i];
       last_tau_[i] = tau[i];
       tau_out[i] = tau[i];
     }
+    if (tau_ticks_ < 3) ++tau_ticks_;
     have_last_ = true;
   }
 
@@ -942,6 +967,9 @@ class HandWrittenTick {
   double integral_ = 0.0;      ///< K_f * integral(P_d - P_CoP) dt [N m]
   double law_last_tau_ = 0.0;  ///< the law's last output [N m]
   double last_tau_[4] = {0.0, 0.0, 0.0, 0.0};
+  double prev_tau_[4] = {0.0, 0.0, 0.0, 0.0};   ///< the tick before last_tau_'s
+  double prev2_tau_[4] = {0.0, 0.0, 0.0, 0.0};  ///< the tick before prev_tau_'s
+  int tau_ticks_ = 0;                            ///< ticks of torque history, 0..3
   double blend_offset_[4] = {0.0, 0.0, 0.0, 0.0};
   bool blending_ = false;
   std::int64_t blend_start_ns_ = 0;  ///< [ns]

@@ -61,6 +61,7 @@ class NaiveTick {
     entry_pending_ = false;
     last_tau_.setZero();
     blend_offset_.setZero();
+    history_.clear();
   }
 
   void update(const TickInput& in, double tau_out[4]) noexcept {
@@ -88,6 +89,7 @@ class NaiveTick {
         if (invalid_count_ >= p_.invalid_ticks) safe_ = entry_pending_ = true;  // entry on the next valid tick
       }
       for (int i = 0; i < 4; ++i) tau_out[i] = last_tau_(i);
+      if (have_last_) remember(last_tau_);  // the held torque is this tick's too
       return;
     }
 
@@ -153,7 +155,17 @@ class NaiveTick {
     for (int i = 0; i < 4; ++i)  // a non-finite torque must not reach the blend offset (state)
       if (!std::isfinite(tau(i))) tau(i) = 0.0;
     if ((entered_safe || pending) && have_last_) {
-      blend_offset_ = last_tau_ - tau;
+      // From the median of the last three ticks' torques (the last one until three exist).
+      Eigen::VectorXd from = last_tau_;
+      if (history_.size() >= 3) {
+        for (int i = 0; i < 4; ++i) {
+          std::vector<double> v;
+          for (std::size_t j = history_.size() - 3; j < history_.size(); ++j) v.push_back(history_[j](i));
+          std::sort(v.begin(), v.end());
+          from(i) = v[1];
+        }
+      }
+      blend_offset_ = from - tau;
       blend_start_ns_ = time_ns_;
       blending_ = true;
     }
@@ -168,6 +180,7 @@ class NaiveTick {
     clamp_to_limits(tau);  // the one torque limit, after the blend
     last_tau_ = tau;
     have_last_ = true;
+    remember(tau);
     for (int i = 0; i < 4; ++i) tau_out[i] = tau(i);
   }
 
@@ -369,6 +382,11 @@ class NaiveTick {
   double integral_ = 0.0;
   double law_last_tau_ = 0.0;
   Eigen::VectorXd last_tau_;
+  std::vector<Eigen::VectorXd> history_;  ///< the last three ticks' torques (the switch's median)
+  void remember(const Eigen::VectorXd& t) {
+    history_.push_back(t);
+    if (history_.size() > 3) history_.erase(history_.begin());
+  }
   Eigen::VectorXd blend_offset_;
   bool blending_ = false;
   std::int64_t blend_start_ns_ = 0;

@@ -453,11 +453,13 @@ class LoadCellOffsets {
       // and the robot fell 2.6 s later, docs/robustness.md, "Contact transients at the switches", 4).
       // Wait until it is resolved, up to twice the confirm time. A later step of another size
       // does not wait it: the sum tells the two apart (waiting on a contact transient's
-      // +9.5 N, a real -3 N offset was dropped at twice the confirm time, measured).
+      // +9.5 N, a real -3 N offset was dropped at twice the confirm time, measured). Single
+      // readings only: under noise, block-mean candidates come one after another, and a real
+      // +3 N offset waiting on them was dropped (1 N of noise, the robot fell).
       bool later = false;
       for (const Candidate& j : candidates_)
-        later = later || (&j != &k && j.cell >= 0 && j.cell != k.cell && j.time < k.time &&
-                          abs_value(Scalar(j.delta - k.delta)) < tol);
+        later = later || (!k.averaged && !j.averaged && &j != &k && j.cell >= 0 && j.cell != k.cell &&
+                          j.time < k.time && abs_value(Scalar(j.delta - k.delta)) < tol);
       if (later) {
         if (!(k.time < Scalar(2) * k.confirm)) k.cell = -1;
         continue;
