@@ -224,7 +224,8 @@ TEST_CASE_TEMPLATE("load-cell offsets: the swing foot's lift does not confirm a 
   // swing leg's upward acceleration) for the next 0.17 s, the step was confirmed on that rise,
   // and the robot fell at the next lift-off. Here the same sequence by hand: LO +3.3 N from
   // tick 0, the right foot lifted at tick 20 (its 8 N move to the left foot in one tick, the sum
-  // unchanged), and LO back at tick 190 (the rise over) or never (a real offset).
+  // unchanged), and LO back at tick 190 (the rise over) or never (a real offset); the right
+  // foot down again at tick 600 (its 8 N back, the sum unchanged).
   const T w = T(100);
   auto run = [&](bool offset) {
     auto o = enabled<T>();
@@ -232,24 +233,31 @@ TEST_CASE_TEMPLATE("load-cell offsets: the swing foot's lift does not confirm a 
     raw << T(4), T(4), T(10), T(82);  // double support, near the end of a shift to the left
     for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(2000), T(0.001), w, true);
     raw(3) += T(3.3);
-    for (int k = 0; k < 600; ++k) {
+    for (int k = 0; k < 800; ++k) {
       if (k == 20) {  // lift-off of the right foot
         raw(0) = raw(1) = T(0);
         raw(2) += T(4);
         raw(3) += T(4);
       }
+      if (k == 600) {  // touchdown
+        raw(0) = raw(1) = T(4);
+        raw(2) -= T(4);
+        raw(3) -= T(4);
+      }
       if (!offset && k == 190) raw(3) -= T(3.3);
-      const bool swinging = k >= 20;
+      const bool swinging = k >= 20 && k < 600;
       o.update(raw, swinging ? 0x3u : 0u, swinging ? ms(k - 20) : ms(0), ms(2000), T(0.001), w, true);
-      // Before the lift's transient is over (swing_settle, 0.25 s) nothing is taken.
-      if (k == 20 + 249) CHECK(o.offsets().isZero(0));
+      // Before the lift's transient is over (swing_settle, 0.25 s) nothing is taken; nor in
+      // the rest of the single support, where a step that passed is held for the double
+      // support's judgement (the sum swings with the swing leg there).
+      if (k == 20 + 249 || k == 599) CHECK(o.offsets().isZero(0));
     }
     return o;
   };
   const auto rise = run(false);
   CHECK(rise.offsets().isZero(0));
   CHECK(rise.steps_detected() == 0);
-  const auto kept = run(true);  // judged on the sum after the transient: taken
+  const auto kept = run(true);  // judged on the sum after the transient, then in double support: taken
   CHECK(double(kept.offsets()(3)) == doctest::Approx(3.3).epsilon(1e-4));
   CHECK(kept.steps_detected() == 1);
   CHECK(double(kept.offsets().template head<3>().cwiseAbs().maxCoeff()) < 1e-6);
@@ -295,6 +303,48 @@ TEST_CASE_TEMPLATE("load-cell offsets: the swing foot's lift does not confirm a 
   CHECK(p.steps_detected() == 0);
 }
 
+TEST_CASE_TEMPLATE("load-cell offsets: a step that passed in single support is judged again in double support", T,
+                   float, double) {
+  // Traced in Box2D: 0.25 s into a swing a contact glitch left a +2-3 N candidate on the
+  // support foot's LO; the single support's force sum, which swings with the swing leg (50.1
+  // to 56.2 N about 53.2 N), was off the weight by about the step on 40 of 51 ticks, the false
+  // offset was taken, and the robot fell at the next lift-off. By hand: the right foot lifted
+  // at tick 0; at tick 260 LO +2 N with the sum, at tick 263 LO back with LI taking it (no step
+  // back: shared), the sum 2 N above the weight until the touchdown at tick 600, then at it.
+  // Expected: no offset. The same step kept (an offset on LO): taken after the touchdown.
+  const T w = T(50);
+  auto run = [&](bool offset) {
+    auto o = enabled<T>();
+    F<T> raw;
+    raw << T(10), T(10), T(15), T(15);
+    for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(2000), T(0.001), w, true);
+    raw << T(0), T(0), T(25), T(25);  // lift-off of the right foot
+    for (int k = 0; k < 900; ++k) {
+      if (k == 260) raw(3) += T(2);
+      if (!offset && k == 263) {
+        raw(3) -= T(2);
+        raw(2) += T(2);
+      }
+      if (k == 600) {  // touchdown: the sum back at the weight (plus the offset, if one)
+        raw(0) = raw(1) = T(10);
+        raw(2) = T(15);
+        raw(3) = T(offset ? 17 : 15);
+      }
+      const bool swinging = k < 600;
+      o.update(raw, swinging ? 0x3u : 0u, swinging ? ms(k) : ms(0), ms(2000), T(0.001), w, true);
+      if (k == 599) CHECK(o.offsets().isZero(0));
+    }
+    return o;
+  };
+  const auto swing = run(false);
+  CHECK(swing.offsets().isZero(0));
+  CHECK(swing.steps_detected() == 0);
+  const auto kept = run(true);
+  CHECK(double(kept.offsets()(3)) == doctest::Approx(2.0).epsilon(1e-4));
+  CHECK(double(kept.offsets().template head<3>().cwiseAbs().maxCoeff()) < 1e-6);
+  CHECK(kept.steps_detected() == 1);
+}
+
 TEST_CASE_TEMPLATE("load-cell offsets: a transient's candidate is not confirmed by a later step's sum", T, float,
                    double) {
   // Traced in Box2D: a contact transient left a +3.1 N candidate on LO (its return shared with
@@ -319,6 +369,30 @@ TEST_CASE_TEMPLATE("load-cell offsets: a transient's candidate is not confirmed 
   }
   CHECK(double(o.offsets()(0)) == doctest::Approx(3.0).epsilon(1e-4));
   CHECK(double(o.offsets().template tail<3>().cwiseAbs().maxCoeff()) < 1e-6);
+  CHECK(o.steps_detected() == 1);
+}
+
+TEST_CASE_TEMPLATE("load-cell offsets: a real step is not taken by a later transient's candidate", T, float,
+                   double) {
+  // Traced in Box2D: a real -3 N offset on LO, and 73 ms later a contact spike on RO whose
+  // return, seen over the step window, looked like a -3 N step of RO that the sum followed.
+  // LO waited on that later candidate, RO's was confirmed by LO's change of the sum, and RO
+  // took LO's offset. By hand: LO -3 N for good at tick 0; RO +3 N at tick 60, back at tick 63
+  // (the window test sees RO -3 N and the sum -3 N at tick 68). The sum held LO's step until
+  // RO's candidate came, so RO's waits: LO takes the 3 N, RO none.
+  const T w = T(50);
+  auto o = enabled<T>();
+  F<T> raw;
+  raw << T(20), T(20), T(5), T(5);
+  for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+  for (int k = 0; k < 400; ++k) {
+    if (k == 0) raw(3) -= T(3);
+    if (k == 60) raw(0) += T(3);
+    if (k == 63) raw(0) -= T(3);
+    o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+  }
+  CHECK(double(o.offsets()(3)) == doctest::Approx(-3.0).epsilon(1e-4));
+  CHECK(double(o.offsets().template head<3>().cwiseAbs().maxCoeff()) < 1e-6);
   CHECK(o.steps_detected() == 1);
 }
 

@@ -250,7 +250,7 @@ class LoadCellOffsets {
       }
       if (changed) {
         correct(raw, c);
-        clear_history();
+        clear_history(swing_mask);
       }
     } else {
       clear_air_pending();
@@ -268,7 +268,7 @@ class LoadCellOffsets {
     // the re-zeroing, and a fall 11 s later); no candidate is taken then (detect_step).
     const std::uint32_t lifting = swing_mask != 0u && in_swing < Duration::from_seconds(config_.swing_settle)
                                       ? swing_mask : 0u;
-    if (config_.step_detection) detect_step(c, dt, weight, weight_valid, lifting);
+    if (config_.step_detection) detect_step(c, dt, weight, weight_valid, lifting, swing_mask != 0u);
   }
 
   const Forces& offsets() const noexcept { return offsets_; }
@@ -365,17 +365,20 @@ class LoadCellOffsets {
       changed = true;
     }
     window_count_ = 0;
-    clear_history();  // the correction changed: no step across it
+    clear_history(swing_mask);  // the correction changed: no step across it (but a held support cell's)
     return changed;
   }
 
-  void clear_history() noexcept {
+  /// `swing_mask` (a swing cell's correction changed): a held step of another cell stays, as
+  /// its judgement in double support is against the weight alone, on the corrected readings.
+  void clear_history(std::uint32_t swing_mask = ~0u) noexcept {
     history_count_ = 0;
     head_ = 0;
     block_acc_.setZero();
     block_n_ = 0;
     blocks_ = 0;
-    for (Candidate& k : candidates_) k.cell = -1;
+    for (Candidate& k : candidates_)
+      if (!(k.held && k.cell >= 0 && k.cell < Points && !(swing_mask & bit(k.cell)))) k.cell = -1;
     clear_air_pending();
   }
   void clear_air_pending() noexcept {
@@ -388,8 +391,13 @@ class LoadCellOffsets {
   /// about d from the sum before the step (block candidates: `block_confirm_time` later, the
   /// sum averaged over that time).
   /// `lifting`: the swing cells while the swing foot is being lifted (update()), else 0.
+  /// `single`: in single support. There the sum swings with the swing leg (measured: 50.1 to
+  /// 56.2 N about a weight of 53.2 N in one single support of the reference robot), so a
+  /// single-reading step that passes its confirmation there is held, not applied: judged
+  /// again, on the sum against the weight alone, from the next double support's first tick
+  /// (`Candidate::held`; docs/robustness.md, "Contact transients at the switches", 5).
   void detect_step(const Forces& c, const Scalar& dt, const Scalar& weight, bool weight_valid,
-                   std::uint32_t lifting = 0u) noexcept {
+                   std::uint32_t lifting = 0u, bool single = false) noexcept {
     const int n = config_.step_window;
     if (history_count_ > 0) track_noise(c, history_[(head_ + n) % (n + 1)], dt);
     history_[head_] = c;
@@ -411,10 +419,20 @@ class LoadCellOffsets {
         k.ticks = 0;
         continue;
       }
+      if (single && k.held) {  // judged again in double support, from its first tick
+        k.time = Scalar(0);
+        k.seen = k.good = 0;
+        k.sum_acc = Scalar(0);
+        k.ticks = 0;
+        continue;
+      }
       k.time += dt;
       k.sum_acc += c.sum();
       ++k.ticks;
       const Scalar tol = config_.confirm_tolerance * abs_value(k.delta);
+      // Its whole life (for the wait on a rival, below): the ticks the sum held the step.
+      ++k.life_ticks;
+      if (abs_value(Scalar(c.sum() - k.sum_before - k.delta)) < tol) ++k.life_good;
       // It moved by the step and stayed; before, the sum agreed with the weight, and after it
       // is off by the step (the weight does not change), both up to the sum's dynamic swing
       // while the robot moves (sum_swing).
@@ -429,7 +447,9 @@ class LoadCellOffsets {
       if (!k.averaged && !(k.time < k.confirm / Scalar(2)) && failed_ == 0u) {
         const Scalar sum = c.sum();
         ++k.seen;
-        if (abs_value(Scalar(sum - k.weight - k.delta)) < tol_w && abs_value(Scalar(sum - k.sum_before - k.delta)) < tol)
+        // (A held step: against the weight alone; its sum before is a single support's.)
+        if (abs_value(Scalar(sum - k.weight - k.delta)) < tol_w &&
+            (k.held || abs_value(Scalar(sum - k.sum_before - k.delta)) < tol))
           ++k.good;
         // Beyond saving: with enough ticks seen that it will be judged at the confirm time
         // (no wait for more, below), even all ticks left until then good would leave fewer
@@ -456,10 +476,25 @@ class LoadCellOffsets {
       // +9.5 N, a real -3 N offset was dropped at twice the confirm time, measured). Single
       // readings only: under noise, block-mean candidates come one after another, and a real
       // +3 N offset waiting on them was dropped (1 N of noise, the robot fell).
+      // Which of the two is the step is told by the earlier one's record until the later one
+      // came: if the sum held its step until then (`prior_held`, set when the later one was
+      // taken) and its cell did not step back (`shared_return`: a step back with the sum that
+      // other cells' changes shared, as in the trace above), the later one's change of the sum
+      // was a transient's, and it is the later one that waits (measured: a real -3 N offset on
+      // LO, and 73 ms later a contact transient's -3.0 N on RO, its window ending on the sum's
+      // return from a 3.6 N spike; LO waited, RO took LO's offset and the robot fell at the
+      // next lift-off, docs/robustness.md, "Contact transients at the switches", 6). Else, as
+      // above, the earlier one waits. One of the two waits, never both.
       bool later = false;
-      for (const Candidate& j : candidates_)
-        later = later || (!k.averaged && !j.averaged && &j != &k && j.cell >= 0 && j.cell != k.cell &&
-                          j.time < k.time && abs_value(Scalar(j.delta - k.delta)) < tol);
+      for (const Candidate& j : candidates_) {
+        if (k.averaged || j.averaged || &j == &k || j.cell < 0 || j.cell == k.cell ||
+            !(abs_value(Scalar(j.delta - k.delta)) < tol))
+          continue;
+        const bool k_first = j.time < k.time;
+        const Candidate& first = k_first ? k : j;
+        const bool first_stands = first.prior_held && !first.shared_return;
+        later = later || (k_first ? !first_stands : first_stands);
+      }
       if (later) {
         if (!(k.time < Scalar(2) * k.confirm)) k.cell = -1;
         continue;
@@ -490,7 +525,11 @@ class LoadCellOffsets {
       bool confirmed = false;
       if (!k.averaged) {
         // Three in four of those ticks: a transient of up to a quarter of that time passes.
-        confirmed = abs_value(Scalar(k.sum_before - k.weight)) < tol_w && 4 * k.good >= 3 * k.seen;
+        confirmed = (k.held || abs_value(Scalar(k.sum_before - k.weight)) < tol_w) && 4 * k.good >= 3 * k.seen;
+        if (confirmed && single) {  // held until double support (above)
+          k.held = true;
+          continue;
+        }
       } else {
         // A step seen in block means (noisy cells): the same tests on the sum averaged over
         // the whole confirm time, and the last block's mean (up to two of its noise's standard
@@ -635,6 +674,9 @@ class LoadCellOffsets {
     for (Candidate& k : candidates_) {
       // (Not a step onto zero: the cell reading its load again is what that waits for, and
       // the sum tells a dead cell's return from an offset's.)
+      if (!k.onto_zero && k.cell == best &&
+          abs_value(Scalar(k.delta + delta)) < config_.confirm_tolerance * abs_value(delta) && !alone)
+        k.shared_return = true;  // not taken for a step back; only weighs against a rival (detect_step)
       if (alone && !k.onto_zero && k.cell == best &&
           abs_value(Scalar(k.delta + delta)) < config_.confirm_tolerance * abs_value(delta)) {
         k.cell = -1;
@@ -658,6 +700,13 @@ class LoadCellOffsets {
     if (averaged == Scalar(1) &&
         !(abs_value(Scalar(before - weight)) < config_.confirm_tolerance * abs_value(delta) + config_.sum_swing))
       before = weight;
+    // Rivals: an earlier single-reading candidate of another cell about as large. Whether the
+    // sum held its step until now decides which of the two waits (detect_step).
+    if (averaged == Scalar(1))
+      for (Candidate& k : candidates_)
+        if (k.cell >= 0 && k.cell != best && !k.averaged &&
+            abs_value(Scalar(k.delta - delta)) < config_.confirm_tolerance * abs_value(k.delta))
+          k.prior_held = k.life_ticks >= config_.step_window && 4 * k.life_good >= 3 * k.life_ticks;
     candidates_[free_slot] =
         Candidate{best, delta, before, Scalar(0), Scalar(0), 0,
                   averaged > Scalar(1) ? config_.block_confirm_time : config_.confirm_time, weight,
@@ -725,6 +774,11 @@ class LoadCellOffsets {
     Scalar weight = Scalar(0);   // [N] the weight estimate when it was seen
     bool averaged = false;       // seen in block means
     bool onto_zero = false;      // the step took the cell's raw reading to zero (dead or offset)
+    bool held = false;           // confirmed in single support, to be judged again in double support
+    int life_ticks = 0;          // ticks since it was seen (not while lifting) ...
+    int life_good = 0;           // ... and those on which the sum was off the sum before by the step
+    bool prior_held = false;     // when a later rival came: at least step_window ticks, three in four good
+    bool shared_return = false;  // its cell stepped back with the sum, other cells sharing the change
     int seen = 0;                // ticks counted in the second half of the confirm time ...
     int good = 0;                // ... and those on which the sum was off by the step
     Forces deltas = Forces::Zero();  // [N] each cell's change, for a common step (cell == common_step)
