@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <utility>
 
 namespace {
 
@@ -247,17 +248,15 @@ TEST_CASE_TEMPLATE("load-cell offsets: the swing foot's lift does not confirm a 
       if (!offset && k == 190) raw(3) -= T(3.3);
       const bool swinging = k >= 20 && k < 600;
       o.update(raw, swinging ? 0x3u : 0u, swinging ? ms(k - 20) : ms(0), ms(2000), T(0.001), w, true);
-      // Before the lift's transient is over (swing_settle, 0.25 s) nothing is taken; nor in
-      // the rest of the single support, where a step that passed is held for the double
-      // support's judgement (the sum swings with the swing leg there).
-      if (k == 20 + 249 || k == 599) CHECK(o.offsets().isZero(0));
+      // Before the lift's transient is over (swing_settle, 0.25 s) nothing is taken.
+      if (k == 20 + 249) CHECK(o.offsets().isZero(0));
     }
     return o;
   };
   const auto rise = run(false);
   CHECK(rise.offsets().isZero(0));
   CHECK(rise.steps_detected() == 0);
-  const auto kept = run(true);  // judged on the sum after the transient, then in double support: taken
+  const auto kept = run(true);  // judged on the sum after the transient: taken
   CHECK(double(kept.offsets()(3)) == doctest::Approx(3.3).epsilon(1e-4));
   CHECK(kept.steps_detected() == 1);
   CHECK(double(kept.offsets().template head<3>().cwiseAbs().maxCoeff()) < 1e-6);
@@ -310,15 +309,19 @@ TEST_CASE_TEMPLATE("load-cell offsets: a step that passed in single support is j
   // to 56.2 N about 53.2 N), was off the weight by about the step on 40 of 51 ticks, the false
   // offset was taken, and the robot fell at the next lift-off. By hand: the right foot lifted
   // at tick 0; at tick 260 LO +2 N with the sum, at tick 263 LO back with LI taking it (no step
-  // back: shared), the sum 2 N above the weight until the touchdown at tick 600, then at it.
-  // Expected: no offset. The same step kept (an offset on LO): taken after the touchdown.
+  // back: shared); the sum 2 N above the weight until the touchdown at tick 600, then at it,
+  // and in the single support a swing of 0.73 N amplitude on LI (period 40 ticks: off the
+  // step by more than the tolerance, 0.35 x 2 N, on 18 % of the ticks, arcsin(0.7 / 0.73)).
+  // Expected: no offset. The same step kept (an offset on LO): taken after the touchdown; and
+  // kept without the swing (every tick good): taken at once, in the single support.
   const T w = T(50);
-  auto run = [&](bool offset) {
+  auto run = [&](bool offset, T amplitude) {
     auto o = enabled<T>();
     F<T> raw;
     raw << T(10), T(10), T(15), T(15);
     for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(2000), T(0.001), w, true);
     raw << T(0), T(0), T(25), T(25);  // lift-off of the right foot
+    bool in_single = false;
     for (int k = 0; k < 900; ++k) {
       if (k == 260) raw(3) += T(2);
       if (!offset && k == 263) {
@@ -331,18 +334,25 @@ TEST_CASE_TEMPLATE("load-cell offsets: a step that passed in single support is j
         raw(3) = T(offset ? 17 : 15);
       }
       const bool swinging = k < 600;
-      o.update(raw, swinging ? 0x3u : 0u, swinging ? ms(k) : ms(0), ms(2000), T(0.001), w, true);
-      if (k == 599) CHECK(o.offsets().isZero(0));
+      F<T> read = raw;
+      if (swinging && k >= 260) read(2) += amplitude * T(std::sin(2.0 * 3.14159265358979 * k / 40.0));
+      o.update(read, swinging ? 0x3u : 0u, swinging ? ms(k) : ms(0), ms(2000), T(0.001), w, true);
+      if (k == 599) in_single = !o.offsets().isZero(0);
     }
-    return o;
+    return std::make_pair(o, in_single);
   };
-  const auto swing = run(false);
-  CHECK(swing.offsets().isZero(0));
-  CHECK(swing.steps_detected() == 0);
-  const auto kept = run(true);
-  CHECK(double(kept.offsets()(3)) == doctest::Approx(2.0).epsilon(1e-4));
-  CHECK(double(kept.offsets().template head<3>().cwiseAbs().maxCoeff()) < 1e-6);
-  CHECK(kept.steps_detected() == 1);
+  const auto swing = run(false, T(0.73));
+  CHECK(swing.first.offsets().isZero(0));
+  CHECK(swing.first.steps_detected() == 0);
+  const auto kept = run(true, T(0.73));
+  CHECK_FALSE(kept.second);  // held through the single support
+  CHECK(double(kept.first.offsets()(3)) == doctest::Approx(2.0).epsilon(1e-4));
+  CHECK(double(kept.first.offsets().template head<3>().cwiseAbs().maxCoeff()) < 1e-6);
+  CHECK(kept.first.steps_detected() == 1);
+  const auto clean = run(true, T(0));
+  CHECK(clean.second);  // taken in the single support
+  CHECK(double(clean.first.offsets()(3)) == doctest::Approx(2.0).epsilon(1e-4));
+  CHECK(clean.first.steps_detected() == 1);
 }
 
 TEST_CASE_TEMPLATE("load-cell offsets: a transient's candidate is not confirmed by a later step's sum", T, float,

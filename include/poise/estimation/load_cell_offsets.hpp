@@ -393,9 +393,12 @@ class LoadCellOffsets {
   /// `lifting`: the swing cells while the swing foot is being lifted (update()), else 0.
   /// `single`: in single support. There the sum swings with the swing leg (measured: 50.1 to
   /// 56.2 N about a weight of 53.2 N in one single support of the reference robot), so a
-  /// single-reading step that passes its confirmation there is held, not applied: judged
-  /// again, on the sum against the weight alone, from the next double support's first tick
-  /// (`Candidate::held`; docs/robustness.md, "Contact transients at the switches", 5).
+  /// single-reading step that passes its confirmation there on three in four ticks but not
+  /// on all is held, not applied: judged again, on the sum against the weight alone, from the
+  /// next double support's first tick (`Candidate::held`; docs/robustness.md, "Contact
+  /// transients at the switches", 5). One good on every tick is applied at once: a single
+  /// support lasts up to 2 s, and a real -3 N offset held so long was lost in the touchdown
+  /// (measured).
   void detect_step(const Forces& c, const Scalar& dt, const Scalar& weight, bool weight_valid,
                    std::uint32_t lifting = 0u, bool single = false) noexcept {
     const int n = config_.step_window;
@@ -526,7 +529,7 @@ class LoadCellOffsets {
       if (!k.averaged) {
         // Three in four of those ticks: a transient of up to a quarter of that time passes.
         confirmed = (k.held || abs_value(Scalar(k.sum_before - k.weight)) < tol_w) && 4 * k.good >= 3 * k.seen;
-        if (confirmed && single) {  // held until double support (above)
+        if (confirmed && single && k.good < k.seen) {  // held until double support (above)
           k.held = true;
           continue;
         }
