@@ -38,6 +38,12 @@
 ///    sqrt(block_ticks) times smaller: a step inside one block, the cell and the sum flat in
 ///    the blocks before and after it, confirmed over `block_confirm_time`
 ///    (accumulate_block; docs/robustness.md, "An offset under noise").
+///    Around the switches (docs/robustness.md, "Contact transients at the switches"): no
+///    candidate while a swing foot is lifted; a step that passes in single support on three
+///    ticks in four but not on all is judged again in the next double support (the sum swings
+///    with the swing leg there); of two candidates of about the same size on different cells
+///    one waits for the other, the later one if the sum held the earlier one's step until it
+///    came.
 ///
 /// Offsets beyond `max_offset` are not applied: such a cell is a fault, left to the monitor;
 /// so are cells the monitor failed (`failed_mask`) and steps onto a zero reading while the
