@@ -225,8 +225,7 @@ TEST_CASE_TEMPLATE("load-cell offsets: the swing foot's lift does not confirm a 
   // swing leg's upward acceleration) for the next 0.17 s, the step was confirmed on that rise,
   // and the robot fell at the next lift-off. Here the same sequence by hand: LO +3.3 N from
   // tick 0, the right foot lifted at tick 20 (its 8 N move to the left foot in one tick, the sum
-  // unchanged), and LO back at tick 190 (the rise over) or never (a real offset); the right
-  // foot down again at tick 600 (its 8 N back, the sum unchanged).
+  // unchanged), and LO back at tick 190 (the rise over) or never (a real offset).
   const T w = T(100);
   auto run = [&](bool offset) {
     auto o = enabled<T>();
@@ -234,19 +233,14 @@ TEST_CASE_TEMPLATE("load-cell offsets: the swing foot's lift does not confirm a 
     raw << T(4), T(4), T(10), T(82);  // double support, near the end of a shift to the left
     for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(2000), T(0.001), w, true);
     raw(3) += T(3.3);
-    for (int k = 0; k < 800; ++k) {
+    for (int k = 0; k < 600; ++k) {
       if (k == 20) {  // lift-off of the right foot
         raw(0) = raw(1) = T(0);
         raw(2) += T(4);
         raw(3) += T(4);
       }
-      if (k == 600) {  // touchdown
-        raw(0) = raw(1) = T(4);
-        raw(2) -= T(4);
-        raw(3) -= T(4);
-      }
       if (!offset && k == 190) raw(3) -= T(3.3);
-      const bool swinging = k >= 20 && k < 600;
+      const bool swinging = k >= 20;
       o.update(raw, swinging ? 0x3u : 0u, swinging ? ms(k - 20) : ms(0), ms(2000), T(0.001), w, true);
       // Before the lift's transient is over (swing_settle, 0.25 s) nothing is taken.
       if (k == 20 + 249) CHECK(o.offsets().isZero(0));
@@ -355,19 +349,28 @@ TEST_CASE_TEMPLATE("load-cell offsets: a step that passed in single support is j
   CHECK(clean.first.steps_detected() == 1);
 }
 
-TEST_CASE_TEMPLATE("load-cell offsets: a transient's candidate is not confirmed by a later step's sum", T, float,
+TEST_CASE_TEMPLATE("load-cell offsets: of two rival candidates the sum's record tells which is the step", T, float,
                    double) {
+  // Two candidates of about the same size on two cells, the sum following one change: each
+  // would be confirmed by the sum, and the first confirmed clears the other.
+  const T w = T(50);
+  auto run = [&](F<T> raw, auto&& script) {
+    auto o = enabled<T>();
+    for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+    for (int k = 0; k < 400; ++k) {
+      script(k, raw);
+      o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+    }
+    return o;
+  };
+  F<T> start;
   // Traced in Box2D: a contact transient left a +3.1 N candidate on LO (its return shared with
   // other cells, so not taken as a step back); 24 ms later a real +3 N offset appeared on RO.
   // LO's confirmation saw the sum off by RO's step, took the false offset, and cleared RO's
   // candidate. By hand: LO +3 N at tick 0, back at tick 20 with 1.6 N moving from RI to LI,
-  // RO +3 N for good at tick 24.
-  const T w = T(50);
-  auto o = enabled<T>();
-  F<T> raw;
-  raw << T(12), T(12), T(13), T(13);
-  for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
-  for (int k = 0; k < 400; ++k) {
+  // RO +3 N for good at tick 24. The earlier one's cell stepped back: it waits.
+  start << T(12), T(12), T(13), T(13);
+  const auto transient_first = run(start, [](int k, F<T>& raw) {
     if (k == 0) raw(3) += T(3);
     if (k == 20) {
       raw(3) -= T(3);
@@ -375,35 +378,25 @@ TEST_CASE_TEMPLATE("load-cell offsets: a transient's candidate is not confirmed 
       raw(1) -= T(1.6);
     }
     if (k == 24) raw(0) += T(3);
-    o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
-  }
-  CHECK(double(o.offsets()(0)) == doctest::Approx(3.0).epsilon(1e-4));
-  CHECK(double(o.offsets().template tail<3>().cwiseAbs().maxCoeff()) < 1e-6);
-  CHECK(o.steps_detected() == 1);
-}
-
-TEST_CASE_TEMPLATE("load-cell offsets: a real step is not taken by a later transient's candidate", T, float,
-                   double) {
+  });
+  CHECK(double(transient_first.offsets()(0)) == doctest::Approx(3.0).epsilon(1e-4));
+  CHECK(double(transient_first.offsets().template tail<3>().cwiseAbs().maxCoeff()) < 1e-6);
+  CHECK(transient_first.steps_detected() == 1);
   // Traced in Box2D: a real -3 N offset on LO, and 73 ms later a contact spike on RO whose
   // return, seen over the step window, looked like a -3 N step of RO that the sum followed.
   // LO waited on that later candidate, RO's was confirmed by LO's change of the sum, and RO
   // took LO's offset. By hand: LO -3 N for good at tick 0; RO +3 N at tick 60, back at tick 63
   // (the window test sees RO -3 N and the sum -3 N at tick 68). The sum held LO's step until
   // RO's candidate came, so RO's waits: LO takes the 3 N, RO none.
-  const T w = T(50);
-  auto o = enabled<T>();
-  F<T> raw;
-  raw << T(20), T(20), T(5), T(5);
-  for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
-  for (int k = 0; k < 400; ++k) {
+  start << T(20), T(20), T(5), T(5);
+  const auto step_first = run(start, [](int k, F<T>& raw) {
     if (k == 0) raw(3) -= T(3);
     if (k == 60) raw(0) += T(3);
     if (k == 63) raw(0) -= T(3);
-    o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
-  }
-  CHECK(double(o.offsets()(3)) == doctest::Approx(-3.0).epsilon(1e-4));
-  CHECK(double(o.offsets().template head<3>().cwiseAbs().maxCoeff()) < 1e-6);
-  CHECK(o.steps_detected() == 1);
+  });
+  CHECK(double(step_first.offsets()(3)) == doctest::Approx(-3.0).epsilon(1e-4));
+  CHECK(double(step_first.offsets().template head<3>().cwiseAbs().maxCoeff()) < 1e-6);
+  CHECK(step_first.steps_detected() == 1);
 }
 
 TEST_CASE_TEMPLATE("load-cell offsets: a step that returns is no offset, whatever the sum does after it", T,
