@@ -508,14 +508,21 @@ TEST_SUITE("faults_slope") {
 // - +3 N on LO at 47.2 s (seed 3): a transient in which LO fell 3.2 N while the others jumped
 //   (the sum as for LO stepping back) was taken for the step returning; fell at 48.2 s. A
 //   step back must now be the cell's alone.
+// And two without the tare, the last two falls of that matrix (docs/robustness.md, "Contact
+// transients at the switches", 5 and 6):
+// - +3 N on RI at 47.2 s (+0.15 rad, seed 1): a contact glitch's candidate on LO, 0.25 s into
+//   a swing, confirmed on the single support's swinging force sum; fell at 58.6 s. Such a
+//   step is now judged again in the next double support.
+// - -3 N on LO at 21.1 s (flat, seed 9): a contact spike's candidate on RO 73 ms later took
+//   LO's change of the sum; fell at 28.8 s. The sum's record now tells the rivals apart.
 TEST_SUITE("faults_slope") {
-  SteppingSummary offset_run(const char* fault, double slope, std::uint64_t seed) {
+  SteppingSummary offset_run(const char* fault, double slope, std::uint64_t seed, bool tare = true) {
     SteppingScenario sc;
     sc.slope = SlopeSchedule::constant(slope);
     sc.faults.push_back(*poise_sim::parse_fault(fault));
     sc.duration = sc.faults.back().start + kAfterFault;
     sc.seed = seed;
-    sc.tare = true;
+    sc.tare = tare;
     return run_stepping(sc);
   }
   void check_offset_learned(const SteppingSummary& s, int cell, double offset) {
@@ -532,6 +539,12 @@ TEST_SUITE("faults_slope") {
   }
   TEST_CASE("offset +3 N on LO, then a transient that looks like its step back (flat, seed 3)") {
     check_offset_learned(offset_run("bias=+3:LO@47.2", 0.0, 3), 3, 3.0);
+  }
+  TEST_CASE("offset +3 N on RI, then a glitch's candidate on LO in single support (+0.15 rad, seed 1)") {
+    check_offset_learned(offset_run("bias=+3:RI@47.2", 0.15, 1, false), 1, 3.0);
+  }
+  TEST_CASE("offset -3 N on LO, then a spike's candidate on RO as large (flat, seed 9)") {
+    check_offset_learned(offset_run("bias=-3:LO@21.1", 0.0, 9, false), 3, -3.0);
   }
   // +2 N on all four cells at 20 s, 1.7 s into a single support, no tare: no one-cell step, so
   // nothing was learned; with the measured CoP scaled by W / (W + 8 N) every run of the matrix
