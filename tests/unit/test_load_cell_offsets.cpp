@@ -399,6 +399,33 @@ TEST_CASE_TEMPLATE("load-cell offsets: of two rival candidates the sum's record 
   CHECK(step_first.steps_detected() == 1);
 }
 
+TEST_CASE_TEMPLATE("load-cell offsets: a rival within the step window does not take the step's change of the sum",
+                   T, float, double) {
+  // Traced in Box2D (docs/robustness.md, "Random onsets"): +3 N on LO in a shift while the
+  // right foot's load rolled from RO to RI (RI +3.2 N over the next 2 ticks); the window test
+  // saw RI's rise with the sum's +3 N, in the same 8 ticks as LO's step, and took RI for the
+  // step. By hand: LO +3 N for good at tick 0; for ticks 1-4 RO -0.65 N, RI +0.75 N and LO
+  // -0.1 N a tick (the sum unchanged). In the window RI then rises 3.0 N and LO 2.6 N: RI
+  // matches the sum's +3 N better than LO. Expected: LO takes the 3 N, RI none.
+  const T w = T(50);
+  auto o = enabled<T>();
+  F<T> raw;
+  raw << T(28), T(18), T(2), T(2);
+  for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+  for (int k = 0; k < 300; ++k) {
+    if (k == 0) raw(3) += T(3);
+    if (k >= 1 && k <= 4) {
+      raw(0) -= T(0.65);
+      raw(1) += T(0.75);
+      raw(3) -= T(0.1);
+    }
+    o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+  }
+  CHECK(double(o.offsets()(3)) == doctest::Approx(3.0).epsilon(1e-4));
+  CHECK(double(o.offsets().template head<3>().cwiseAbs().maxCoeff()) < 1e-6);
+  CHECK(o.steps_detected() == 1);
+}
+
 TEST_CASE_TEMPLATE("load-cell offsets: a step that returns is no offset, whatever the sum does after it", T,
                    float, double) {
   // LO +2.44 N in one tick with the sum (a candidate), back 3 ticks later with the sum; from

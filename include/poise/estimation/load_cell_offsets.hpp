@@ -709,6 +709,16 @@ class LoadCellOffsets {
     if (averaged == Scalar(1) &&
         !(abs_value(Scalar(before - weight)) < config_.confirm_tolerance * abs_value(delta) + config_.sum_swing))
       before = weight;
+    // A rival of another cell about as large that came less than step_window ticks ago: the
+    // sum's change seen now is that one's, within this window, not a second step (measured:
+    // +3 N on LO, and 2 ms later the window test took the same change of the sum for RI's,
+    // whose load was rising 3.2 N in the shift; RI's was confirmed, LO never learned, and the
+    // robot fell at the next touchdown; docs/robustness.md, "Random onsets").
+    if (averaged == Scalar(1))
+      for (const Candidate& k : candidates_)
+        if (k.cell >= 0 && k.cell != best && !k.averaged && k.life_ticks < config_.step_window &&
+            abs_value(Scalar(k.delta - delta)) < config_.confirm_tolerance * abs_value(k.delta))
+          return;
     // Rivals: an earlier single-reading candidate of another cell about as large. Whether the
     // sum held its step until now decides which of the two waits (detect_step).
     if (averaged == Scalar(1))
