@@ -515,6 +515,10 @@ TEST_SUITE("faults_slope") {
 //   step is now judged again in the next double support.
 // - -3 N on LO at 21.1 s (flat, seed 9): a contact spike's candidate on RO 73 ms later took
 //   LO's change of the sum; fell at 28.8 s. The sum's record now tells the rivals apart.
+// And one of the random-onset matrix (docs/robustness.md, "Random onsets"):
+// - +3 N on LO at 10.977 s (flat, seed 5): 2 ms later the window test took the sum's change
+//   for RI's rolling load; RI's was confirmed, and the robot fell at 14.2 s. No rival is now
+//   taken within step_window ticks of a candidate about as large.
 TEST_SUITE("faults_slope") {
   SteppingSummary offset_run(const char* fault, double slope, std::uint64_t seed, bool tare = true) {
     SteppingScenario sc;
@@ -545,6 +549,9 @@ TEST_SUITE("faults_slope") {
   }
   TEST_CASE("offset -3 N on LO, then a spike's candidate on RO as large (flat, seed 9)") {
     check_offset_learned(offset_run("bias=-3:LO@21.1", 0.0, 9, false), 3, -3.0);
+  }
+  TEST_CASE("offset +3 N on LO while RI's load rolls up as much (flat, seed 5)") {
+    check_offset_learned(offset_run("bias=+3:LO@10.977", 0.0, 5, false), 3, 3.0);
   }
   // +2 N on all four cells at 20 s, 1.7 s into a single support, no tare: no one-cell step, so
   // nothing was learned; with the measured CoP scaled by W / (W + 8 N) every run of the matrix
