@@ -4,15 +4,16 @@
 cell offset of +-3 N appearing at any time from 0 to 60 s, every cell, both signs, slopes 0
 and +-0.15 rad), run with poise-lateral-stepping (120 s each, noise-free).
 
-    scripts/offset_matrix.py BIN OUTDIR [--set fixed|random] [--jobs N] [--extra "FLAGS"]
-    scripts/offset_matrix.py --list [--set fixed|random]
+    scripts/offset_matrix.py BIN OUTDIR [--set fixed|random] [--draw N] [--jobs N] [--extra "FLAGS"]
+    scripts/offset_matrix.py --list [--set fixed|random] [--draw N]
 
 `fixed` (1440 runs): every cell x both signs x the onsets 0 s (with the start-up tare),
 7.3, 13.9, 21.1, 33.7 and 47.2 s x the slopes x seeds 1-10. Every fall that these runs
 showed was traced and fixed against them, so they are no longer an independent measure.
 `random` (480 runs): every cell x both signs x the slopes x 20 onsets drawn uniformly from
-[0.5, 60] s, each with a seed drawn from 1-10 (Python's random.Random(20261222): the same
-runs every time). Prints the falls (each run's flags, fall time, the estimated offsets)
+[0.5, 60] s, each with a seed drawn from 1-10 (Python's random.Random(N), N = --draw,
+20261222 by default: the same runs every time; docs/robustness.md also reports --draw 7, a
+draw kept aside from the work on the estimator). Prints the falls (each run's flags, fall time, the estimated offsets)
 and a count; writes OUTDIR/I.summary.json for run I of the list.
 """
 import argparse
@@ -29,7 +30,7 @@ SLOPES = ("0", "0.15", "-0.15")
 ONSETS = ("tare", "7.3", "13.9", "21.1", "33.7", "47.2")
 
 
-def runs(which):
+def runs(which, draw=20261222):
     out = []
     if which == "fixed":
         for c in CELLS:
@@ -41,7 +42,7 @@ def runs(which):
                                     ["--fault", "bias=%s:%s@%s" % (v, c, on)]
                             out.append(["--slope", a, "--seed", str(s)] + fault)
     else:
-        rng = random.Random(20261222)
+        rng = random.Random(draw)
         for c in CELLS:
             for v in SIGNS:
                 for a in SLOPES:
@@ -68,10 +69,11 @@ def main():
     ap.add_argument("outdir", nargs="?")
     ap.add_argument("--list", action="store_true", help="print the runs' flags and exit")
     ap.add_argument("--set", default="random", choices=("fixed", "random"))
+    ap.add_argument("--draw", type=int, default=20261222, help="generator seed of --set random")
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--extra", default="")
     a = ap.parse_args()
-    rs = runs(a.set)
+    rs = runs(a.set, a.draw)
     if a.list:
         for flags in rs:
             print(" ".join(flags))
