@@ -515,7 +515,8 @@ TEST_SUITE("faults_slope") {
 //   step is now judged again in the next double support.
 // - -3 N on LO at 21.1 s (flat, seed 9): a contact spike's candidate on RO 73 ms later took
 //   LO's change of the sum; fell at 28.8 s. The sum's record now tells the rivals apart.
-// And one of the random-onset matrix (docs/robustness.md, "Random onsets"):
+// And one of the random-onset matrix (docs/robustness.md, "Contact transients at the
+// switches", 7):
 // - +3 N on LO at 10.977 s (flat, seed 5): 2 ms later the window test took the sum's change
 //   for RI's rolling load; RI's was confirmed, and the robot fell at 14.2 s. No rival is now
 //   taken within step_window ticks of a candidate about as large.

@@ -401,12 +401,13 @@ TEST_CASE_TEMPLATE("load-cell offsets: of two rival candidates the sum's record 
 
 TEST_CASE_TEMPLATE("load-cell offsets: a rival within the step window does not take the step's change of the sum",
                    T, float, double) {
-  // Traced in Box2D (docs/robustness.md, "Random onsets"): +3 N on LO in a shift while the
-  // right foot's load rolled from RO to RI (RI +3.2 N over the next 2 ticks); the window test
-  // saw RI's rise with the sum's +3 N, in the same 8 ticks as LO's step, and took RI for the
-  // step. By hand: LO +3 N for good at tick 0; for ticks 1-4 RO -0.65 N, RI +0.75 N and LO
-  // -0.1 N a tick (the sum unchanged). In the window RI then rises 3.0 N and LO 2.6 N: RI
-  // matches the sum's +3 N better than LO. Expected: LO takes the 3 N, RI none.
+  // Traced in Box2D (docs/robustness.md, "Contact transients at the switches", 7): +3 N on LO
+  // in a shift while the right foot's load rolled from RO to RI (RI +3.2 N over the next 2
+  // ticks); the window test saw RI's rise with the sum's +3 N, in the same 8 ticks as LO's
+  // step, and took RI for the step. By hand: LO +3 N for good at tick 0; for ticks 1-4 RO
+  // -0.65 N, RI +0.75 N and LO -0.1 N a tick (the sum unchanged). In the window RI then rises
+  // 3.0 N and LO 2.6 N: RI matches the sum's +3 N better than LO. Expected: LO takes the 3 N,
+  // RI none.
   const T w = T(50);
   auto o = enabled<T>();
   F<T> raw;

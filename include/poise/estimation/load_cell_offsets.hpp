@@ -43,7 +43,7 @@
 ///    ticks in four but not on all is judged again in the next double support (the sum swings
 ///    with the swing leg there); of two candidates of about the same size on different cells
 ///    one waits for the other, the later one if the sum held the earlier one's step until it
-///    came.
+///    came, and none is taken within `step_window` ticks of such a rival.
 ///
 /// Offsets beyond `max_offset` are not applied: such a cell is a fault, left to the monitor;
 /// so are cells the monitor failed (`failed_mask`) and steps onto a zero reading while the
@@ -713,7 +713,8 @@ class LoadCellOffsets {
     // sum's change seen now is that one's, within this window, not a second step (measured:
     // +3 N on LO, and 2 ms later the window test took the same change of the sum for RI's,
     // whose load was rising 3.2 N in the shift; RI's was confirmed, LO never learned, and the
-    // robot fell at the next touchdown; docs/robustness.md, "Random onsets").
+    // robot fell at the next touchdown; docs/robustness.md, "Contact transients at the
+    // switches", 7).
     if (averaged == Scalar(1))
       for (const Candidate& k : candidates_)
         if (k.cell >= 0 && k.cell != best && !k.averaged && k.life_ticks < config_.step_window &&
