@@ -720,13 +720,14 @@ class LoadCellOffsets {
         if (k.cell >= 0 && k.cell != best && !k.averaged && k.life_ticks < config_.step_window &&
             abs_value(Scalar(k.delta - delta)) < config_.confirm_tolerance * abs_value(k.delta))
           return;
-    // Rivals: an earlier single-reading candidate of another cell about as large. Whether the
-    // sum held its step until now decides which of the two waits (detect_step).
+    // Rivals: an earlier single-reading candidate of another cell about as large (at least
+    // step_window ticks old, by the return above). Whether the sum held its step until now
+    // decides which of the two waits (detect_step).
     if (averaged == Scalar(1))
       for (Candidate& k : candidates_)
         if (k.cell >= 0 && k.cell != best && !k.averaged &&
             abs_value(Scalar(k.delta - delta)) < config_.confirm_tolerance * abs_value(k.delta))
-          k.prior_held = k.life_ticks >= config_.step_window && 4 * k.life_good >= 3 * k.life_ticks;
+          k.prior_held = 4 * k.life_good >= 3 * k.life_ticks;
     candidates_[free_slot] =
         Candidate{best, delta, before, Scalar(0), Scalar(0), 0,
                   averaged > Scalar(1) ? config_.block_confirm_time : config_.confirm_time, weight,
@@ -797,7 +798,7 @@ class LoadCellOffsets {
     bool held = false;           // confirmed in single support, to be judged again in double support
     int life_ticks = 0;          // ticks since it was seen (not while lifting) ...
     int life_good = 0;           // ... and those on which the sum was off the sum before by the step
-    bool prior_held = false;     // when a later rival came: at least step_window ticks, three in four good
+    bool prior_held = false;     // when a later rival came: three in four of its ticks good
     bool shared_return = false;  // its cell stepped back with the sum, other cells sharing the change
     int seen = 0;                // ticks counted in the second half of the confirm time ...
     int good = 0;                // ... and those on which the sum was off by the step
