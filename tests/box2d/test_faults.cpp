@@ -554,6 +554,32 @@ TEST_SUITE("faults_slope") {
   TEST_CASE("offset +3 N on LO while RI's load rolls up as much (flat, seed 5)") {
     check_offset_learned(offset_run("bias=+3:LO@10.977", 0.0, 5, false), 3, 3.0);
   }
+  // The random-onset matrices' traced falls of rules 8-13 (docs/robustness.md, "Contact
+  // transients at the switches"), no tare: each fell on the code before its rule.
+  TEST_CASE("offset -3 N on LI in a touchdown hold, LI then a suspect by its own step (flat, seed 8)") {
+    check_offset_learned(offset_run("bias=-3:LI@30.124", 0.0, 8, false), 2, -3.0);  // rule 8
+  }
+  TEST_CASE("offset -3 N on RO 70 ms before the swing foot's re-zeroing (+0.15 rad, seed 6)") {
+    check_offset_learned(offset_run("bias=-3:RO@38.247", 0.15, 6, false), 0, -3.0);  // rule 9
+  }
+  TEST_CASE("offset -3 N on RO under the single support's swinging sum (flat, seed 1)") {
+    check_offset_learned(offset_run("bias=-3:RO@38.24", 0.0, 1, false), 0, -3.0);  // rule 10
+  }
+  TEST_CASE("offset -3 N on RI 40 ms before its foot's lift-off (-0.15 rad, seed 3)") {
+    check_offset_learned(offset_run("bias=-3:RI@3.192", -0.15, 3, false), 1, -3.0);  // rule 11
+  }
+  TEST_CASE("offset -3 N on LI in the lift, its load rolling fast (-0.15 rad, seed 9)") {
+    check_offset_learned(offset_run("bias=-3:LI@23.279", -0.15, 9, false), 2, -3.0);  // rule 12
+  }
+  TEST_CASE("offset -3 N on LI in the lift, then a transient's partial return (+0.15 rad, seed 2)") {
+    check_offset_learned(offset_run("bias=-3:LI@33.179", 0.15, 2, false), 2, -3.0);  // rule 12
+  }
+  TEST_CASE("offset +3 N on the swing foot's RO 87 ms before its touchdown (flat, seed 2)") {
+    check_offset_learned(offset_run("bias=+3:RO@44.727", 0.0, 2, false), 0, 3.0);  // rule 8
+  }
+  TEST_CASE("offset +3 N on the swing foot's LI, then a rival in the touchdown (flat, seed 9)") {
+    check_offset_learned(offset_run("bias=+3:LI@49.579", 0.0, 9, false), 2, 3.0);  // rule 13
+  }
   // +2 N on all four cells at 20 s, 1.7 s into a single support, no tare: no one-cell step, so
   // nothing was learned; with the measured CoP scaled by W / (W + 8 N) every run of the matrix
   // fell within 1.2 s (60 of 60). A step of several cells in one tick, one direction, that the

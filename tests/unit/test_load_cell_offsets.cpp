@@ -277,8 +277,8 @@ TEST_CASE_TEMPLATE("load-cell offsets: the swing foot's lift does not confirm a 
   CHECK(double(o.offsets()(0)) == doctest::Approx(1.3).epsilon(1e-4));
   CHECK(o.steps_detected() == 0);
   CHECK(o.rezeroed() >= 1);
-  // No candidate is taken while the foot is being lifted, a real step of a support cell
-  // neither (the price of the rule: that cell is learned at its own foot's next re-zeroing).
+  // Nothing is confirmed in the swing from a step in the lift: a real step of a support cell
+  // is held for the next double support (rule 12, test_load_cell_offsets_switches.cpp).
   auto p = enabled<T>();
   raw << T(2), T(2), T(5), T(41);
   for (int k = 0; k < 200; ++k) p.update(raw, 0u, ms(0), ms(2000), T(0.001), T(50), true);

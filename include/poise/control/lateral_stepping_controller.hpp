@@ -166,6 +166,7 @@ class LateralSteppingController {
     blending_ = false;
     restart_blend_ = false;
     lift_off_wait_ = 0;
+    offset_wait_ = 0;
     zero_mask_ = dead_mask_ = loaded_mask_ = suspect_mask_ = 0;
     before_zero_.setZero();
     for (int& n : dead_ticks_) n = 0;
@@ -326,7 +327,7 @@ class LateralSteppingController {
   void advance_phase(Command& cmd) noexcept {
     GuardInput<Scalar> gi;
     gi.cop = est_.cop;
-    gi.cop_valid = cop_ok_ && !lift_off_suspect();
+    gi.cop_valid = cop_ok_ && !lift_off_suspect() && !lift_off_offset_pending();
     gi.swing_load = touchdown_load();
     gi.swing_load_noise = touchdown_noise();
     gi.total_load = est_.total_force;
@@ -492,6 +493,30 @@ class LateralSteppingController {
     }
     if (lift_off_wait_ >= lift_off_wait_limit()) return false;
     ++lift_off_wait_;
+    return true;
+  }
+
+  /// In a shift, a one-cell step of the foot about to lift that the offset estimation is
+  /// following (LoadCellOffsets::pending) may be an offset not yet confirmed: a lift-off now
+  /// drops it (the foot's cells are measured again only in the air), and its error moves the
+  /// measured CoP, on which the lift-off is decided, by about 3 mm/N (measured: -3 N on RI
+  /// 40 ms before the lift-off, learned only in the swing; the robot fell back onto the
+  /// swing foot 1.1 s later, docs/robustness.md, "Contact transients at the switches", 11).
+  /// While so the CoP does not count for the switch guards (they wait), for at most twice
+  /// the confirmation time (offsets.confirm_time) in all per shift: the longest a one-cell
+  /// step is followed unless it waits on a failed cell or a load's return.
+  bool lift_off_offset_pending() noexcept {
+    const Phase ph = machine_.phase();
+    const std::uint32_t foot = foot_mask(foot_index(other(machine_.support())));
+    if (!(ph == Phase::shift_to_left || ph == Phase::shift_to_right)) {
+      offset_wait_ = 0;  // the bound is per shift: candidates one after another wait it once
+      return false;
+    }
+    if (!offsets_.active() || !offsets_.pending(foot)) return false;
+    const Scalar dt = step_.template seconds<Scalar>();
+    const Scalar limit = Scalar(2) * offsets_.config().confirm_time;
+    if (!(dt > Scalar(0)) || !(Scalar(offset_wait_) * dt < limit)) return false;
+    ++offset_wait_;
     return true;
   }
 
@@ -1174,6 +1199,7 @@ class LateralSteppingController {
   Scalar phi_dot_ = Scalar(0);
   bool control_ok_ = false, sensors_ok_ = false, cop_ok_ = false, integrate_ = false;
   int lift_off_wait_ = 0;  ///< ticks the shift guard has waited on a suspect zero reading
+  int offset_wait_ = 0;    ///< ticks the shift guard has waited on an offset step of the lifting foot
   std::uint32_t zero_mask_ = 0;  ///< cells whose raw reading is inside the zero band (this frame)
   std::uint32_t suspect_mask_ = 0;  ///< zero cells of a foot with another loaded cell (scan_zero_cells)
   std::uint32_t dead_mask_ = 0;  ///< cells track_dead_cells failed (given to the monitor as unusable)

@@ -38,12 +38,18 @@
 ///    sqrt(block_ticks) times smaller: a step inside one block, the cell and the sum flat in
 ///    the blocks before and after it, confirmed over `block_confirm_time`
 ///    (accumulate_block; docs/robustness.md, "An offset under noise").
-///    Around the switches (docs/robustness.md, "Contact transients at the switches"): no
-///    candidate while a swing foot is lifted; a step that passes in single support on three
-///    ticks in four but not on all is judged again in the next double support (the sum swings
-///    with the swing leg there); of two candidates of about the same size on different cells
+///    Around the switches (docs/robustness.md, "Contact transients at the switches"): while
+///    a swing foot is being lifted only the support cells' one-tick steps are taken, and held;
+///    a single-reading step judged in single support on anything but every tick good (the
+///    sum swings with the swing leg there) is held, and judged again in the next double
+///    support against the weight; of two candidates of about the same size on different cells
 ///    one waits for the other, the later one if the sum held the earlier one's step until it
-///    came, and none is taken within `step_window` ticks of such a rival.
+///    came or that was a swing cell's step in the air, and none is taken within `step_window`
+///    ticks of such a rival; one-tick changes are also taken against each cell's trend (a
+///    load rolling fast between a foot's cells); the swing foot's re-zeroing keeps the support
+///    cells' candidates; a swing cell's failure or suspicion in the air, and a cell's own
+///    suspicion after its step, stop no verdict. `pending()` tells the controller a step of
+///    the foot about to lift is being followed (its lift-off waits on it).
 ///
 /// Offsets beyond `max_offset` are not applied: such a cell is a fault, left to the monitor;
 /// so are cells the monitor failed (`failed_mask`) and steps onto a zero reading while the
@@ -235,6 +241,7 @@ class LoadCellOffsets {
       // together, but for a few ticks only. Over step_window ticks from the step, the cell's
       // mean and the sum's mean must both still be off by the step.
       bool changed = false;
+      const Scalar offsets_before = offsets_.sum();
       for (int i = 0; i < Points; ++i) {
         if (!(air_pending_ & bit(i))) continue;
         air_acc_(i) += c(i);
@@ -256,7 +263,7 @@ class LoadCellOffsets {
       }
       if (changed) {
         correct(raw, c);
-        clear_history(swing_mask);
+        clear_history(swing_mask, Scalar(offsets_.sum() - offsets_before));
       }
     } else {
       clear_air_pending();
@@ -271,13 +278,27 @@ class LoadCellOffsets {
     // sum after it; the swing cells' are dropped (the foot leaves the ground: the re-zeroing,
     // source 2, measures those cells next, in the window after swing_settle, which a step of
     // theirs judged in it would corrupt: measured, a false +1.27 N on RO then 0.85 N after
-    // the re-zeroing, and a fall 11 s later); no candidate is taken then (detect_step).
+    // the re-zeroing, and a fall 11 s later); a support cell's step taken then is held for
+    // the next double support (detect_step).
     const std::uint32_t lifting = swing_mask != 0u && in_swing < Duration::from_seconds(config_.swing_settle)
                                       ? swing_mask : 0u;
-    if (config_.step_detection) detect_step(c, dt, weight, weight_valid, lifting, swing_mask != 0u);
+    if (config_.step_detection) detect_step(c, dt, weight, weight_valid, lifting, swing_mask);
   }
 
   const Forces& offsets() const noexcept { return offsets_; }
+  /// True while a one-cell step of a cell in `mask` is being followed (seen, not yet judged,
+  /// not held for a later double support): an offset of that cell may be being learned. A
+  /// foot lifted now loses it (a candidate of a lifting cell is dropped at the lift), and
+  /// its cells' error moves the measured CoP by about 3 mm/N: the controller's lift-off waits
+  /// on it, for a bounded time (LateralSteppingController, docs/robustness.md, "Contact
+  /// transients at the switches", 11).
+  bool pending(std::uint32_t mask) const noexcept {
+    for (int j = 0; j < max_candidates; ++j) {
+      const Candidate& k = candidates_[j];
+      if (k.cell >= 0 && k.cell < Points && !k.held && !k.averaged && (mask & bit(k.cell))) return true;
+    }
+    return false;
+  }
   const Forces& tare_offsets() const noexcept { return tare_; }
   int steps_detected() const noexcept { return steps_; }
   int rezeroed() const noexcept { return rezeroed_; }
@@ -357,6 +378,7 @@ class LoadCellOffsets {
     window_done_ = true;  // the window is over: each swing cell's residual is its offset
     if (window_count_ == 0) return false;
     bool changed = false;
+    const Scalar offsets_before = offsets_.sum();
     for (int i = 0; i < Points; ++i) {
       // A failed swing cell is re-zeroed too: a constant reading in the air is what an offset
       // looks like (max_offset bounds it; a cell stuck at a load is refused there).
@@ -371,21 +393,44 @@ class LoadCellOffsets {
       changed = true;
     }
     window_count_ = 0;
-    clear_history(swing_mask);  // the correction changed: no step across it (but a held support cell's)
+    // The correction changed: no step across it; the support cells' candidates stay.
+    clear_history(swing_mask, Scalar(offsets_.sum() - offsets_before));
     return changed;
   }
 
-  /// `swing_mask` (a swing cell's correction changed): a held step of another cell stays, as
-  /// its judgement in double support is against the weight alone, on the corrected readings.
-  void clear_history(std::uint32_t swing_mask = ~0u) noexcept {
+  /// `swing_mask` (a swing cell's correction changed, by `shift` in all, the sum of its
+  /// offsets' changes): a single-reading step of another cell stays if the shift is under
+  /// half its confirmation tolerance, so that its judgement on the corrected sum is about
+  /// what it was. Dropping them lost a real -3 N offset on a support cell that appeared 33 ms
+  /// before the swing foot's re-zeroing, which changed nothing (0.00 N), and the robot fell at
+  /// that cell's next lift-off (docs/robustness.md, "Contact transients at the switches", 9).
+  /// A larger shift is dropped with it: whether the swing cell's offset was there before the
+  /// step is not known (measured: a swing cell's +3 N appeared in the very tick of a support
+  /// cell's false +4.3 N candidate; moving that one's sums by the re-zeroing's 3 N confirmed
+  /// it). Block-mean candidates, whose sums are averaged over ticks before and after, are
+  /// dropped.
+  void clear_history(std::uint32_t swing_mask = ~0u, const Scalar& shift = Scalar(0)) noexcept {
     history_count_ = 0;
     head_ = 0;
     block_acc_.setZero();
     block_n_ = 0;
     blocks_ = 0;
-    for (Candidate& k : candidates_)
-      if (!(k.held && k.cell >= 0 && k.cell < Points && !(swing_mask & bit(k.cell)))) k.cell = -1;
+    for (Candidate& k : candidates_) {
+      const bool small = abs_value(shift) < Scalar(0.5) * config_.confirm_tolerance * abs_value(k.delta);
+      if (!(k.cell >= 0 && k.cell < Points && !k.averaged && !(swing_mask & bit(k.cell)) && small)) k.cell = -1;
+    }
     clear_air_pending();
+  }
+  /// Holds a candidate over to the next double support, its judgement there from the start
+  /// (also when this is single support's last tick). `doubtful`: it failed here.
+  template <typename K>  // Candidate (declared below)
+  static void hold_over(K& k, bool doubtful) noexcept {
+    k.held = true;
+    k.doubtful = k.doubtful || doubtful;
+    k.time = Scalar(0);
+    k.seen = k.good = 0;
+    k.sum_acc = Scalar(0);
+    k.ticks = 0;
   }
   void clear_air_pending() noexcept {
     air_pending_ = 0u;
@@ -397,16 +442,26 @@ class LoadCellOffsets {
   /// about d from the sum before the step (block candidates: `block_confirm_time` later, the
   /// sum averaged over that time).
   /// `lifting`: the swing cells while the swing foot is being lifted (update()), else 0.
-  /// `single`: in single support. There the sum swings with the swing leg (measured: 50.1 to
-  /// 56.2 N about a weight of 53.2 N in one single support of the reference robot), so a
-  /// single-reading step that passes its confirmation there on three in four ticks but not
-  /// on all is held, not applied: judged again, on the sum against the weight alone, from the
-  /// next double support's first tick (`Candidate::held`; docs/robustness.md, "Contact
-  /// transients at the switches", 5). One good on every tick is applied at once: a single
-  /// support lasts up to 2 s, and a real -3 N offset held so long was lost in the touchdown
-  /// (measured).
+  /// `swing`: the swing foot's cells in single support (0 in double support). There the sum
+  /// swings with the swing leg (measured: 50.1 to 56.2 N about a weight of 53.2 N in one
+  /// single support of the reference robot), so a single-reading step judged there on
+  /// anything but every tick good is held, not applied or dropped: judged again, on the sum
+  /// against the weight alone, from the next double support's first tick (`Candidate::held`;
+  /// docs/robustness.md, "Contact transients at the switches", 5 and 10). One good on every
+  /// tick is applied at once: a single support lasts up to 2 s, and a real -3 N offset held
+  /// so long was lost in the touchdown (measured).
   void detect_step(const Forces& c, const Scalar& dt, const Scalar& weight, bool weight_valid,
-                   std::uint32_t lifting = 0u, bool single = false) noexcept {
+                   std::uint32_t lifting = 0u, std::uint32_t swing = 0u) noexcept {
+    const bool single = swing != 0u;
+    single_ = single;
+    swing_ = swing;
+    // A failed cell of the swing foot in the air (a cell reading its offset exactly constant
+    // there may be flagged stuck) reads what it carries, nothing: it does not corrupt the sum,
+    // and stops no verdict on the support foot's cells (measured: RO flagged in the air
+    // dropped a real -3 N offset of the support foot's LI, and the robot fell at LI's next
+    // lift-off; docs/robustness.md, "Contact transients at the switches", 8).
+    const std::uint32_t failed_support = failed_ & ~swing;
+    failed_support_ = failed_support;
     const int n = config_.step_window;
     if (history_count_ > 0) track_noise(c, history_[(head_ + n) % (n + 1)], dt);
     history_[head_] = c;
@@ -453,7 +508,14 @@ class LoadCellOffsets {
       // the estimate at the step: the monitor's drifts toward an offset the sum carries (a
       // candidate waiting on its cell's return from zero saw it at 49.5 N 0.4 s after the step,
       // the sum then 47.1 N for a robot of about 50 N).
-      if (!k.averaged && !(k.time < k.confirm / Scalar(2)) && failed_ == 0u) {
+      // A cell that reads inside the zero band after its own step (a -3 N offset on a cell
+      // carrying 1.7 N: -1.3 N, then the load rising to 2.2 N, -0.8 N) is a suspect by that
+      // step itself: its own suspicion stops no verdict on it (measured: such a candidate waited
+      // on it and was dropped, and the robot fell at that foot's next lift-off; the same
+      // section, 8). A step onto zero waits for a load (below).
+      const std::uint32_t blocking =
+          (k.cell < Points && !k.onto_zero) ? (failed_support & ~(suspect_ & bit(k.cell))) : failed_;
+      if (!k.averaged && !(k.time < k.confirm / Scalar(2)) && blocking == 0u) {
         const Scalar sum = c.sum();
         ++k.seen;
         // (A held step: against the weight alone; its sum before is a single support's.)
@@ -469,6 +531,10 @@ class LoadCellOffsets {
         if (!k.onto_zero && !(Scalar(k.seen) * dt < k.confirm / Scalar(4)) && k.time < k.confirm) {
           const Scalar left = (k.confirm - k.time) / dt + Scalar(1);  // ticks until the judgement, at most
           if (left < Scalar(3 * k.seen - 4 * k.good)) {
+            if (single && k.cell < Points) {  // judged again in double support (below)
+              hold_over(k, true);
+              continue;
+            }
             k.cell = -1;
             continue;
           }
@@ -501,7 +567,12 @@ class LoadCellOffsets {
           continue;
         const bool k_first = j.time < k.time;
         const Candidate& first = k_first ? k : j;
-        const bool first_stands = first.prior_held && !first.shared_return;
+        // A step of a swing cell in the air stands too: that foot carries nothing, so the
+        // step is no load's (measured: +3 N on LI 37 ms before its touchdown, and 27 ms later,
+        // in the touchdown, RO's +2.8 N; RO was confirmed, LI never learned, and the robot
+        // fell in the next shift; docs/robustness.md, "Contact transients at the switches",
+        // 13).
+        const bool first_stands = (first.prior_held || first.airborne) && !first.shared_return;
         later = later || (k_first ? !first_stands : first_stands);
       }
       if (later) {
@@ -518,7 +589,7 @@ class LoadCellOffsets {
           k.seen = k.good = 0;
           continue;
         }
-      } else if (failed_ != 0u) {
+      } else if (blocking != 0u) {
         // While the monitor fails a cell the sum misses that cell's load: wait (its brief
         // verdicts on contact transients pass), and give up after twice the confirm time.
         if (!(k.time < Scalar(2) * k.confirm)) k.cell = -1;
@@ -536,7 +607,7 @@ class LoadCellOffsets {
         // Three in four of those ticks: a transient of up to a quarter of that time passes.
         confirmed = (k.held || abs_value(Scalar(k.sum_before - k.weight)) < tol_w) && 4 * k.good >= 3 * k.seen;
         if (confirmed && single && k.good < k.seen) {  // held until double support (above)
-          k.held = true;
+          hold_over(k, false);
           continue;
         }
       } else {
@@ -568,25 +639,63 @@ class LoadCellOffsets {
         clear_history();  // the corrected readings change: start the history anew
         return;
       }
+      // In single support the sum swings with the swing leg by more than the step's tolerance
+      // (measured: 46.3 to 52.5 N about 50.7 N within 0.1 s of a real -3 N offset on the
+      // support foot's RO, which no tick then confirmed; the robot fell at that foot's next
+      // lift-off): a one-cell step the sum followed in its tick is judged again in double
+      // support, against the weight (docs/robustness.md, "Contact transients at the switches",
+      // 10). There a transient's step, which did not stay, fails.
+      if (single && !k.averaged && k.cell < Points) {
+        hold_over(k, true);
+        continue;
+      }
       k.cell = -1;
     }
     // No step before the noise estimate has min_noise_ticks changes to go on (its error then
     // about 8 %): its threshold would be too low.
     // With a failed cell, nothing; with suspects, only their own steps onto zero.
-    if (!weight_valid || history_count_ < 2 || (failed_ & ~suspect_) != 0u || noise_ticks_ < min_noise_ticks)
+    if (!weight_valid || history_count_ < 2 || (failed_support & ~suspect_) != 0u || noise_ticks_ < min_noise_ticks)
       return;
-    // While a foot is being lifted no candidate is taken at all: the sum is no measure of the
-    // weight then (a contact transient 0.22 s into a swing left a +2.2 N candidate on the
-    // support foot's RO, judged after the lift on the single support's swinging sum: a false
-    // offset, and a fall 5.5 s later).
-    if (lifting != 0u) return;
-    const std::uint32_t allowed = suspect_ != 0u ? suspect_ : ~0u;
+    // While a foot is being lifted the sum is no measure of the weight (a contact transient
+    // 0.22 s into a swing left a +2.2 N candidate on the support foot's RO, judged after the
+    // lift on the single support's swinging sum: a false offset, and a fall 5.5 s later). A
+    // support cell's one-tick step that the sum follows is still taken then, but held: judged
+    // only in the next double support, against the weight (taking none lost a real -3 N
+    // offset on the support foot's LI 0.2 s into the swing, and the robot fell at that foot's
+    // next lift-off; docs/robustness.md, "Contact transients at the switches", 12). No step
+    // of the lifting foot, of several cells or in block means then.
+    // (A swing cell reading zero while its foot-mate reads an offset in the air is no suspect:
+    // that foot carries nothing. Measured: +3 N on RO 87 ms before its touchdown made RI a
+    // suspect, so RO's step was not taken, and the robot fell in the next shift.)
+    const std::uint32_t suspect_support = suspect_ & ~swing;
+    std::uint32_t allowed = suspect_support != 0u ? suspect_support : ~0u;
+    allowed &= ~lifting;
+    const bool hold = lifting != 0u;
     // Over one tick (a step amid fast load changes) and over the whole window (a step amid a
     // contact transient of a few ticks).
     const Forces& last = history_[(head_ + n - 1) % (n + 1)];  // the previous tick
-    consider(c, last, weight, Scalar(1), allowed);
-    if (full && n > 1) consider(c, old, weight, Scalar(1), allowed);
-    if (config_.block_ticks > 0 && failed_ == 0u) accumulate_block(c, weight);
+    consider(c, last, weight, Scalar(1), allowed, hold);
+    // And over one tick against each cell's trend (the reading two ticks ago extrapolated
+    // through the last): under a load rolling fast between a foot's cells a step's one-tick
+    // change differs from the sum's by that roll (measured: -3 N on LI in a lift, LI's load
+    // rising 0.6 N a tick, so LI changed by -2.40 N and the sum by -3.03 N, missing the 25 %
+    // share; the robot fell at LI's next lift-off; docs/robustness.md, "Contact transients at
+    // the switches", 12). The change against the trend carries the noise of three readings.
+    // Only where the trend held over the ticks before (its change between them under half the
+    // cell's step threshold): a step inside the two readings extrapolated would be seen again,
+    // backwards, a tick or two after it.
+    if (n > 2 && history_count_ > 3) {
+      const Forces& last2 = history_[(head_ + n - 2) % (n + 1)];
+      const Forces& last3 = history_[(head_ + n - 3) % (n + 1)];
+      std::uint32_t steady = 0u;
+      for (int i = 0; i < Points; ++i)
+        if (abs_value(Scalar(last(i) - Scalar(2) * last2(i) + last3(i))) < Scalar(0.5) * step_threshold(weight, i))
+          steady |= bit(i);
+      const Forces trend = Scalar(2) * last - last2;
+      consider(c, trend, weight, Scalar(1), allowed & steady, hold, true);
+    }
+    if (full && n > 1) consider(c, old, weight, Scalar(1), allowed, hold);
+    if (config_.block_ticks > 0 && failed_ == 0u && !hold) accumulate_block(c, weight);
   }
 
   /// The block-mean test: the means of the last five blocks of block_ticks ticks, newest
@@ -625,15 +734,23 @@ class LoadCellOffsets {
 
   /// `averaged`: c and old are means of that many ticks squared (1: single readings): the
   /// noise part of the threshold shrinks by it.
+  /// `hold`: a candidate taken is held at once (judged only in the next double support).
+  /// `trend`: `old` is extrapolated from two readings (the change then carries sqrt 3 times a
+  /// one-tick change's noise), and it ends no candidate as a step back: a contact transient's
+  /// partial return, against a trend, ended a real offset's candidate (measured).
   void consider(const Forces& c, const Forces& old, const Scalar& weight, const Scalar& averaged,
-                std::uint32_t allowed = ~0u) noexcept {
+                std::uint32_t allowed = ~0u, bool hold = false, bool trend = false) noexcept {
+    const Scalar noise_scale = trend ? Scalar(1.7320508075688772) : Scalar(1);  // sqrt 3
     const Scalar sum_change = c.sum() - old.sum();
     int best = -1;
     bool best_zero = false;
     Scalar best_miss = Scalar(0);
     for (int i = 0; i < Points; ++i) {
       const Scalar d = c(i) - old(i);
-      if ((failed_ & ~suspect_ & bit(i)) || !(allowed & bit(i)) || !(step_threshold(weight, i, averaged) < abs_value(d)))
+      // (A swing cell failed in the air, where it read a constant: its own step is taken, as
+      // it shows the cell alive; measured: +3 N on RO 87 ms before its touchdown was not
+      // seen, and the robot fell in the next shift.)
+      if ((failed_support_ & ~suspect_ & bit(i)) || !(allowed & bit(i)) || !(step_threshold(weight, i, Scalar(averaged / noise_scale)) < abs_value(d)))
         continue;
       // Block means only where the noise hides a step from the one-tick test: on quiet cells
       // they add nothing but slow load changes taken for steps (false offsets on slopes).
@@ -661,7 +778,7 @@ class LoadCellOffsets {
       }
     }
     if (best < 0) {
-      if (averaged == Scalar(1)) consider_common(c, old, weight, allowed);
+      if (averaged == Scalar(1) && !hold) consider_common(c, old, weight, allowed);
       return;
     }
     int free_slot = -1;
@@ -686,7 +803,11 @@ class LoadCellOffsets {
       if (!k.onto_zero && k.cell == best &&
           abs_value(Scalar(k.delta + delta)) < config_.confirm_tolerance * abs_value(delta) && !alone)
         k.shared_return = true;  // not taken for a step back; only weighs against a rival (detect_step)
-      if (alone && !k.onto_zero && k.cell == best &&
+      // (Nor a held step in single support, where contact transients come and go: it is judged
+      // in double support, where the sum tells; measured: a transient's +3 N on LI in a single
+      // support ended the held candidate of a real -3 N offset on LI, and the robot fell at
+      // LI's next lift-off.)
+      if (alone && !trend && !(k.held && single_) && !k.onto_zero && k.cell == best &&
           abs_value(Scalar(k.delta + delta)) < config_.confirm_tolerance * abs_value(delta)) {
         k.cell = -1;
         returned = true;
@@ -698,6 +819,14 @@ class LoadCellOffsets {
       // This step is being followed already (a later window sees the same change).
       if (k.cell == best && abs_value(Scalar(k.delta - delta)) < config_.confirm_tolerance * abs_value(delta)) return;
       if (k.cell < 0 && free_slot < 0) free_slot = j;
+    }
+    // No slot free: a doubtful held step (failed in single support, below) gives its slot up,
+    // the oldest first.
+    if (free_slot < 0) {
+      for (int j = 0; j < max_candidates; ++j) {
+        const Candidate& k = candidates_[j];
+        if (k.doubtful && (free_slot < 0 || candidates_[free_slot].life_ticks < k.life_ticks)) free_slot = j;
+      }
     }
     if (free_slot < 0) return;
     // The sum before the step: the old reading's, unless that reading was itself off the
@@ -732,6 +861,8 @@ class LoadCellOffsets {
         Candidate{best, delta, before, Scalar(0), Scalar(0), 0,
                   averaged > Scalar(1) ? config_.block_confirm_time : config_.confirm_time, weight,
                   averaged > Scalar(1), best_zero};
+    candidates_[free_slot].held = hold;
+    candidates_[free_slot].airborne = (swing_ & bit(best)) != 0u;
   }
 
   /// A step of more than half of the cells in the same tick and the same direction, each above
@@ -795,7 +926,9 @@ class LoadCellOffsets {
     Scalar weight = Scalar(0);   // [N] the weight estimate when it was seen
     bool averaged = false;       // seen in block means
     bool onto_zero = false;      // the step took the cell's raw reading to zero (dead or offset)
-    bool held = false;           // confirmed in single support, to be judged again in double support
+    bool held = false;           // judged in single support, to be judged again in double support
+    bool doubtful = false;       // held although it failed there (its slot may be given up)
+    bool airborne = false;       // a swing cell's step, its foot in the air
     int life_ticks = 0;          // ticks since it was seen (not while lifting) ...
     int life_good = 0;           // ... and those on which the sum was off the sum before by the step
     bool prior_held = false;     // when a later rival came: three in four of its ticks good
@@ -838,6 +971,9 @@ class LoadCellOffsets {
   bool window_done_ = false;
   int steps_ = 0;
   int rezeroed_ = 0;
+  bool single_ = false;  // detect_step: this tick is in single support
+  std::uint32_t swing_ = 0u;  // detect_step: the swing foot's cells (0 in double support)
+  std::uint32_t failed_support_ = 0u;  // detect_step: failed_ less the swing foot's cells
 };
 
 }  // namespace poise

@@ -1,0 +1,306 @@
+// SPDX-License-Identifier: MIT
+// LoadCellOffsets (estimation/load_cell_offsets.hpp) around the swing: the rules 8-13 of
+// docs/robustness.md, "Contact transients at the switches", each traced on a Box2D run with
+// a +-3 N offset appearing at a random time. Inputs are hand-made force sequences; every
+// expected offset is the value the sequence was built with. Each case fails on the code
+// before its rule.
+#include <doctest/doctest.h>
+#include <poise/poise.hpp>
+
+#include <cmath>
+#include <utility>
+
+namespace {
+
+template <typename T>
+using Offsets = poise::LoadCellOffsets<T, 4>;
+template <typename T>
+using F = Eigen::Matrix<T, 4, 1>;
+
+poise::Duration ms(int n) { return poise::Duration::from_seconds(0.001 * n); }
+
+template <typename T>
+Offsets<T> enabled() {
+  Offsets<T> o;
+  poise::LoadCellOffsetConfig<T> c;
+  c.enabled = true;
+  o.set_config(c);
+  return o;
+}
+
+constexpr std::uint32_t right_foot = 0x3u;  // RO, RI
+constexpr std::uint32_t left_foot = 0xCu;   // LI, LO
+
+/// Max |offset| over the cells other than `cell`.
+template <typename T>
+double others(const Offsets<T>& o, int cell) {
+  double m = 0;
+  for (int i = 0; i < 4; ++i)
+    if (i != cell) m = std::fmax(m, std::fabs(double(o.offsets()(i))));
+  return m;
+}
+
+}  // namespace
+
+TEST_CASE_TEMPLATE("load-cell offsets: a cell made a suspect by its own step is still judged (rule 8)", T, float,
+                   double) {
+  // Traced: -3 N on LI carrying 1.7 N in a touchdown hold; LI read -1.3 N, then its load rose
+  // and its reading came into the 0.5 N zero band, LO loaded: the controller flagged LI a
+  // suspect (maybe dead). The candidate waited on that flag and was dropped. By hand: LI -3 N
+  // at tick 0; ticks 1-60 0.02 N a tick moving from RO to LI (the sum unchanged); the suspect
+  // mask is what the controller passes (LI inside the band, LO loaded). Expected: -3 N on LI.
+  const T w = T(50);
+  auto o = enabled<T>();
+  F<T> load;
+  load << T(20), T(20), T(1.7), T(8.3);
+  for (int k = 0; k < 200; ++k) o.update(load, 0u, ms(0), ms(0), T(0.001), w, true);
+  for (int k = 0; k < 400; ++k) {
+    if (k >= 1 && k <= 60) {
+      load(0) -= T(0.02);
+      load(2) += T(0.02);
+    }
+    F<T> raw = load;
+    raw(2) -= T(3);
+    const std::uint32_t suspect = std::fabs(double(raw(2))) <= 0.5 ? 0x4u : 0u;
+    o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true, 0u, suspect);
+  }
+  CHECK(double(o.offsets()(2)) == doctest::Approx(-3.0).epsilon(1e-4));
+  CHECK(others(o, 2) < 1e-6);
+  CHECK(o.steps_detected() == 1);
+
+  // Traced: RO, in the air, read exactly 0 and was flagged stuck; that failure stopped every
+  // verdict, and a real -3 N offset on the support foot's LI was not taken. By hand: the right
+  // foot in the air from tick 0 (RO failed throughout), LI -3 N at 0.3 s into the swing (after
+  // the lift), the sum clean. Expected: -3 N on LI, in the single support.
+  auto p = enabled<T>();
+  F<T> raw;
+  raw << T(20), T(20), T(5), T(5);
+  for (int k = 0; k < 200; ++k) p.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+  raw << T(0), T(0), T(25), T(25);
+  for (int k = 0; k < 600; ++k) {
+    if (k == 300) raw(2) -= T(3);
+    p.update(raw, right_foot, ms(k), ms(2000), T(0.001), w, true, 0x1u, 0u);
+  }
+  CHECK(double(p.offsets()(2)) == doctest::Approx(-3.0).epsilon(1e-4));
+  CHECK(p.steps_detected() == 1);
+}
+
+TEST_CASE_TEMPLATE("load-cell offsets: the swing foot's re-zeroing keeps a support cell's candidate (rule 9)", T,
+                   float, double) {
+  // Traced: -3 N on the support foot's RO 33 ms before the swing foot's re-zeroing ended,
+  // which changed nothing; the re-zeroing cleared every candidate, and RO was never learned.
+  // By hand: the right foot in the air, LO -3 N at 0.38 s into the swing, 20 ms before the
+  // re-zeroing window (0.25-0.4 s) ends. The swing cells read 0 (the re-zeroing changes
+  // nothing): LO -3 N is taken. They read a 1.4 N offset on RO (the re-zeroing takes 1.4 N off
+  // the corrected sum, more than half the step's tolerance, 0.35 x 3 / 2 N: whether RO's
+  // offset came before LO's step is not known): the candidate is dropped, as before the rule,
+  // and only RO's 1.4 N is learned.
+  const T w = T(50);
+  auto run = [&](T ro) {
+    auto o = enabled<T>();
+    F<T> raw;
+    raw << T(20), T(20), T(5), T(5);
+    for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+    raw << ro, T(0), T(25), T(25);
+    for (int k = 0; k < 700; ++k) {
+      if (k == 380) raw(3) -= T(3);
+      o.update(raw, right_foot, ms(k), ms(2000), T(0.001), w + ro, true);
+    }
+    return o;
+  };
+  const auto kept = run(T(0));
+  CHECK(double(kept.offsets()(3)) == doctest::Approx(-3.0).epsilon(1e-4));
+  CHECK(others(kept, 3) < 1e-6);
+  CHECK(kept.steps_detected() == 1);
+  CHECK(kept.rezeroed() == 2);
+  const auto dropped = run(T(1.4));
+  CHECK(double(dropped.offsets()(0)) == doctest::Approx(1.4).epsilon(1e-4));
+  CHECK(others(dropped, 0) < 1e-6);
+  CHECK(dropped.steps_detected() == 0);
+}
+
+TEST_CASE_TEMPLATE("load-cell offsets: a step that fails in single support is judged again in double support (rule 10)",
+                   T, float, double) {
+  // Traced: the single support's force sum swung 46.3-52.5 N about 50.7 N right after a real
+  // -3 N offset on the support foot's RO; no tick confirmed it and it was dropped. By hand:
+  // the right foot in the air; at 0.3 s LO -3 N (the sum follows in its tick); the swing leg
+  // moves the sum by 2 N (period 40 ticks) from then on; touchdown at 0.6 s. An offset: LO
+  // stays 3 N low, taken after the touchdown. A transient: LO back at tick 303 with LI taking
+  // it (shared, no step back), the sum back at the weight: nothing.
+  const T w = T(50);
+  auto run = [&](bool offset) {
+    auto o = enabled<T>();
+    F<T> raw;
+    raw << T(10), T(10), T(15), T(15);
+    for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(2000), T(0.001), w, true);
+    raw << T(0), T(0), T(25), T(25);
+    bool in_single = false;
+    for (int k = 0; k < 900; ++k) {
+      if (k == 300) raw(3) -= T(3);
+      if (!offset && k == 303) {
+        raw(3) += T(3);
+        raw(2) -= T(3);
+      }
+      if (k == 600) raw << T(10), T(10), T(15), T(offset ? 12 : 15);  // touchdown
+      const bool swinging = k < 600;
+      F<T> read = raw;
+      if (swinging && k >= 300) read(2) += T(2) * T(std::sin(2.0 * 3.14159265358979 * (k - 300) / 40.0));
+      o.update(read, swinging ? right_foot : 0u, swinging ? ms(k) : ms(0), ms(2000), T(0.001), w, true);
+      if (k == 599) in_single = !o.offsets().isZero(0);
+    }
+    return std::make_pair(o, in_single);
+  };
+  const auto kept = run(true);
+  CHECK_FALSE(kept.second);
+  CHECK(double(kept.first.offsets()(3)) == doctest::Approx(-3.0).epsilon(1e-4));
+  CHECK(others(kept.first, 3) < 1e-6);
+  CHECK(kept.first.steps_detected() == 1);
+  const auto transient = run(false);
+  CHECK(transient.first.offsets().isZero(0));
+  CHECK(transient.first.steps_detected() == 0);
+}
+
+TEST_CASE_TEMPLATE("load-cell offsets: pending() names a step being followed, for the lift-off's wait (rule 11)", T,
+                   float, double) {
+  // The controller's lift-off waits while a step of a cell of the lifting foot is being
+  // followed: from the step's tick until its judgement at confirm_time (0.1 s).
+  const T w = T(50);
+  auto o = enabled<T>();
+  F<T> raw;
+  raw << T(5), T(5), T(20), T(20);
+  for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+  CHECK_FALSE(o.pending(right_foot));
+  CHECK_FALSE(o.pending(left_foot));
+  raw(1) -= T(3);  // RI -3 N, the sum follows
+  o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+  CHECK(o.pending(right_foot));
+  CHECK(o.pending(0x2u));
+  CHECK_FALSE(o.pending(left_foot));
+  CHECK_FALSE(o.pending(0x1u));
+  int judged = -1;
+  for (int k = 1; k < 200 && judged < 0; ++k) {
+    o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+    if (!o.pending(right_foot)) judged = k;
+  }
+  CHECK(judged >= 99);
+  CHECK(judged <= 101);
+  CHECK(double(o.offsets()(1)) == doctest::Approx(-3.0).epsilon(1e-4));
+}
+
+TEST_CASE_TEMPLATE("load-cell offsets: a support cell's step in the lift is held, and a step is seen against a roll "
+                   "(rule 12)",
+                   T, float, double) {
+  // Traced: -3 N on the support foot's LI 0.1-0.2 s into a swing, while the foot was being
+  // lifted: no candidate was taken then, and LI was never learned. By hand: the right foot
+  // lifted at tick 0, LO +3 N for good at tick 100 (in the lift, before swing_settle), the
+  // touchdown at tick 600. Expected: nothing in the swing (held), LO +3 N after the touchdown.
+  const T w = T(50);
+  auto o = enabled<T>();
+  F<T> raw;
+  raw << T(2), T(2), T(5), T(41);
+  for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(2000), T(0.001), w, true);
+  raw << T(0), T(0), T(7), T(43);
+  for (int k = 0; k < 900; ++k) {
+    if (k == 100) raw(3) += T(3);
+    if (k == 600) raw << T(2), T(2), T(5), T(44);  // touchdown, LO still 3 N high
+    const bool swinging = k < 600;
+    o.update(raw, swinging ? right_foot : 0u, swinging ? ms(k) : ms(0), ms(2000), T(0.001), w, true);
+    if (k == 599) CHECK(o.offsets().isZero(0));
+  }
+  CHECK(double(o.offsets()(3)) == doctest::Approx(3.0).epsilon(1e-4));
+  CHECK(others(o, 3) < 1e-6);
+  CHECK(o.steps_detected() == 1);
+
+  // Traced: in that lift LI's load rose 0.6 N a tick, so the -3 N step changed LI by -2.4 N
+  // and the sum by -3.0 N: off the 25 % share. By hand (double support): 0.8 N a tick rolling
+  // from LO to LI for 60 ticks, LI -3 N at the 30th: LI's one-tick change -2.2 N, the sum's
+  // -3 N; over the window LI rises. Against LI's trend the step is -3 N. Expected: LI -3 N.
+  auto p = enabled<T>();
+  raw << T(5), T(5), T(5), T(35);
+  for (int k = 0; k < 200; ++k) p.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+  for (int k = 0; k < 400; ++k) {
+    if (k < 60) {
+      raw(2) += T(0.8);
+      raw(3) -= T(0.8);
+    }
+    if (k == 30) raw(2) -= T(3);
+    p.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+  }
+  CHECK(double(p.offsets()(2)) == doctest::Approx(-3.0).epsilon(1e-4));
+  CHECK(others(p, 2) < 1e-6);
+  CHECK(p.steps_detected() == 1);
+  // The same roll without the step: nothing (its start and end are no steps).
+  auto q = enabled<T>();
+  raw << T(5), T(5), T(5), T(35);
+  for (int k = 0; k < 200; ++k) q.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+  for (int k = 0; k < 400; ++k) {
+    if (k < 60) {
+      raw(2) += T(0.8);
+      raw(3) -= T(0.8);
+    }
+    q.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+  }
+  CHECK(q.offsets().isZero(0));
+  CHECK(q.steps_detected() == 0);
+}
+
+TEST_CASE_TEMPLATE("load-cell offsets: a swing cell's step in the air stands against a rival in the touchdown "
+                   "(rule 13)",
+                   T, float, double) {
+  // Traced: +3 N on the swing foot's LI 37 ms before its touchdown (after the approach began,
+  // so not the in-air test's); the touchdown's impact spoiled the sum's record of it, and 27 ms
+  // after the touchdown a contact transient on RO (+2.8 N with the sum, back with other cells
+  // sharing) made a rival that the sum, off by LI's offset, confirmed. By hand: the right foot
+  // in its approach (after air_end), RO +3 N at tick 0 (RI, reading 0 beside it, is what the
+  // controller flags a suspect: no suspect in the air, rule 8); touchdown at tick 37 with a
+  // 6 N impact on the sum for 20 ticks (so the sum held RO's step on fewer than 3 of 4 ticks
+  // until the rival); at tick 64 LO +2.8 N with the sum, at tick 66 LO back with 1.5 N moving
+  // from LI to RI. Expected: RO +3 N, nothing on the others.
+  const T w = T(50);
+  auto o = enabled<T>();
+  F<T> raw;
+  raw << T(10), T(10), T(15), T(15);
+  for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(2000), T(0.001), w, true);
+  raw << T(0), T(0), T(25), T(25);
+  for (int k = 0; k < 1000; ++k) o.update(raw, right_foot, ms(k), ms(2000), T(0.001), w, true);  // to the approach
+  F<T> load = raw;
+  for (int k = 0; k < 400; ++k) {
+    if (k == 37) load << T(10), T(10), T(15), T(15);  // touchdown
+    if (k == 64) load(3) += T(2.8);
+    if (k == 66) {
+      load(3) -= T(2.8);
+      load(2) -= T(1.5);
+      load(1) += T(1.5);
+    }
+    F<T> read = load;
+    read(0) += T(3);  // the offset on RO from tick 0
+    if (k >= 37 && k < 57) read(1) += T(6);  // the impact
+    const bool swinging = k < 37;
+    o.update(read, swinging ? right_foot : 0u, swinging ? ms(1000 + k) : ms(0), ms(900), T(0.001), w, true, 0u,
+             swinging ? 0x2u : 0u);
+  }
+  CHECK(double(o.offsets()(0)) == doctest::Approx(3.0).epsilon(1e-4));
+  CHECK(others(o, 0) < 1e-6);
+  CHECK(o.steps_detected() == 1);
+
+  // A swing cell the monitor failed in the air (there it read a constant: stuck) is alive
+  // once it steps: its own step is taken (rule 8). By hand: the same approach, RO failed
+  // until the touchdown, no rival. Expected: RO +3 N.
+  auto p = enabled<T>();
+  raw << T(10), T(10), T(15), T(15);
+  for (int k = 0; k < 200; ++k) p.update(raw, 0u, ms(0), ms(2000), T(0.001), w, true);
+  raw << T(0), T(0), T(25), T(25);
+  for (int k = 0; k < 1000; ++k) p.update(raw, right_foot, ms(k), ms(2000), T(0.001), w, true, 0x1u);
+  load = raw;
+  for (int k = 0; k < 400; ++k) {
+    if (k == 37) load << T(10), T(10), T(15), T(15);
+    F<T> read = load;
+    read(0) += T(3);
+    const bool swinging = k < 37;
+    p.update(read, swinging ? right_foot : 0u, swinging ? ms(1000 + k) : ms(0), ms(900), T(0.001), w, true,
+             swinging ? 0x1u : 0u, swinging ? 0x2u : 0u);
+  }
+  CHECK(double(p.offsets()(0)) == doctest::Approx(3.0).epsilon(1e-4));
+  CHECK(others(p, 0) < 1e-6);
+  CHECK(p.steps_detected() == 1);
+}
