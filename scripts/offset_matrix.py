@@ -12,9 +12,11 @@ and +-0.15 rad), run with poise-lateral-stepping (120 s each, noise-free).
 showed was traced and fixed against them, so they are no longer an independent measure.
 `random` (480 runs): every cell x both signs x the slopes x 20 onsets drawn uniformly from
 [0.5, 60] s, each with a seed drawn from 1-10 (Python's random.Random(N), N = --draw,
-20261222 by default: the same runs every time; docs/robustness.md also reports --draw 7, a
-draw kept aside from the work on the estimator). Prints the falls (each run's flags, fall time, the estimated offsets)
-and a count; writes OUTDIR/I.summary.json for run I of the list.
+20261222 by default: the same runs every time). docs/robustness.md also reports --draw 7,
+--draw 11 and --draw 13; the falls of 20261222 and 7 were traced for the estimator's rules,
+11 was kept aside until rules 8-13 were in, 13 from all of them. Prints the falls (each
+run's flags, fall time, the estimated offsets) and a count; writes OUTDIR/I.summary.json for
+run I of the list.
 """
 import argparse
 import concurrent.futures

@@ -10,27 +10,13 @@
 #include <random>
 #include <utility>
 
-namespace {
+#include "load_cell_offsets_support.hpp"
 
-template <typename T>
-using Offsets = poise::LoadCellOffsets<T, 4>;
-template <typename T>
-using F = Eigen::Matrix<T, 4, 1>;
+using poise_test::enabled;
+using poise_test::F;
+using poise_test::ms;
+using poise_test::Offsets;
 
-poise::Duration ms(int n) { return poise::Duration::from_seconds(0.001 * n); }
-
-/// The estimator with its online estimation on (the default; set here so that the tests do
-/// not depend on it).
-template <typename T>
-Offsets<T> enabled() {
-  Offsets<T> o;
-  poise::LoadCellOffsetConfig<T> c;
-  c.enabled = true;
-  o.set_config(c);
-  return o;
-}
-
-}  // namespace
 
 TEST_CASE("load-cell offsets: the estimation is on by default, off leaves the readings as they are") {
   CHECK(poise::LoadCellOffsetConfig<double>{}.enabled);

@@ -10,23 +10,14 @@
 #include <cmath>
 #include <utility>
 
+#include "load_cell_offsets_support.hpp"
+
+using poise_test::enabled;
+using poise_test::F;
+using poise_test::ms;
+using poise_test::Offsets;
+
 namespace {
-
-template <typename T>
-using Offsets = poise::LoadCellOffsets<T, 4>;
-template <typename T>
-using F = Eigen::Matrix<T, 4, 1>;
-
-poise::Duration ms(int n) { return poise::Duration::from_seconds(0.001 * n); }
-
-template <typename T>
-Offsets<T> enabled() {
-  Offsets<T> o;
-  poise::LoadCellOffsetConfig<T> c;
-  c.enabled = true;
-  o.set_config(c);
-  return o;
-}
 
 constexpr std::uint32_t right_foot = 0x3u;  // RO, RI
 constexpr std::uint32_t left_foot = 0xCu;   // LI, LO
