@@ -82,30 +82,35 @@ TEST_CASE_TEMPLATE("load-cell offsets: the swing foot's re-zeroing keeps a suppo
   // which changed nothing; the re-zeroing cleared every candidate, and RO was never learned.
   // By hand: the right foot in the air, LO -3 N at 0.38 s into the swing, 20 ms before the
   // re-zeroing window (0.25-0.4 s) ends. The swing cells read 0 (the re-zeroing changes
-  // nothing): LO -3 N is taken. They read a 1.4 N offset on RO (the re-zeroing takes 1.4 N off
-  // the corrected sum, more than half the step's tolerance, 0.35 x 3 / 2 N: whether RO's
-  // offset came before LO's step is not known): the candidate is dropped, as before the rule,
-  // and only RO's 1.4 N is learned.
-  const T w = T(50);
-  auto run = [&](T ro) {
+  // nothing): LO -3 N is taken.
+  // A re-zeroing that moves the corrected sum by more than half a candidate's tolerance
+  // (0.35 x 3 / 2 N) drops it, as before the rule: the sum it would be judged on is no longer
+  // the one its step was seen in. By hand: RO reads -3 N in the air (an offset; the sum 47 N,
+  // the monitor's weight with it); LO +3 N at 0.38 s with the sum, then back over 30 ticks
+  // (0.1 N a tick: no step back, not even over the step window); the re-zeroing learns RO's -3 N, which raises the corrected
+  // sum by 3 N, to the candidate's sum before plus its step. Kept, the candidate would be
+  // confirmed: a false +3 N on LO. Expected: RO -3 N, nothing else.
+  auto run = [](T ro, bool back) {
+    const T w = T(50) + ro;
     auto o = enabled<T>();
     F<T> raw;
     raw << T(20), T(20), T(5), T(5);
-    for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+    for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(0), T(0.001), T(50), true);
     raw << ro, T(0), T(25), T(25);
     for (int k = 0; k < 700; ++k) {
-      if (k == 380) raw(3) -= T(3);
-      o.update(raw, right_foot, ms(k), ms(2000), T(0.001), w + ro, true);
+      if (k == 380) raw(3) += back ? T(3) : T(-3);
+      if (back && k > 380 && k <= 410) raw(3) -= T(0.1);
+      o.update(raw, right_foot, ms(k), ms(2000), T(0.001), w, true);
     }
     return o;
   };
-  const auto kept = run(T(0));
+  const auto kept = run(T(0), false);
   CHECK(double(kept.offsets()(3)) == doctest::Approx(-3.0).epsilon(1e-4));
   CHECK(others(kept, 3) < 1e-6);
   CHECK(kept.steps_detected() == 1);
   CHECK(kept.rezeroed() == 2);
-  const auto dropped = run(T(1.4));
-  CHECK(double(dropped.offsets()(0)) == doctest::Approx(1.4).epsilon(1e-4));
+  const auto dropped = run(T(-3), true);
+  CHECK(double(dropped.offsets()(0)) == doctest::Approx(-3.0).epsilon(1e-4));
   CHECK(others(dropped, 0) < 1e-6);
   CHECK(dropped.steps_detected() == 0);
 }
