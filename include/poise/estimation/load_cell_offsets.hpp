@@ -453,15 +453,14 @@ class LoadCellOffsets {
   void detect_step(const Forces& c, const Scalar& dt, const Scalar& weight, bool weight_valid,
                    std::uint32_t lifting = 0u, std::uint32_t swing = 0u) noexcept {
     const bool single = swing != 0u;
-    single_ = single;
     swing_ = swing;
     // A failed cell of the swing foot in the air (a cell reading its offset exactly constant
     // there may be flagged stuck) reads what it carries, nothing: it does not corrupt the sum,
     // and stops no verdict on the support foot's cells (measured: RO flagged in the air
     // dropped a real -3 N offset of the support foot's LI, and the robot fell at LI's next
     // lift-off; docs/robustness.md, "Contact transients at the switches", 8).
-    const std::uint32_t failed_support = failed_ & ~swing;
-    failed_support_ = failed_support;
+    failed_support_ = failed_ & ~swing;
+    const std::uint32_t failed_support = failed_support_;
     const int n = config_.step_window;
     if (history_count_ > 0) track_noise(c, history_[(head_ + n) % (n + 1)], dt);
     history_[head_] = c;
@@ -484,10 +483,7 @@ class LoadCellOffsets {
         continue;
       }
       if (single && k.held) {  // judged again in double support, from its first tick
-        k.time = Scalar(0);
-        k.seen = k.good = 0;
-        k.sum_acc = Scalar(0);
-        k.ticks = 0;
+        hold_over(k, false);
         continue;
       }
       k.time += dt;
@@ -807,7 +803,7 @@ class LoadCellOffsets {
       // in double support, where the sum tells; measured: a transient's +3 N on LI in a single
       // support ended the held candidate of a real -3 N offset on LI, and the robot fell at
       // LI's next lift-off.)
-      if (alone && !trend && !(k.held && single_) && !k.onto_zero && k.cell == best &&
+      if (alone && !trend && !(k.held && swing_ != 0u) && !k.onto_zero && k.cell == best &&
           abs_value(Scalar(k.delta + delta)) < config_.confirm_tolerance * abs_value(delta)) {
         k.cell = -1;
         returned = true;
@@ -971,7 +967,6 @@ class LoadCellOffsets {
   bool window_done_ = false;
   int steps_ = 0;
   int rezeroed_ = 0;
-  bool single_ = false;  // detect_step: this tick is in single support
   std::uint32_t swing_ = 0u;  // detect_step: the swing foot's cells (0 in double support)
   std::uint32_t failed_support_ = 0u;  // detect_step: failed_ less the swing foot's cells
 };
