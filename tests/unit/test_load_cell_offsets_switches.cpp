@@ -78,7 +78,7 @@ TEST_CASE_TEMPLATE("load-cell offsets: a cell made a suspect by its own step is 
 
 TEST_CASE_TEMPLATE("load-cell offsets: the swing foot's re-zeroing keeps a support cell's candidate (rule 9)", T,
                    float, double) {
-  // Traced: -3 N on the support foot's RO 33 ms before the swing foot's re-zeroing ended,
+  // Traced: -3 N on the support foot's RO 67 ms before the swing foot's re-zeroing ended,
   // which changed nothing; the re-zeroing cleared every candidate, and RO was never learned.
   // By hand: the right foot in the air, LO -3 N at 0.38 s into the swing, 20 ms before the
   // re-zeroing window (0.25-0.4 s) ends. The swing cells read 0 (the re-zeroing changes
@@ -245,7 +245,7 @@ TEST_CASE_TEMPLATE("load-cell offsets: a swing cell's step in the air stands aga
                    T, float, double) {
   // Traced: +3 N on the swing foot's LI 37 ms before its touchdown (after the approach began,
   // so not the in-air test's); the touchdown's impact spoiled the sum's record of it, and 27 ms
-  // after the touchdown a contact transient on RO (+2.8 N with the sum, back with other cells
+  // after the step, in the touchdown, a contact transient on RO (+2.8 N with the sum, back with other cells
   // sharing) made a rival that the sum, off by LI's offset, confirmed. By hand: the right foot
   // in its approach (after air_end), RO +3 N at tick 0 (RI, reading 0 beside it, is what the
   // controller flags a suspect: no suspect in the air, rule 8); touchdown at tick 37 with a

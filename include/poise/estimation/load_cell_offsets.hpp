@@ -401,7 +401,7 @@ class LoadCellOffsets {
   /// `swing_mask` (a swing cell's correction changed, by `shift` in all, the sum of its
   /// offsets' changes): a single-reading step of another cell stays if the shift is under
   /// half its confirmation tolerance, so that its judgement on the corrected sum is about
-  /// what it was. Dropping them lost a real -3 N offset on a support cell that appeared 33 ms
+  /// what it was. Dropping them lost a real -3 N offset on a support cell that appeared 67 ms
   /// before the swing foot's re-zeroing, which changed nothing (0.00 N), and the robot fell at
   /// that cell's next lift-off (docs/robustness.md, "Contact transients at the switches", 9).
   /// A larger shift is dropped with it: whether the swing cell's offset was there before the
