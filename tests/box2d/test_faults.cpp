@@ -580,6 +580,32 @@ TEST_SUITE("faults_slope") {
   TEST_CASE("offset +3 N on the swing foot's LI, then a rival in the touchdown (flat, seed 9)") {
     check_offset_learned(offset_run("bias=+3:LI@49.579", 0.0, 9, false), 2, 3.0);  // rule 13
   }
+  // The falls left by rules 8-13 on the four random-onset draws (docs/robustness.md, "Contact
+  // transients at the switches", 14-19), no tare: each fell on the code before its rule.
+  TEST_CASE("offset -3 N on LO 29 ms before its lift-off, after transients' candidates (-0.15 rad, seed 10)") {
+    check_offset_learned(offset_run("bias=-3:LO@17.98", -0.15, 10, false), 3, -3.0);  // rule 14
+  }
+  TEST_CASE("offset -3 N on LO, the lift-off's wait used up by transients (-0.15 rad, seed 6)") {
+    check_offset_learned(offset_run("bias=-3:LO@21.1", -0.15, 6, false), 3, -3.0);  // rule 14
+  }
+  TEST_CASE("offset -3 N on the swing foot's LI on its re-zeroing window's last tick (-0.15 rad, seed 7)") {
+    check_offset_learned(offset_run("bias=-3:LI@48.049", -0.15, 7, false), 2, -3.0);  // rule 15
+  }
+  TEST_CASE("offset -3 N on RI in the tick the swing foot's re-zeroing ends (+0.15 rad, seed 5)") {
+    check_offset_learned(offset_run("bias=-3:RI@57.931", 0.15, 5, false), 1, -3.0);  // rule 16
+  }
+  TEST_CASE("offset +3 N on the swing foot's RO 57 ms before its touchdown, the foot bouncing (-0.15 rad, seed 10)") {
+    check_offset_learned(offset_run("bias=+3:RO@54.451", -0.15, 10, false), 0, 3.0);  // rule 17
+  }
+  TEST_CASE("offset +3 N on LO 3 ms into its foot's touchdown, LI reading zero beside it (-0.15 rad, seed 7)") {
+    check_offset_learned(offset_run("bias=+3:LO@59.465", -0.15, 7, false), 3, 3.0);  // rule 17
+  }
+  TEST_CASE("offset +3 N on the swing foot's LI, a held transient's candidate as large (+0.15 rad, seed 9)") {
+    check_offset_learned(offset_run("bias=+3:LI@10.322", 0.15, 9, false), 2, 3.0);  // rule 18
+  }
+  TEST_CASE("offset +3 N on the swing foot's LI 112 ms before its touchdown (+0.15 rad, seed 2)") {
+    check_offset_learned(offset_run("bias=+3:LI@39.728", 0.15, 2, false), 2, 3.0);  // rule 19
+  }
   // +2 N on all four cells at 20 s, 1.7 s into a single support, no tare: no one-cell step, so
   // nothing was learned; with the measured CoP scaled by W / (W + 8 N) every run of the matrix
   // fell within 1.2 s (60 of 60). A step of several cells in one tick, one direction, that the

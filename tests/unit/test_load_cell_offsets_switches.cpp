@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// LoadCellOffsets (estimation/load_cell_offsets.hpp) around the swing: the rules 8-13 of
+// LoadCellOffsets (estimation/load_cell_offsets.hpp) around the swing: the rules 8-19 of
 // docs/robustness.md, "Contact transients at the switches", each traced on a Box2D run with
 // a +-3 N offset appearing at a random time. Inputs are hand-made force sequences; every
 // expected offset is the value the sequence was built with. Each case fails on the code
@@ -299,4 +299,151 @@ TEST_CASE_TEMPLATE("load-cell offsets: a swing cell's step in the air stands aga
   CHECK(double(p.offsets()(0)) == doctest::Approx(3.0).epsilon(1e-4));
   CHECK(others(p, 0) < 1e-6);
   CHECK(p.steps_detected() == 1);
+}
+
+TEST_CASE_TEMPLATE("load-cell offsets: a step the sum does not follow is not pending, nor followed (rules 14, 17)", T,
+                   float, double) {
+  // Traced: an unloading foot's cells made candidates that the sum did not follow (the load
+  // went to the other foot); the lift-off waited on them, and that used up its bound before a
+  // real -3 N offset of LO came, 29 ms before the lift-off. By hand (double support): LI -5 N
+  // at tick 0 with the sum, and over ticks 1-5 the sum back, RO, RI and LO taking 1/3 N a tick
+  // each (no cell's window change a step the sum follows). A step the sum holds: RO +3 N.
+  const T w = T(50);
+  auto o = enabled<T>();
+  F<T> raw;
+  raw << T(5), T(5), T(20), T(20);
+  for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+  raw(2) -= T(5);
+  o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+  CHECK(o.pending(left_foot));  // seen, the sum with it
+  CHECK(double(o.followed_step(2)) == doctest::Approx(-5.0).epsilon(1e-4));
+  for (int k = 1; k < 30; ++k) {
+    if (k <= 5) {
+      raw(0) += T(5) / T(15);
+      raw(1) += T(5) / T(15);
+      raw(3) += T(5) / T(15);
+    }
+    o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+  }
+  CHECK_FALSE(o.pending(left_foot));
+  CHECK_FALSE(o.pending(right_foot));
+  CHECK(double(o.followed_step(2)) == 0.0);
+  for (int k = 0; k < 300; ++k) o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+  CHECK(o.offsets().isZero(0));
+  CHECK(o.steps_detected() == 0);
+
+  auto p = enabled<T>();
+  raw << T(5), T(5), T(20), T(20);
+  for (int k = 0; k < 200; ++k) p.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+  raw(0) += T(3);
+  for (int k = 0; k < 30; ++k) p.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+  CHECK(p.pending(right_foot));
+  CHECK(double(p.followed_step(0)) == doctest::Approx(3.0).epsilon(1e-4));
+  CHECK(double(p.followed_step(1)) == 0.0);
+  CHECK(double(p.followed_step(2)) == 0.0);
+  CHECK(double(p.followed_step(3)) == 0.0);
+}
+
+TEST_CASE_TEMPLATE("load-cell offsets: the swing foot's re-zeroing keeps an in-air step and the history (rules 15, 16)",
+                   T, float, double) {
+  // Traced (15): -3 N on the swing foot's LI on the last tick of its re-zeroing window; the
+  // window's spread refused LI's re-zeroing, and clearing the history dropped the in-air test's
+  // record of the step: LI was learned only at its next swing. By hand: the right foot in the
+  // air from tick 0 (window 0.25-0.4 s), RO +3 N at tick 399. Expected: RO +3 N by the in-air
+  // test, step_window ticks later (the between-swings test, rule 16, would take 0.1 s).
+  const T w = T(50);
+  auto o = enabled<T>();
+  F<T> raw;
+  raw << T(10), T(10), T(15), T(15);
+  for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(2000), T(0.001), w, true);
+  raw << T(0), T(0), T(25), T(25);
+  for (int k = 0; k < 420; ++k) {
+    if (k == 399) raw(0) += T(3);
+    o.update(raw, right_foot, ms(k), ms(2000), T(0.001), w, true);
+  }
+  CHECK(double(o.offsets()(0)) == doctest::Approx(3.0).epsilon(1e-4));
+  CHECK(others(o, 0) < 1e-6);
+  CHECK(o.steps_detected() == 1);
+
+  // Traced (16): -3 N on the support foot's RI in the very tick the swing foot's re-zeroing
+  // ended; the history started anew from the stepped reading, so no step was seen. By hand:
+  // the right foot in the air, RO reading +2 N there (an offset, re-zeroed at tick 400: the
+  // history is moved by it, so no step of RO appears either), LI -3 N at tick 400, the sum
+  // steady. Expected: RO +2 N (the re-zeroing), LI -3 N (a step), in the single support.
+  auto p = enabled<T>();
+  raw << T(10), T(10), T(15), T(15);
+  for (int k = 0; k < 200; ++k) p.update(raw, 0u, ms(0), ms(2000), T(0.001), w, true);
+  raw << T(2), T(0), T(25), T(25);
+  for (int k = 0; k < 700; ++k) {
+    if (k == 400) raw(2) -= T(3);
+    p.update(raw, right_foot, ms(k), ms(2000), T(0.001), w, true);
+  }
+  CHECK(double(p.offsets()(0)) == doctest::Approx(2.0).epsilon(1e-4));
+  CHECK(double(p.offsets()(1)) == doctest::Approx(0.0).epsilon(1e-4));
+  CHECK(double(p.offsets()(2)) == doctest::Approx(-3.0).epsilon(1e-4));
+  CHECK(double(p.offsets()(3)) == doctest::Approx(0.0).epsilon(1e-4));
+  CHECK(p.steps_detected() == 1);
+}
+
+TEST_CASE_TEMPLATE("load-cell offsets: a step held through a single support hides no later rival (rule 18)", T, float,
+                   double) {
+  // Traced: a lift-off transient's +4.6 N on the support foot's RO, held (rule 12) and so not
+  // ageing in the single support, made LI's real +3 N, 1.6 s later, look like its rival seen
+  // within step_window ticks: LI's step was not followed. By hand: the right foot lifted at
+  // tick 0; in the lift, LO +4.5 N at tick 100 with the sum (held), back at tick 103 (not a
+  // step back: held in single support); in the approach (after air_end), the swing foot's RO
+  // +3 N at tick 1200 with the sum. Expected: RO's step followed (pending, followed_step).
+  const T w = T(50);
+  auto o = enabled<T>();
+  F<T> raw;
+  raw << T(10), T(10), T(15), T(15);
+  for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(900), T(0.001), w, true);
+  raw << T(0), T(0), T(25), T(25);
+  for (int k = 0; k < 1210; ++k) {
+    if (k == 100) raw(3) += T(4.5);
+    if (k == 103) raw(3) -= T(4.5);
+    if (k == 1200) raw(0) += T(3);
+    o.update(raw, right_foot, ms(k), ms(900), T(0.001), w, true);
+  }
+  CHECK(o.pending(right_foot));
+  CHECK(double(o.followed_step(0)) == doctest::Approx(3.0).epsilon(1e-4));
+}
+
+TEST_CASE_TEMPLATE("load-cell offsets: a held step that fails in the touchdown's bounce is judged once more (rule 19)",
+                   T, float, double) {
+  // Traced: +3 N on the swing foot's LI 112 ms before its touchdown; held for double support
+  // (the single support's sum swung), judged in the touchdown, where the foot bounced and the
+  // sum fell 2-3 N for most of the judgement: refused, and the robot fell in the next shift.
+  // By hand: the right foot in its approach (after air_end), RO +3 N at tick 1000, the sum
+  // 2 N low on 5 ticks of the second half of its confirm time (held: not every tick good);
+  // touchdown at tick 1200; ticks 1240-1310 the sum 3 N low (the bounce), then steady.
+  // Expected: RO +3 N, on the second judgement. A transient's step held over (RO back at the
+  // touchdown), judged twice too if it had been good on half: nothing.
+  const T w = T(50);
+  auto run = [&](bool offset) {
+    auto o = enabled<T>();
+    F<T> raw;
+    raw << T(10), T(10), T(15), T(15);
+    for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(900), T(0.001), w, true);
+    F<T> load;
+    load << T(0), T(0), T(25), T(25);
+    for (int k = 0; k < 1600; ++k) {
+      if (k == 1200) load << T(10), T(10), T(15), T(15);  // touchdown
+      F<T> read = load;
+      if (k >= 1000 && (offset || k < 1200)) read(0) += T(3);
+      if (k >= 1070 && k < 1075) read(3) -= T(2);
+      if (k >= 1240 && k < 1310) read(3) -= T(3);
+      const bool swinging = k < 1200;
+      o.update(read, swinging ? right_foot : 0u, swinging ? ms(k) : ms(0), ms(900), T(0.001), w, true);
+      if (k == 1199) CHECK(o.offsets().isZero(0));
+    }
+    return o;
+  };
+  const auto o = run(true);
+  CHECK(double(o.offsets()(0)) == doctest::Approx(3.0).epsilon(1e-4));
+  CHECK(others(o, 0) < 1e-6);
+  CHECK(o.steps_detected() == 1);
+  const auto t = run(false);
+  CHECK(t.offsets().isZero(0));
+  CHECK(t.steps_detected() == 0);
 }

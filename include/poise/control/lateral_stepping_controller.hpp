@@ -434,7 +434,8 @@ class LateralSteppingController {
         if (corrected) {
           const Scalar c = r - offsets_.offsets()(i);
           zero |= std::uint32_t(abs_value(c) <= sc.zero_band) << i;
-          loaded |= std::uint32_t(sc.zero_band < c) << i;
+          // A step followed as a possible offset carries no load (LoadCellOffsets::followed_step).
+          loaded |= std::uint32_t(sc.zero_band < Scalar(c - offsets_.followed_step(i))) << i;
         } else {
           loaded |= std::uint32_t(sc.zero_band < r) << i;
         }

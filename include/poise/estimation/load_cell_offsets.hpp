@@ -212,16 +212,18 @@ class LoadCellOffsets {
     // With a failed cell the sum misses that cell's load: no sum-based verdict then.
     // (A swing cell reading its offset exactly constant in the air may be flagged stuck: only
     // the support foot's failures count here.)
-    if (in_air && history_count_ > 0 && weight_valid && (failed_ & ~swing_mask) == 0u) {
+    if (in_air && weight_valid && (failed_ & ~swing_mask) == 0u) {
+      // (A re-zeroing just cleared the history: no new step this tick; the pending ones go on.)
       const Forces& prev_ = history_[(head_ + config_.step_window) % (config_.step_window + 1)];  // last tick
       // A contact moves load from the support foot (the sum stays); an offset adds to the sum.
       Scalar stepped = Scalar(0);
-      for (int i = 0; i < Points; ++i)
+      for (int i = 0; i < Points && history_count_ > 0; ++i)
         if ((swing_mask & bit(i)) && !(air_pending_ & bit(i)) && !(abs_value(raw(i)) < config_.min_step) &&
             step_threshold(weight, i) < abs_value(Scalar(c(i) - prev_(i))))
           stepped += c(i) - prev_(i);
       const Scalar sum_change = c.sum() - prev_.sum();
-      const bool follows = abs_value(Scalar(sum_change - stepped)) < config_.confirm_tolerance * abs_value(stepped);
+      const bool follows = history_count_ > 0 &&
+                           abs_value(Scalar(sum_change - stepped)) < config_.confirm_tolerance * abs_value(stepped);
       for (int i = 0; i < Points && follows; ++i) {
         if (!(swing_mask & bit(i)) || (air_pending_ & bit(i)) || abs_value(raw(i)) < config_.min_step) continue;
         const Scalar d = c(i) - prev_(i);
@@ -240,7 +242,7 @@ class LoadCellOffsets {
       // heavier robot than the model sags lower) also raises a swing cell and the sum
       // together, but for a few ticks only. Over step_window ticks from the step, the cell's
       // mean and the sum's mean must both still be off by the step.
-      bool changed = false;
+      std::uint32_t changed = 0u;
       const Scalar offsets_before = offsets_.sum();
       for (int i = 0; i < Points; ++i) {
         if (!(air_pending_ & bit(i))) continue;
@@ -258,12 +260,12 @@ class LoadCellOffsets {
         if (stayed) {
           apply(i, d);
           ++steps_;
-          changed = true;
+          changed |= bit(i);
         }
       }
-      if (changed) {
+      if (changed != 0u) {
         correct(raw, c);
-        clear_history(swing_mask, Scalar(offsets_.sum() - offsets_before));
+        clear_history(swing_mask, Scalar(offsets_.sum() - offsets_before), air_pending_ & ~changed);
       }
     } else {
       clear_air_pending();
@@ -291,13 +293,32 @@ class LoadCellOffsets {
   /// foot lifted now loses it (a candidate of a lifting cell is dropped at the lift), and
   /// its cells' error moves the measured CoP by about 3 mm/N: the controller's lift-off waits
   /// on it, for a bounded time (LateralSteppingController, docs/robustness.md, "Contact
-  /// transients at the switches", 11).
+  /// transients at the switches", 11). Only a step the force sum has followed on three in
+  /// four of the ticks since it was seen counts: an unloading foot's cells make candidates
+  /// the sum does not follow (the load goes to the other foot), and waiting on them used up
+  /// the bound (measured: two such candidates used it, and a real -3 N offset of LO 29 ms
+  /// before the lift-off was then not waited on; the robot fell back onto LO, the same
+  /// section, 14).
   bool pending(std::uint32_t mask) const noexcept {
     for (int j = 0; j < max_candidates; ++j) {
       const Candidate& k = candidates_[j];
-      if (k.cell >= 0 && k.cell < Points && !k.held && !k.averaged && (mask & bit(k.cell))) return true;
+      if (followed(k) && !k.held && (mask & bit(k.cell))) return true;
     }
     return false;
+  }
+  /// [N] The step of cell `i` being followed as a possible offset (as for pending(), held
+  /// ones too), 0 if none: the controller's zero-cell scan discounts it, so that a foot-mate
+  /// reading zero beside a cell that reads only such a step is not a suspect (measured: +3 N
+  /// on RO in the air 57 ms before the touchdown; the foot bounced off, RI read 0 beside RO's
+  /// 3 N, the suspect blocked RO's candidate until it was dropped, and the robot, its CoP
+  /// measured 8 mm off, tipped over the support foot, docs/robustness.md, "Contact transients
+  /// at the switches", 17).
+  Scalar followed_step(int i) const noexcept {
+    for (int j = 0; j < max_candidates; ++j) {
+      const Candidate& k = candidates_[j];
+      if (followed(k) && k.cell == i) return k.delta;
+    }
+    return Scalar(0);
   }
   const Forces& tare_offsets() const noexcept { return tare_; }
   int steps_detected() const noexcept { return steps_; }
@@ -377,8 +398,8 @@ class LoadCellOffsets {
     }
     window_done_ = true;  // the window is over: each swing cell's residual is its offset
     if (window_count_ == 0) return false;
-    bool changed = false;
-    const Scalar offsets_before = offsets_.sum();
+    std::uint32_t changed = 0u;
+    const Forces offsets_before = offsets_;
     for (int i = 0; i < Points; ++i) {
       // A failed swing cell is re-zeroed too: a constant reading in the air is what an offset
       // looks like (max_offset bounds it; a cell stuck at a load is refused there).
@@ -390,12 +411,26 @@ class LoadCellOffsets {
       if (spread_limit < window_max_(i) - window_min_(i)) continue;
       apply(i, window_sum_(i) / Scalar(window_count_));
       ++rezeroed_;
-      changed = true;
+      changed |= bit(i);
     }
     window_count_ = 0;
-    // The correction changed: no step across it; the support cells' candidates stay.
-    clear_history(swing_mask, Scalar(offsets_.sum() - offsets_before));
-    return changed;
+    // The correction changed by what the swing cells carried in the window (they carry nothing
+    // there): the history is moved by it, not cleared, so that a step just after is seen
+    // (measured: a -3 N offset of the support foot's RI 1 ms after the re-zeroing; the history
+    // started anew then held it from its first reading, no step was seen, and the robot fell
+    // at RI's next lift-off, docs/robustness.md, "Contact transients at the switches", 16).
+    // The support cells' candidates stay (if the shift is small, clear_history()), and so does
+    // an in-air step of a cell not re-zeroed (its step in the window spread it: measured, a -3 N
+    // offset of LI on the window's last tick; dropped, it was learned only at LI's next swing,
+    // 9.8 s later, and the robot fell at the lift-off before it, the same section, 15).
+    const Forces change = offsets_ - offsets_before;
+    const int kept = history_count_;
+    const int head = head_;
+    clear_history(swing_mask, Scalar(change.sum()), air_pending_ & ~changed);
+    history_count_ = kept;  // the readings of the window, corrected as they would be now
+    head_ = head;
+    for (int j = 0; j < kept; ++j) history_[j] -= change;
+    return changed != 0u;
   }
 
   /// `swing_mask` (a swing cell's correction changed, by `shift` in all, the sum of its
@@ -409,7 +444,9 @@ class LoadCellOffsets {
   /// cell's false +4.3 N candidate; moving that one's sums by the re-zeroing's 3 N confirmed
   /// it). Block-mean candidates, whose sums are averaged over ticks before and after, are
   /// dropped.
-  void clear_history(std::uint32_t swing_mask = ~0u, const Scalar& shift = Scalar(0)) noexcept {
+  /// `keep_air`: in-air steps (update()) that stay pending, their sums moved by the shift.
+  void clear_history(std::uint32_t swing_mask = ~0u, const Scalar& shift = Scalar(0),
+                     std::uint32_t keep_air = 0u) noexcept {
     history_count_ = 0;
     head_ = 0;
     block_acc_.setZero();
@@ -419,7 +456,13 @@ class LoadCellOffsets {
       const bool small = abs_value(shift) < Scalar(0.5) * config_.confirm_tolerance * abs_value(k.delta);
       if (!(k.cell >= 0 && k.cell < Points && !k.averaged && !(swing_mask & bit(k.cell)) && small)) k.cell = -1;
     }
-    clear_air_pending();
+    keep_air &= air_pending_;
+    for (int i = 0; i < Points; ++i) {
+      if (!(keep_air & bit(i))) continue;
+      air_base_sum_(i) -= shift;  // the corrected sum is lower by the offsets' change
+      air_acc_sum_(i) -= shift * Scalar(air_n_[i]);
+    }
+    clear_air_pending(~keep_air);
   }
   /// Holds a candidate over to the next double support, its judgement there from the start
   /// (also when this is single support's last tick). `doubtful`: it failed here.
@@ -432,9 +475,29 @@ class LoadCellOffsets {
     k.sum_acc = Scalar(0);
     k.ticks = 0;
   }
-  void clear_air_pending() noexcept {
-    air_pending_ = 0u;
-    for (int& n : air_n_) n = 0;
+  /// A one-cell, single-reading step the force sum has held on three in four of its ticks.
+  template <typename K>  // Candidate (declared below)
+  static bool followed(const K& k) noexcept {
+    return k.cell >= 0 && k.cell < Points && !k.averaged && 4 * k.life_good >= 3 * k.life_ticks;
+  }
+  /// A held step's first judgement in double support comes in the touchdown, whose impact
+  /// and bounce move the sum: one that was good there on at least half of its ticks, or that
+  /// the sum held through its life before (followed()), is judged once more, a confirm time
+  /// later (measured: +3 N on LI 112 ms before its touchdown, 18 of 25 ticks good, refused;
+  /// the robot fell in the next shift; with the foot bouncing, 1 of 25; docs/robustness.md,
+  /// "Contact transients at the switches", 19). A transient's step, held over, is off the
+  /// weight on almost none of its ticks, and the sum did not hold it.
+  template <typename K>  // Candidate (declared below)
+  static bool judge_again(K& k, bool single) noexcept {
+    if (!k.held || single || k.retried || k.cell >= Points || (2 * k.good < k.seen && !followed(k))) return false;
+    hold_over(k, k.doubtful);
+    k.retried = true;
+    return true;
+  }
+  void clear_air_pending(std::uint32_t mask = ~0u) noexcept {
+    air_pending_ &= ~mask;
+    for (int i = 0; i < Points; ++i)
+      if (mask & bit(i)) air_n_[i] = 0;
   }
 
   /// Step candidates: over the last `step_window` ticks one cell changed by d and the force
@@ -471,6 +534,7 @@ class LoadCellOffsets {
     const Forces& old = history_[head_];
     for (Candidate& k : candidates_) {
       if (k.cell < 0) continue;
+      if (k.age < config_.step_window) ++k.age;
       if (lifting != 0u) {  // the lift's transient: no time, no tick counted (see update())
         if (k.cell == common_step || (lifting & bit(k.cell))) {
           k.cell = -1;
@@ -531,6 +595,7 @@ class LoadCellOffsets {
               hold_over(k, true);
               continue;
             }
+            if (judge_again(k, single)) continue;
             k.cell = -1;
             continue;
           }
@@ -645,6 +710,7 @@ class LoadCellOffsets {
         hold_over(k, true);
         continue;
       }
+      if (judge_again(k, single)) continue;
       k.cell = -1;
     }
     // No step before the noise estimate has min_noise_ticks changes to go on (its error then
@@ -839,10 +905,11 @@ class LoadCellOffsets {
     // +3 N on LO, and 2 ms later the window test took the same change of the sum for RI's,
     // whose load was rising 3.2 N in the shift; RI's was confirmed, LO never learned, and the
     // robot fell at the next touchdown; docs/robustness.md, "Contact transients at the
-    // switches", 7).
+    // switches", 7). Its age, not its life: a step held through a single support counts no
+    // life there, and it hid a real +3 N offset of LI 1.6 s after it (the same section, 18).
     if (averaged == Scalar(1))
       for (const Candidate& k : candidates_)
-        if (k.cell >= 0 && k.cell != best && !k.averaged && k.life_ticks < config_.step_window &&
+        if (k.cell >= 0 && k.cell != best && !k.averaged && k.age < config_.step_window &&
             abs_value(Scalar(k.delta - delta)) < config_.confirm_tolerance * abs_value(k.delta))
           return;
     // Rivals: an earlier single-reading candidate of another cell about as large (at least
@@ -924,8 +991,10 @@ class LoadCellOffsets {
     bool onto_zero = false;      // the step took the cell's raw reading to zero (dead or offset)
     bool held = false;           // judged in single support, to be judged again in double support
     bool doubtful = false;       // held although it failed there (its slot may be given up)
+    bool retried = false;        // judged once more in double support (judge_again)
     bool airborne = false;       // a swing cell's step, its foot in the air
-    int life_ticks = 0;          // ticks since it was seen (not while lifting) ...
+    int age = 0;                 // ticks since it was seen, up to step_window
+    int life_ticks = 0;          // ticks since it was seen (not while lifting or held in single support) ...
     int life_good = 0;           // ... and those on which the sum was off the sum before by the step
     bool prior_held = false;     // when a later rival came: three in four of its ticks good
     bool shared_return = false;  // its cell stepped back with the sum, other cells sharing the change
