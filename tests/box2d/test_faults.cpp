@@ -581,13 +581,7 @@ TEST_SUITE("faults_slope") {
     check_offset_learned(offset_run("bias=+3:LI@49.579", 0.0, 9, false), 2, 3.0);  // rule 13
   }
   // The falls left by rules 8-13 on the four random-onset draws (docs/robustness.md, "Contact
-  // transients at the switches", 14-19), no tare: each fell on the code before its rule.
-  TEST_CASE("offset -3 N on LO 29 ms before its lift-off, after transients' candidates (-0.15 rad, seed 10)") {
-    check_offset_learned(offset_run("bias=-3:LO@17.98", -0.15, 10, false), 3, -3.0);  // rule 14
-  }
-  TEST_CASE("offset -3 N on LO, the lift-off's wait used up by transients (-0.15 rad, seed 6)") {
-    check_offset_learned(offset_run("bias=-3:LO@21.1", -0.15, 6, false), 3, -3.0);  // rule 14
-  }
+  // transients at the switches", 15-19), no tare: each fell on the code before its rule.
   TEST_CASE("offset -3 N on the swing foot's LI on its re-zeroing window's last tick (-0.15 rad, seed 7)") {
     check_offset_learned(offset_run("bias=-3:LI@48.049", -0.15, 7, false), 2, -3.0);  // rule 15
   }

@@ -47,9 +47,13 @@
 ///    came or that was a swing cell's step in the air, and none is taken within `step_window`
 ///    ticks of such a rival; one-tick changes are also taken against each cell's trend (a
 ///    load rolling fast between a foot's cells); the swing foot's re-zeroing keeps the support
-///    cells' candidates; a swing cell's failure or suspicion in the air, and a cell's own
-///    suspicion after its step, stop no verdict. `pending()` tells the controller a step of
-///    the foot about to lift is being followed (its lift-off waits on it).
+///    cells' candidates and a spread cell's in-air step, and moves the history by its
+///    correction (a step just after it is seen); a swing cell's failure or suspicion in the
+///    air, and a cell's own suspicion after its step, stop no verdict; a held step that fails
+///    in the touchdown is judged once more if the sum held it. `pending()` tells the
+///    controller a step of the foot about to lift is being followed (its lift-off waits on
+///    it); `followed_step()` gives a step the sum has held, which the controller's zero-cell
+///    scan discounts (a foot-mate reading zero beside it is no suspect).
 ///
 /// Offsets beyond `max_offset` are not applied: such a cell is a fault, left to the monitor;
 /// so are cells the monitor failed (`failed_mask`) and steps onto a zero reading while the
@@ -293,21 +297,19 @@ class LoadCellOffsets {
   /// foot lifted now loses it (a candidate of a lifting cell is dropped at the lift), and
   /// its cells' error moves the measured CoP by about 3 mm/N: the controller's lift-off waits
   /// on it, for a bounded time (LateralSteppingController, docs/robustness.md, "Contact
-  /// transients at the switches", 11). Only a step the force sum has followed on three in
-  /// four of the ticks since it was seen counts: an unloading foot's cells make candidates
-  /// the sum does not follow (the load goes to the other foot), and waiting on them used up
-  /// the bound (measured: two such candidates used it, and a real -3 N offset of LO 29 ms
-  /// before the lift-off was then not waited on; the robot fell back onto LO, the same
-  /// section, 14).
+  /// transients at the switches", 11). Every such step counts, also one the sum has not
+  /// followed since: counting only followed ones (rule 14 there, withdrawn) saved two runs
+  /// whose wait the unloading foot's transients had used up, and felled the wide robot
+  /// (x_f/L = 0.45) on +-0.15 rad in 7 of 20 runs, where the wait had held it.
   bool pending(std::uint32_t mask) const noexcept {
     for (int j = 0; j < max_candidates; ++j) {
       const Candidate& k = candidates_[j];
-      if (followed(k) && !k.held && (mask & bit(k.cell))) return true;
+      if (k.cell >= 0 && k.cell < Points && !k.held && !k.averaged && (mask & bit(k.cell))) return true;
     }
     return false;
   }
-  /// [N] The step of cell `i` being followed as a possible offset (as for pending(), held
-  /// ones too), 0 if none: the controller's zero-cell scan discounts it, so that a foot-mate
+  /// [N] The step of cell `i` being followed as a possible offset, one the force sum has held
+  /// on three ticks in four since it was seen (held ones too), 0 if none: the controller's zero-cell scan discounts it, so that a foot-mate
   /// reading zero beside a cell that reads only such a step is not a suspect (measured: +3 N
   /// on RO in the air 57 ms before the touchdown; the foot bounced off, RI read 0 beside RO's
   /// 3 N, the suspect blocked RO's candidate until it was dropped, and the robot, its CoP
@@ -643,8 +645,9 @@ class LoadCellOffsets {
       if (k.onto_zero) {
         // A step onto a zero reading is a dead cell or an offset as large as the cell's load:
         // only a cell that reads a load again is alive. Wait for that, and for no cell to be
-        // failed or suspect, however long (the next re-zeroing clears the history, and with
-        // it a dead cell's candidate); the count above starts again from then.
+        // failed or suspect, however long (its own foot's next re-zeroing, in that foot's
+        // swing, drops a dead cell's candidate; the other foot's keeps it, clear_history());
+        // the count above starts again from then.
         if (failed_ != 0u || abs_value(Scalar(c(k.cell) + offsets_(k.cell))) < config_.min_step) {
           k.time = k.confirm / Scalar(2);
           k.seen = k.good = 0;
