@@ -477,7 +477,9 @@ class LoadCellOffsets {
     k.sum_acc = Scalar(0);
     k.ticks = 0;
   }
-  /// A one-cell, single-reading step the force sum has held on three in four of its ticks.
+  /// A one-cell, single-reading step the force sum has held on three in four of its counted
+  /// ticks (life_ticks: none while the swing foot is lifted or while it is held in single
+  /// support; a step with none counted yet, such as one taken in the lift, counts).
   template <typename K>  // Candidate (declared below)
   static bool followed(const K& k) noexcept {
     return k.cell >= 0 && k.cell < Points && !k.averaged && 4 * k.life_good >= 3 * k.life_ticks;
