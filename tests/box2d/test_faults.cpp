@@ -600,6 +600,20 @@ TEST_SUITE("faults_slope") {
   TEST_CASE("offset +3 N on the swing foot's LI 112 ms before its touchdown (+0.15 rad, seed 2)") {
     check_offset_learned(offset_run("bias=+3:LI@39.728", 0.15, 2, false), 2, 3.0);  // rule 19
   }
+  // The falls left by rules 15-19 on the random-onset draw kept aside then (--draw 17) and on
+  // draw 7 (the same section, 20-23), no tare: each fell on the code before its rule.
+  TEST_CASE("offset +3 N on the swing foot's RO 23 ms before its touchdown (-0.15 rad, seed 1)") {
+    check_offset_learned(offset_run("bias=+3:RO@54.489", -0.15, 1, false), 0, 3.0);  // rule 20
+  }
+  TEST_CASE("offset -3 N on RI held through a single support beside a lift's transients (+0.15 rad, seed 4)") {
+    check_offset_learned(offset_run("bias=-3:RI@8.858", 0.15, 4, false), 1, -3.0);  // rule 21
+  }
+  TEST_CASE("offset -3 N on LO 52 ms before its lift-off, the wait used up (-0.15 rad, seed 1)") {
+    check_offset_learned(offset_run("bias=-3:LO@17.865", -0.15, 1, false), 3, -3.0);  // rules 22, 23
+  }
+  TEST_CASE("offset -3 N on LO 30 ms before its lift-off, onto zero, the wait used up (-0.15 rad, seed 10)") {
+    check_offset_learned(offset_run("bias=-3:LO@17.98", -0.15, 10, false), 3, -3.0);  // rule 22
+  }
   // +2 N on all four cells at 20 s, 1.7 s into a single support, no tare: no one-cell step, so
   // nothing was learned; with the measured CoP scaled by W / (W + 8 N) every run of the matrix
   // fell within 1.2 s (60 of 60). A step of several cells in one tick, one direction, that the

@@ -694,7 +694,8 @@ TEST_CASE_TEMPLATE("load-cell offsets: a step soon after a contact transient is 
   // at the next lift-off). Replayed here on a constant base, the code before the change
   // learned nothing either. What passes it is the early drop of hopeless candidates: with the
   // max_offset rule alone it fails, with the early drop alone it passes (measured on copies
-  // of the header). Expected: +3 N on RO, nothing else.
+  // of the header, with four candidate slots, before rule 21 of "Contact transients at the
+  // switches" made them eight). Expected: +3 N on RO, nothing else.
   const T w = T(50.07);
   F<T> base;
   base << T(22.05), T(21.99), T(3.02), T(3.01);  // sum 50.07

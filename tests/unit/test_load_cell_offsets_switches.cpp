@@ -8,6 +8,7 @@
 #include <poise/poise.hpp>
 
 #include <cmath>
+#include <tuple>
 #include <utility>
 
 #include "load_cell_offsets_support.hpp"
@@ -443,4 +444,124 @@ TEST_CASE_TEMPLATE("load-cell offsets: a held step that fails in the touchdown's
   const auto t = run(false);
   CHECK(t.offsets().isZero(0));
   CHECK(t.steps_detected() == 0);
+}
+
+TEST_CASE_TEMPLATE("load-cell offsets: a swing cell's step just before its touchdown is judged once more (rule 20)",
+                   T, float, double) {
+  // Traced: +3 N on the swing foot's RO 23 ms before its touchdown, in the approach (after
+  // air_end: not the in-air test's), too late to be judged in the air: judged in the
+  // touchdown, whose bounce took the sum off it (14 of 27 ticks good), and dropped; the robot
+  // fell in the next shift. By hand: the right foot in its approach, RO +3 N at tick 1177,
+  // touchdown at tick 1200, the sum 3 N low on ticks 1227-1240 (the bounce, at the start of
+  // the judgement), then steady. Expected: RO +3 N, on the second judgement. A transient's
+  // step (RO back at the touchdown): nothing.
+  const T w = T(50);
+  auto run = [&](bool offset) {
+    auto o = enabled<T>();
+    F<T> raw;
+    raw << T(10), T(10), T(15), T(15);
+    for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(900), T(0.001), w, true);
+    F<T> load;
+    load << T(0), T(0), T(25), T(25);
+    for (int k = 0; k < 1600; ++k) {
+      if (k == 1200) load << T(10), T(10), T(15), T(15);  // touchdown
+      F<T> read = load;
+      if (k >= 1177 && (offset || k < 1200)) read(0) += T(3);
+      if (k >= 1227 && k <= 1240) read(3) -= T(3);
+      const bool swinging = k < 1200;
+      o.update(read, swinging ? right_foot : 0u, swinging ? ms(k) : ms(0), ms(900), T(0.001), w, true);
+      if (k == 1199) CHECK(o.pending(right_foot));  // followed, not held
+    }
+    return o;
+  };
+  const auto o = run(true);
+  CHECK(double(o.offsets()(0)) == doctest::Approx(3.0).epsilon(1e-4));
+  CHECK(others(o, 0) < 1e-6);
+  CHECK(o.steps_detected() == 1);
+  const auto t = run(false);
+  CHECK(t.offsets().isZero(0));
+  CHECK(t.steps_detected() == 0);
+}
+
+TEST_CASE_TEMPLATE("load-cell offsets: a lift's held transients and a touchdown's leave a held real step its slot "
+                   "(rule 21)",
+                   T, float, double) {
+  // Traced: a lift's contact transient on the support foot's RO left three held candidates
+  // (rule 12) through a 1.9 s single support; a real -3 N offset of RI there failed in the
+  // single support's swinging sum and was held too (doubtful); the touchdown's transient then
+  // took the last of four slots from it, and the robot fell at RI's next lift-off. By hand:
+  // the right foot in the air from tick 0, its lift until 0.25 s; in the lift, support-cell
+  // steps the sum follows that stay through the single support: LO +4.5 N (tick 50), LI +8 N
+  // (tick 90), LO -6 N (tick 130), all gone at the touchdown (tick 1500); LI -3 N at tick 600
+  // (the sum, 6.5 N above the weight from the lift's steps, fails it: held, doubtful); in
+  // double support, a transient RO +5 N with the sum at tick 1510, back at 1513. Expected:
+  // LI -3 N, nothing else.
+  const T w = T(50);
+  auto o = enabled<T>();
+  F<T> raw;
+  raw << T(10), T(10), T(15), T(15);
+  for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(900), T(0.001), w, true);
+  F<T> load;
+  load << T(0), T(0), T(25), T(25);
+  for (int k = 0; k < 2000; ++k) {
+    if (k == 1500) load << T(10), T(10), T(15), T(15);  // touchdown
+    F<T> read = load;
+    if (k < 1500) {
+      if (k >= 50) read(3) += T(4.5);
+      if (k >= 90) read(2) += T(8);
+      if (k >= 130) read(3) -= T(6);
+    }
+    if (k >= 600) read(2) -= T(3);
+    if (k >= 1510 && k < 1513) read(0) += T(5);
+    const bool swinging = k < 1500;
+    o.update(read, swinging ? right_foot : 0u, swinging ? ms(k) : ms(0), ms(900), T(0.001), w, true);
+  }
+  CHECK(double(o.offsets()(2)) == doctest::Approx(-3.0).epsilon(1e-4));
+  CHECK(others(o, 2) < 1e-6);
+  CHECK(o.steps_detected() == 1);
+}
+
+TEST_CASE_TEMPLATE("load-cell offsets: pending_followed() names a step the sum holds, from step_window ticks (rule 22)",
+                   T, float, double) {
+  // The lift-off's second wait (LateralSteppingController) is on a step the sum has held on
+  // three ticks in four, at least step_window (8) ticks old, until its judgement at
+  // confirm_time (0.1 s). By hand, in double support: RI -3 N with the sum at tick 0, staying
+  // (an offset); or RI -3 N with the sum and, 3 ticks later, RO and LI 1.5 N up each (the load
+  // moving back, the sum at the weight again: RI's candidate stays pending, the sum does not
+  // hold it).
+  const T w = T(50);
+  auto run = [&](bool offset) {
+    auto o = enabled<T>();
+    F<T> raw;
+    raw << T(5), T(5), T(20), T(20);
+    for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+    raw(1) -= T(3);
+    int first = -1, last = -1, pending = 0;
+    for (int k = 0; k < 200; ++k) {
+      if (!offset && k == 3) {
+        raw(0) += T(1.5);
+        raw(2) += T(1.5);
+      }
+      o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+      if (o.pending(right_foot)) ++pending;
+      CHECK_FALSE(o.pending_followed(left_foot));
+      if (o.pending_followed(right_foot)) {
+        if (first < 0) first = k;
+        last = k;
+      }
+    }
+    return std::make_tuple(first, last, pending, o);
+  };
+  const auto [first, last, pending, o] = run(true);
+  CHECK(first == 8);  // life_ticks counts from the tick after the step's: 8 at tick 8
+  CHECK(last >= 98);
+  CHECK(last <= 100);
+  CHECK(pending >= 99);
+  CHECK(double(o.offsets()(1)) == doctest::Approx(-3.0).epsilon(1e-4));
+  const auto [first_t, last_t, pending_t, t] = run(false);
+  CHECK(first_t == -1);
+  // pending() still names it (the first wait), past step_window ticks, until it is dropped
+  // as beyond saving (no tick good in the second half of its confirm time).
+  CHECK(pending_t > 50);
+  CHECK(t.offsets().isZero(0));
 }

@@ -335,3 +335,41 @@ TEST_CASE_TEMPLATE("controller: a cell dying under a loaded foot is failed and r
   cmd = ctl.update(plant.measure(cmd));
   CHECK((cmd.failed_points & 1u) == 0u);
 }
+
+TEST_CASE_TEMPLATE("controller: a learned offset leaves the force low-pass at once (rule 23)", T, float, double) {
+  // Traced: -3 N on LO learned 2 ms before a lift-off; the 20 Hz low-pass still carried the
+  // old error, the filtered CoP was 6 mm off and allowed the lift-off, and the robot fell back
+  // onto the swing foot (docs/robustness.md, "Contact transients at the switches", 23). By
+  // hand: the scripted plant in its first balance phase (CoP reference 0: every cell W / 4,
+  // constant; the weight estimate valid after 0.5 s); from tick 700 RI reads 3 N more (the sum follows: an offset). Until it is
+  // learned the measured CoP is that of the biased readings, eq. (18):
+  // 3 N * x_RI / (W + 3 N), x_RI = -(x_f - l_f); from the tick it is learned, that of the
+  // true forces, 0.
+  poise::LateralSteppingConfig<T> c;
+  REQUIRE(double(c.sensing.force_filter_hz) > 0.0);  // the default low-pass is on
+  poise::LateralSteppingController<T> ctl(c);
+  poise_examples::ScriptedPlant<T> plant(c);
+  typename poise::LateralSteppingController<T>::Command cmd;
+  const double x_ri = -(double(c.robot.chain.half_stance) - double(c.robot.chain.half_foot_width));
+  int learned = -1;
+  double w = 0.0, cop_before = 1.0;
+  int after = 0;
+  for (int k = 0; k < 1000 && after < 20; ++k) {
+    auto m = plant.measure(cmd);
+    w = double(m.forces.sum());
+    if (k >= 700) m.forces(1) += T(3);
+    cmd = ctl.update(m);
+    REQUIRE(cmd.phase == Phase::balance);
+    if (k == 699) CHECK(std::fabs(double(cmd.cop)) < 1e-6);
+    if (learned < 0 && ctl.load_cell_offsets().offsets()(1) != T(0)) learned = k;
+    if (k >= 700 && learned < 0) cop_before = double(cmd.cop);
+    if (learned >= 0) {  // the tick it is learned and the 19 after
+      CHECK(double(ctl.load_cell_offsets().offsets()(1)) == doctest::Approx(3.0).epsilon(1e-4));
+      CHECK(std::fabs(double(cmd.cop)) < 1e-5);
+      ++after;
+    }
+  }
+  REQUIRE(learned > 700);
+  CHECK(after == 20);
+  CHECK(cop_before == doctest::Approx(3.0 * x_ri / (w + 3.0)).epsilon(1e-3));
+}

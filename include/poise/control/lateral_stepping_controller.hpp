@@ -166,7 +166,7 @@ class LateralSteppingController {
     blending_ = false;
     restart_blend_ = false;
     lift_off_wait_ = 0;
-    offset_wait_ = 0;
+    offset_wait_ = offset_wait_followed_ = 0;
     zero_mask_ = dead_mask_ = loaded_mask_ = suspect_mask_ = 0;
     before_zero_.setZero();
     for (int& n : dead_ticks_) n = 0;
@@ -280,8 +280,16 @@ class LateralSteppingController {
         const std::uint32_t swing = is_single_support(ph) ? foot_mask(foot_index(other(machine_.support()))) : 0u;
         // A suspect cell (zero under a loaded foot) may be dead: the sum misses its load, so no
         // sum-based offset verdict, as for a failed one, but on its own step onto zero.
+        const Forces before = offsets_.offsets();
         offsets_.update(m.forces, swing, machine_.phase_time(), model_.air_end(), m.dt, monitor_.weight(),
                         monitor_.weight_valid(), have_check_ ? check_.failed_mask : 0u, suspect_mask_);
+        // A changed offset moves the corrected readings by its change at once: so does the
+        // low-pass's state (a bias taken out of its input from the start would have left it
+        // there). Else the filtered readings carry the old error for the filter's time
+        // constant, and a lift-off decided then acts on it (measured: -3 N on LO learned 2 ms
+        // before a lift-off that the filtered CoP, still 6 mm off, allowed; the robot fell back
+        // onto the swing foot; docs/robustness.md, "Contact transients at the switches", 23).
+        if (have_filter_) filtered_ -= offsets_.offsets() - before;
       }
       offsets_.correct(m.forces, forces_);
     } else {
@@ -505,19 +513,29 @@ class LateralSteppingController {
   /// swing foot 1.1 s later, docs/robustness.md, "Contact transients at the switches", 11).
   /// While so the CoP does not count for the switch guards (they wait), for at most twice
   /// the confirmation time (offsets.confirm_time) in all per shift: the longest a one-cell
-  /// step is followed unless it waits on a failed cell or a load's return.
+  /// step is followed unless it waits on a failed cell or a load's return. After that, a step
+  /// the force sum has held (LoadCellOffsets::pending_followed) is waited on up to its
+  /// judgement, for at most twice the confirmation time more: the unloading foot's transients
+  /// had used the first wait up when -3 N on LO came 52 ms before the lift-off (measured, the
+  /// same section, 22). The first wait is kept for every pending step: waiting only on those
+  /// the sum held (rule 14 there) felled the wide robot, which that wait had held.
   bool lift_off_offset_pending() noexcept {
     const Phase ph = machine_.phase();
     const std::uint32_t foot = foot_mask(foot_index(other(machine_.support())));
     if (!(ph == Phase::shift_to_left || ph == Phase::shift_to_right)) {
-      offset_wait_ = 0;  // the bound is per shift: candidates one after another wait it once
+      offset_wait_ = offset_wait_followed_ = 0;  // the bounds are per shift: candidates one after another wait them once
       return false;
     }
     if (!offsets_.active() || !offsets_.pending(foot)) return false;
     const Scalar dt = step_.template seconds<Scalar>();
     const Scalar limit = Scalar(2) * offsets_.config().confirm_time;
-    if (!(dt > Scalar(0)) || !(Scalar(offset_wait_) * dt < limit)) return false;
-    ++offset_wait_;
+    if (!(dt > Scalar(0))) return false;
+    if (Scalar(offset_wait_) * dt < limit) {
+      ++offset_wait_;
+      return true;
+    }
+    if (!(Scalar(offset_wait_followed_) * dt < limit) || !offsets_.pending_followed(foot)) return false;
+    ++offset_wait_followed_;
     return true;
   }
 
@@ -1201,6 +1219,7 @@ class LateralSteppingController {
   bool control_ok_ = false, sensors_ok_ = false, cop_ok_ = false, integrate_ = false;
   int lift_off_wait_ = 0;  ///< ticks the shift guard has waited on a suspect zero reading
   int offset_wait_ = 0;    ///< ticks the shift guard has waited on an offset step of the lifting foot
+  int offset_wait_followed_ = 0;  ///< ... and, after that, on one the force sum held (pending_followed)
   std::uint32_t zero_mask_ = 0;  ///< cells whose raw reading is inside the zero band (this frame)
   std::uint32_t suspect_mask_ = 0;  ///< zero cells of a foot with another loaded cell (scan_zero_cells)
   std::uint32_t dead_mask_ = 0;  ///< cells track_dead_cells failed (given to the monitor as unusable)

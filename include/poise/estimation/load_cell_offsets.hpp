@@ -303,8 +303,25 @@ class LoadCellOffsets {
   /// (x_f/L = 0.45) on +-0.15 rad in 7 of 20 runs, where the wait had held it.
   bool pending(std::uint32_t mask) const noexcept {
     for (int j = 0; j < max_candidates; ++j) {
+      if (pending_step(candidates_[j], mask)) return true;
+    }
+    return false;
+  }
+  /// True while a one-cell step of a cell in `mask` is being followed, as for pending(), that
+  /// is passing its judgement so far: the force sum held it on three ticks in four since it
+  /// was seen (followed_step) and on three in four of the ticks judged, at least one, before
+  /// its confirm time. The controller's lift-off waits on such a step after its wait on every
+  /// pending step has run out (LateralSteppingController; measured: a lifting foot's
+  /// transients used that wait up, -3 N on LO came 52 ms before the lift-off and was dropped
+  /// in it, and the robot fell in that swing; docs/robustness.md, "Contact transients at the
+  /// switches", 22). A transient's fresh candidate (no tick judged yet) does not count: the
+  /// wide robot (x_f/L = 0.45) fell more often when the lift-off waited a tick or two on them.
+  bool pending_followed(std::uint32_t mask) const noexcept {
+    for (int j = 0; j < max_candidates; ++j) {
       const Candidate& k = candidates_[j];
-      if (k.cell >= 0 && k.cell < Points && !k.held && !k.averaged && (mask & bit(k.cell))) return true;
+      if (pending_step(k, mask) && followed(k) && k.life_ticks >= config_.step_window && 4 * k.good >= 3 * k.seen &&
+          k.time < k.confirm)
+        return true;
     }
     return false;
   }
@@ -334,6 +351,10 @@ class LoadCellOffsets {
 
  private:
   static constexpr std::uint32_t bit(int i) noexcept { return std::uint32_t{1} << i; }
+  template <typename K>  // Candidate (declared below)
+  static bool pending_step(const K& k, std::uint32_t mask) noexcept {
+    return k.cell >= 0 && k.cell < Points && !k.held && !k.averaged && (mask & bit(k.cell));
+  }
 
   Scalar step_threshold(const Scalar& weight) const noexcept {
     return config_.step_fraction * weight > config_.min_step ? Scalar(config_.step_fraction * weight)
@@ -489,11 +510,15 @@ class LoadCellOffsets {
   /// the sum held through its life before (followed()), is judged once more, a confirm time
   /// later (measured: +3 N on LI 112 ms before its touchdown, 18 of 25 ticks good, refused;
   /// the robot fell in the next shift; with the foot bouncing, 1 of 25; docs/robustness.md,
-  /// "Contact transients at the switches", 19). A transient's step, held over, is off the
-  /// weight on almost none of its ticks, and the sum did not hold it.
+  /// "Contact transients at the switches", 19). So is a swing cell's step taken in the air
+  /// (`airborne`) too late in the swing to be judged there: its judgement too falls in the
+  /// touchdown (measured: +3 N on RO 23 ms before its touchdown, 14 of 27 ticks good, dropped;
+  /// the robot fell in the next shift; the same section, 20). A transient's step, held over,
+  /// is off the weight on almost none of its ticks, and the sum did not hold it.
   template <typename K>  // Candidate (declared below)
   static bool judge_again(K& k, bool single) noexcept {
-    if (!k.held || single || k.retried || k.cell >= Points || (2 * k.good < k.seen && !followed(k))) return false;
+    if (!(k.held || k.airborne) || single || k.retried || k.cell >= Points || (2 * k.good < k.seen && !followed(k)))
+      return false;
     hold_over(k, k.doubtful);
     k.retried = true;
     return true;
@@ -1008,7 +1033,14 @@ class LoadCellOffsets {
     Forces deltas = Forces::Zero();  // [N] each cell's change, for a common step (cell == common_step)
   };
   static constexpr int common_step = Points;  // Candidate::cell of a step of several cells at once
-  static constexpr int max_candidates = 4;  // one-cell steps; one more slot for a common step
+  /// One-cell steps followed at once; one more slot for a common step. A contact transient
+  /// makes up to three candidates per cell (over one tick, the window and the trend), at the
+  /// lift and again at the touchdown, and a real step may be held between the two: eight hold
+  /// them all. With four, a lift's transient on RO held three slots through the single
+  /// support, and the touchdown's transient took the fourth from a real -3 N offset of RI held
+  /// there; the robot fell at RI's next lift-off (docs/robustness.md, "Contact transients at
+  /// the switches", 21).
+  static constexpr int max_candidates = 8;
   static constexpr int max_window = 64;
   Forces history_[max_window] = {};
   int head_ = 0;
