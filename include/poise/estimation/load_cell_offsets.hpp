@@ -307,15 +307,18 @@ class LoadCellOffsets {
     }
     return false;
   }
-  /// True while a one-cell step of a cell in `mask` is being followed, as for pending(), that
-  /// is passing its judgement so far: the force sum held it on three ticks in four since it
-  /// was seen (followed_step) and on three in four of the ticks judged, at least one, before
-  /// its confirm time. The controller's lift-off waits on such a step after its wait on every
-  /// pending step has run out (LateralSteppingController; measured: a lifting foot's
-  /// transients used that wait up, -3 N on LO came 52 ms before the lift-off and was dropped
-  /// in it, and the robot fell in that swing; docs/robustness.md, "Contact transients at the
-  /// switches", 22). A transient's fresh candidate (no tick judged yet) does not count: the
-  /// wide robot (x_f/L = 0.45) fell more often when the lift-off waited a tick or two on them.
+  /// True while a one-cell step of a cell in `mask` is being followed, as for pending(), that is
+  /// passing its judgement so far: at least step_window ticks old, the force sum held it on three
+  /// ticks in four since it was seen (followed_step) and on three in four of the ticks judged (if
+  /// any), before its confirm time. The controller's lift-off waits on such a step after its wait
+  /// on every pending step has run out (LateralSteppingController; measured: a lifting foot's
+  /// transients used that wait up, -3 N on LO came 52 ms before the lift-off and was dropped in
+  /// it, and the robot fell in that swing; docs/robustness.md, "Contact transients at the
+  /// switches", 22). A transient's fresh candidate does not count: counting every step with no
+  /// tick judged yet, the lift-off waited a tick or two on transients about 50 times in each 120
+  /// s run, and the wide robot (x_f/L = 0.45) fell in 16 of 100 runs on +-0.15 rad (5 without
+  /// that wait, 7 before rules 20-23); from step_window ticks, no such wait came in 13 runs of
+  /// the wide robot and 3 of the reference robot (no offset).
   bool pending_followed(std::uint32_t mask) const noexcept {
     for (int j = 0; j < max_candidates; ++j) {
       const Candidate& k = candidates_[j];
