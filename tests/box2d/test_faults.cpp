@@ -609,7 +609,7 @@ TEST_SUITE("faults_slope") {
     check_offset_learned(offset_run("bias=-3:RI@8.858", 0.15, 4, false), 1, -3.0);  // rule 21
   }
   TEST_CASE("offset -3 N on LO 52 ms before its lift-off, the wait used up (-0.15 rad, seed 1)") {
-    check_offset_learned(offset_run("bias=-3:LO@17.865", -0.15, 1, false), 3, -3.0);  // rules 22, 23
+    check_offset_learned(offset_run("bias=-3:LO@17.865", -0.15, 1, false), 3, -3.0);  // rule 22
   }
   TEST_CASE("offset -3 N on LO 30 ms before its lift-off, onto zero, the wait used up (-0.15 rad, seed 10)") {
     check_offset_learned(offset_run("bias=-3:LO@17.98", -0.15, 10, false), 3, -3.0);  // rule 22

@@ -337,9 +337,9 @@ TEST_CASE_TEMPLATE("controller: a cell dying under a loaded foot is failed and r
 }
 
 TEST_CASE_TEMPLATE("controller: a learned offset leaves the force low-pass at once (rule 23)", T, float, double) {
-  // Traced: -3 N on LO learned 2 ms before a lift-off; the 20 Hz low-pass still carried the
-  // old error, the filtered CoP was 6 mm off and allowed the lift-off, and the robot fell back
-  // onto the swing foot (docs/robustness.md, "Contact transients at the switches", 23). By
+  // Traced (with a first version of rule 22): -3 N on LO learned 2 ms before a lift-off; the
+  // 20 Hz low-pass still carried the old error, the filtered CoP was 6 mm off and allowed the
+  // lift-off, and the robot fell back onto the swing foot (docs/robustness.md, "Contact transients at the switches", 23). By
   // hand: the scripted plant in its first balance phase (CoP reference 0: every cell W / 4,
   // constant; the weight estimate valid after 0.5 s); from tick 700 RI reads 3 N more (the sum follows: an offset). Until it is
   // learned the measured CoP is that of the biased readings, eq. (18):

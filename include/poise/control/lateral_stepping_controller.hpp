@@ -286,9 +286,10 @@ class LateralSteppingController {
         // A changed offset moves the corrected readings by its change at once: so does the
         // low-pass's state (a bias taken out of its input from the start would have left it
         // there). Else the filtered readings carry the old error for the filter's time
-        // constant, and a lift-off decided then acts on it (measured: -3 N on LO learned 2 ms
-        // before a lift-off that the filtered CoP, still 6 mm off, allowed; the robot fell back
-        // onto the swing foot; docs/robustness.md, "Contact transients at the switches", 23).
+        // constant, and a lift-off decided then acts on it (measured with a first version of
+        // rule 22 there: -3 N on LO learned 2 ms before a lift-off that the filtered CoP, still
+        // 6 mm off, allowed; the robot fell back onto the swing foot; docs/robustness.md,
+        // "Contact transients at the switches", 23).
         if (have_filter_) filtered_ -= offsets_.offsets() - before;
       }
       offsets_.correct(m.forces, forces_);
