@@ -600,8 +600,9 @@ TEST_SUITE("faults_slope") {
   TEST_CASE("offset +3 N on the swing foot's LI 112 ms before its touchdown (+0.15 rad, seed 2)") {
     check_offset_learned(offset_run("bias=+3:LI@39.728", 0.15, 2, false), 2, 3.0);  // rule 19
   }
-  // The falls left by rules 15-19 on the random-onset draw kept aside then (--draw 17) and on
-  // draw 7 (the same section, 20-23), no tare: each fell on the code before its rule.
+  // The falls left by rules 15-19 on the random-onset draw kept aside then (--draw 17), on
+  // draw 7 and at the fixed onsets (the same section, 20-24), no tare: each fell on the code
+  // before its rule.
   TEST_CASE("offset +3 N on the swing foot's RO 23 ms before its touchdown (-0.15 rad, seed 1)") {
     check_offset_learned(offset_run("bias=+3:RO@54.489", -0.15, 1, false), 0, 3.0);  // rule 20
   }
@@ -613,6 +614,9 @@ TEST_SUITE("faults_slope") {
   }
   TEST_CASE("offset -3 N on LO 30 ms before its lift-off, onto zero, the wait used up (-0.15 rad, seed 10)") {
     check_offset_learned(offset_run("bias=-3:LO@17.98", -0.15, 10, false), 3, -3.0);  // rule 22
+  }
+  TEST_CASE("offset -3 N on LO 78 ms after a contact transient's dip of LO (-0.15 rad, seed 6)") {
+    check_offset_learned(offset_run("bias=-3:LO@21.1", -0.15, 6, false), 3, -3.0);  // rule 24
   }
   // +2 N on all four cells at 20 s, 1.7 s into a single support, no tare: no one-cell step, so
   // nothing was learned; with the measured CoP scaled by W / (W + 8 N) every run of the matrix

@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: MIT
-// LoadCellOffsets (estimation/load_cell_offsets.hpp) around the swing: the rules 8-13 and 15-19 of
-// docs/robustness.md, "Contact transients at the switches", each traced on a Box2D run with
-// a +-3 N offset appearing at a random time. Inputs are hand-made force sequences; every
-// expected offset is the value the sequence was built with. Each case fails on the code
-// before its rule.
+// LoadCellOffsets (estimation/load_cell_offsets.hpp) around the swing: the rules 8-13, 15-22
+// and 24 of docs/robustness.md, "Contact transients at the switches", each traced on a Box2D
+// run with a +-3 N offset appearing at a random time (rule 24: at a fixed one). Inputs are
+// hand-made force sequences; every expected offset is the value the sequence was built with.
+// Each case fails on the code before its rule (rule 23's case is in test_stepping_controller.cpp).
 #include <doctest/doctest.h>
 #include <poise/poise.hpp>
 
@@ -564,4 +564,34 @@ TEST_CASE_TEMPLATE("load-cell offsets: pending_followed() names a step the sum h
   // as beyond saving (no tick good in the second half of its confirm time).
   CHECK(pending_t > 50);
   CHECK(t.offsets().isZero(0));
+}
+
+TEST_CASE_TEMPLATE("load-cell offsets: an older candidate about as large does not absorb a new step (rule 24)", T,
+                   float, double) {
+  // Traced: in a shift, a contact transient dipped LO (2.1 N) to zero for one tick: a step
+  // onto zero, followed until LO is judged alive (it read its load again at once); 78 ms
+  // later a real -3 N offset of LO was taken for that step, seen again ("followed already"),
+  // so it was not followed, and the robot fell at LO's next lift-off. By hand, in double
+  // support: LO 2.5 N dips to 0 at tick 0, back at tick 1 (the sum follows both); from tick
+  // 10 to 69 the load rolls from RO to LO (0.1 N a tick, the sum flat); at tick 78 LO -3 N
+  // with the sum, for good. Expected: LO -3 N, nothing else.
+  const T w = T(50);
+  auto o = enabled<T>();
+  F<T> raw;
+  raw << T(25), T(12.5), T(10), T(2.5);
+  for (int k = 0; k < 300; ++k) o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+  for (int k = 0; k < 400; ++k) {
+    F<T> read = raw;
+    if (k >= 10 && k < 70) {
+      raw(0) -= T(0.1);
+      raw(3) += T(0.1);
+      read = raw;
+    }
+    if (k == 0) read(3) = T(0);
+    if (k >= 78) read(3) -= T(3);
+    o.update(read, 0u, ms(0), ms(0), T(0.001), w, true);
+  }
+  CHECK(double(o.offsets()(3)) == doctest::Approx(-3.0).epsilon(1e-4));
+  CHECK(others(o, 3) < 1e-6);
+  CHECK(o.steps_detected() == 1);
 }

@@ -911,8 +911,15 @@ class LoadCellOffsets {
     if (returned) return;
     for (int j = 0; j < max_candidates; ++j) {
       const Candidate& k = candidates_[j];
-      // This step is being followed already (a later window sees the same change).
-      if (k.cell == best && abs_value(Scalar(k.delta - delta)) < config_.confirm_tolerance * abs_value(delta)) return;
+      // This step is being followed already (a later window sees the same change): only
+      // within step_window ticks of that candidate, the window's reach. An older one about as
+      // large is another step (measured: a contact transient's one-tick dip of LO to zero,
+      // still followed as a step onto zero 78 ms later, when a real -3 N offset of LO came;
+      // taken for it, the offset was not followed, and the robot fell at LO's next lift-off,
+      // 7 s later; docs/robustness.md, "Contact transients at the switches", 24).
+      if (k.cell == best && k.age < config_.step_window &&
+          abs_value(Scalar(k.delta - delta)) < config_.confirm_tolerance * abs_value(delta))
+        return;
       if (k.cell < 0 && free_slot < 0) free_slot = j;
     }
     // No slot free: a doubtful held step (failed in single support, below) gives its slot up,
