@@ -24,4 +24,13 @@ Offsets<T> enabled() {
   return o;
 }
 
+/// enabled(), then `ticks` ticks of `raw` in double support with the weight `w` (the noise
+/// estimate and the step history settled; `air_end` as the case passes it later).
+template <typename T>
+Offsets<T> settled(const Eigen::Matrix<T, 4, 1>& raw, const T& w, poise::Duration air_end, int ticks = 200) {
+  Offsets<T> o = enabled<T>();
+  for (int k = 0; k < ticks; ++k) o.update(raw, 0u, ms(0), air_end, T(0.001), w, true);
+  return o;
+}
+
 }  // namespace poise_test

@@ -13,10 +13,10 @@
 
 #include "load_cell_offsets_support.hpp"
 
-using poise_test::enabled;
 using poise_test::F;
 using poise_test::ms;
 using poise_test::Offsets;
+using poise_test::settled;
 
 namespace {
 
@@ -32,6 +32,14 @@ double others(const Offsets<T>& o, int cell) {
   return m;
 }
 
+/// One step learned: `value` on `cell`, nothing on the others.
+template <typename T>
+void check_only(const Offsets<T>& o, int cell, double value) {
+  CHECK(double(o.offsets()(cell)) == doctest::Approx(value).epsilon(1e-4));
+  CHECK(others(o, cell) < 1e-6);
+  CHECK(o.steps_detected() == 1);
+}
+
 }  // namespace
 
 TEST_CASE_TEMPLATE("load-cell offsets: a cell made a suspect by its own step is still judged (rule 8)", T, float,
@@ -42,10 +50,9 @@ TEST_CASE_TEMPLATE("load-cell offsets: a cell made a suspect by its own step is 
   // at tick 0; ticks 1-60 0.02 N a tick moving from RO to LI (the sum unchanged); the suspect
   // mask is what the controller passes (LI inside the band, LO loaded). Expected: -3 N on LI.
   const T w = T(50);
-  auto o = enabled<T>();
   F<T> load;
   load << T(20), T(20), T(1.7), T(8.3);
-  for (int k = 0; k < 200; ++k) o.update(load, 0u, ms(0), ms(0), T(0.001), w, true);
+  auto o = settled<T>(load, w, ms(0));
   for (int k = 0; k < 400; ++k) {
     if (k >= 1 && k <= 60) {
       load(0) -= T(0.02);
@@ -56,18 +63,15 @@ TEST_CASE_TEMPLATE("load-cell offsets: a cell made a suspect by its own step is 
     const std::uint32_t suspect = std::fabs(double(raw(2))) <= 0.5 ? 0x4u : 0u;
     o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true, 0u, suspect);
   }
-  CHECK(double(o.offsets()(2)) == doctest::Approx(-3.0).epsilon(1e-4));
-  CHECK(others(o, 2) < 1e-6);
-  CHECK(o.steps_detected() == 1);
+  check_only(o, 2, -3.0);
 
   // Traced: RO, in the air, read exactly 0 and was flagged stuck; that failure stopped every
   // verdict, and a real -3 N offset on the support foot's LI was not taken. By hand: the right
   // foot in the air from tick 0 (RO failed throughout), LI -3 N at 0.3 s into the swing (after
   // the lift), the sum clean. Expected: -3 N on LI, in the single support.
-  auto p = enabled<T>();
   F<T> raw;
   raw << T(20), T(20), T(5), T(5);
-  for (int k = 0; k < 200; ++k) p.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+  auto p = settled<T>(raw, w, ms(0));
   raw << T(0), T(0), T(25), T(25);
   for (int k = 0; k < 600; ++k) {
     if (k == 300) raw(2) -= T(3);
@@ -93,10 +97,9 @@ TEST_CASE_TEMPLATE("load-cell offsets: the swing foot's re-zeroing keeps a suppo
   // confirmed: a false +3 N on LO. Expected: RO -3 N, nothing else.
   auto run = [](T ro, bool back) {
     const T w = T(50) + ro;
-    auto o = enabled<T>();
     F<T> raw;
     raw << T(20), T(20), T(5), T(5);
-    for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(0), T(0.001), T(50), true);
+    auto o = settled<T>(raw, T(50), ms(0));
     raw << ro, T(0), T(25), T(25);
     for (int k = 0; k < 700; ++k) {
       if (k == 380) raw(3) += back ? T(3) : T(-3);
@@ -106,9 +109,7 @@ TEST_CASE_TEMPLATE("load-cell offsets: the swing foot's re-zeroing keeps a suppo
     return o;
   };
   const auto kept = run(T(0), false);
-  CHECK(double(kept.offsets()(3)) == doctest::Approx(-3.0).epsilon(1e-4));
-  CHECK(others(kept, 3) < 1e-6);
-  CHECK(kept.steps_detected() == 1);
+  check_only(kept, 3, -3.0);
   CHECK(kept.rezeroed() == 2);
   const auto dropped = run(T(-3), true);
   CHECK(double(dropped.offsets()(0)) == doctest::Approx(-3.0).epsilon(1e-4));
@@ -126,10 +127,9 @@ TEST_CASE_TEMPLATE("load-cell offsets: a step that fails in single support is ju
   // it (shared, no step back), the sum back at the weight: nothing.
   const T w = T(50);
   auto run = [&](bool offset) {
-    auto o = enabled<T>();
     F<T> raw;
     raw << T(10), T(10), T(15), T(15);
-    for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(2000), T(0.001), w, true);
+    auto o = settled<T>(raw, w, ms(2000));
     raw << T(0), T(0), T(25), T(25);
     bool in_single = false;
     for (int k = 0; k < 900; ++k) {
@@ -149,9 +149,7 @@ TEST_CASE_TEMPLATE("load-cell offsets: a step that fails in single support is ju
   };
   const auto kept = run(true);
   CHECK_FALSE(kept.second);
-  CHECK(double(kept.first.offsets()(3)) == doctest::Approx(-3.0).epsilon(1e-4));
-  CHECK(others(kept.first, 3) < 1e-6);
-  CHECK(kept.first.steps_detected() == 1);
+  check_only(kept.first, 3, -3.0);
   const auto transient = run(false);
   CHECK(transient.first.offsets().isZero(0));
   CHECK(transient.first.steps_detected() == 0);
@@ -162,10 +160,9 @@ TEST_CASE_TEMPLATE("load-cell offsets: pending() names a step being followed, fo
   // The controller's lift-off waits while a step of a cell of the lifting foot is being
   // followed: from the step's tick until its judgement at confirm_time (0.1 s).
   const T w = T(50);
-  auto o = enabled<T>();
   F<T> raw;
   raw << T(5), T(5), T(20), T(20);
-  for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+  auto o = settled<T>(raw, w, ms(0));
   CHECK_FALSE(o.pending(right_foot));
   CHECK_FALSE(o.pending(left_foot));
   raw(1) -= T(3);  // RI -3 N, the sum follows
@@ -192,10 +189,9 @@ TEST_CASE_TEMPLATE("load-cell offsets: a support cell's step in the lift is held
   // lifted at tick 0, LO +3 N for good at tick 100 (in the lift, before swing_settle), the
   // touchdown at tick 600. Expected: nothing in the swing (held), LO +3 N after the touchdown.
   const T w = T(50);
-  auto o = enabled<T>();
   F<T> raw;
   raw << T(2), T(2), T(5), T(41);
-  for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(2000), T(0.001), w, true);
+  auto o = settled<T>(raw, w, ms(2000));
   raw << T(0), T(0), T(7), T(43);
   for (int k = 0; k < 900; ++k) {
     if (k == 100) raw(3) += T(3);
@@ -204,17 +200,14 @@ TEST_CASE_TEMPLATE("load-cell offsets: a support cell's step in the lift is held
     o.update(raw, swinging ? right_foot : 0u, swinging ? ms(k) : ms(0), ms(2000), T(0.001), w, true);
     if (k == 599) CHECK(o.offsets().isZero(0));
   }
-  CHECK(double(o.offsets()(3)) == doctest::Approx(3.0).epsilon(1e-4));
-  CHECK(others(o, 3) < 1e-6);
-  CHECK(o.steps_detected() == 1);
+  check_only(o, 3, 3.0);
 
   // Traced: in that lift LI's load rose 0.6 N a tick, so the -3 N step changed LI by -2.4 N
   // and the sum by -3.0 N: off the 25 % share. By hand (double support): 0.8 N a tick rolling
   // from LO to LI for 60 ticks, LI -3 N at the 30th: LI's one-tick change -2.2 N, the sum's
   // -3 N; over the window LI rises. Against LI's trend the step is -3 N. Expected: LI -3 N.
-  auto p = enabled<T>();
   raw << T(5), T(5), T(5), T(35);
-  for (int k = 0; k < 200; ++k) p.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+  auto p = settled<T>(raw, w, ms(0));
   for (int k = 0; k < 400; ++k) {
     if (k < 60) {
       raw(2) += T(0.8);
@@ -223,13 +216,10 @@ TEST_CASE_TEMPLATE("load-cell offsets: a support cell's step in the lift is held
     if (k == 30) raw(2) -= T(3);
     p.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
   }
-  CHECK(double(p.offsets()(2)) == doctest::Approx(-3.0).epsilon(1e-4));
-  CHECK(others(p, 2) < 1e-6);
-  CHECK(p.steps_detected() == 1);
+  check_only(p, 2, -3.0);
   // The same roll without the step: nothing (its start and end are no steps).
-  auto q = enabled<T>();
   raw << T(5), T(5), T(5), T(35);
-  for (int k = 0; k < 200; ++k) q.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+  auto q = settled<T>(raw, w, ms(0));
   for (int k = 0; k < 400; ++k) {
     if (k < 60) {
       raw(2) += T(0.8);
@@ -254,10 +244,9 @@ TEST_CASE_TEMPLATE("load-cell offsets: a swing cell's step in the air stands aga
   // until the rival); at tick 64 LO +2.8 N with the sum, at tick 66 LO back with 1.5 N moving
   // from LI to RI. Expected: RO +3 N, nothing on the others.
   const T w = T(50);
-  auto o = enabled<T>();
   F<T> raw;
   raw << T(10), T(10), T(15), T(15);
-  for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(2000), T(0.001), w, true);
+  auto o = settled<T>(raw, w, ms(2000));
   raw << T(0), T(0), T(25), T(25);
   for (int k = 0; k < 1000; ++k) o.update(raw, right_foot, ms(k), ms(2000), T(0.001), w, true);  // to the approach
   F<T> load = raw;
@@ -276,16 +265,13 @@ TEST_CASE_TEMPLATE("load-cell offsets: a swing cell's step in the air stands aga
     o.update(read, swinging ? right_foot : 0u, swinging ? ms(1000 + k) : ms(0), ms(900), T(0.001), w, true, 0u,
              swinging ? 0x2u : 0u);
   }
-  CHECK(double(o.offsets()(0)) == doctest::Approx(3.0).epsilon(1e-4));
-  CHECK(others(o, 0) < 1e-6);
-  CHECK(o.steps_detected() == 1);
+  check_only(o, 0, 3.0);
 
   // A swing cell the monitor failed in the air (there it read a constant: stuck) is alive
   // once it steps: its own step is taken (rule 8). By hand: the same approach, RO failed
   // until the touchdown, no rival. Expected: RO +3 N.
-  auto p = enabled<T>();
   raw << T(10), T(10), T(15), T(15);
-  for (int k = 0; k < 200; ++k) p.update(raw, 0u, ms(0), ms(2000), T(0.001), w, true);
+  auto p = settled<T>(raw, w, ms(2000));
   raw << T(0), T(0), T(25), T(25);
   for (int k = 0; k < 1000; ++k) p.update(raw, right_foot, ms(k), ms(2000), T(0.001), w, true, 0x1u);
   load = raw;
@@ -297,9 +283,7 @@ TEST_CASE_TEMPLATE("load-cell offsets: a swing cell's step in the air stands aga
     p.update(read, swinging ? right_foot : 0u, swinging ? ms(1000 + k) : ms(0), ms(900), T(0.001), w, true,
              swinging ? 0x1u : 0u, swinging ? 0x2u : 0u);
   }
-  CHECK(double(p.offsets()(0)) == doctest::Approx(3.0).epsilon(1e-4));
-  CHECK(others(p, 0) < 1e-6);
-  CHECK(p.steps_detected() == 1);
+  check_only(p, 0, 3.0);
 }
 
 TEST_CASE_TEMPLATE("load-cell offsets: followed_step() gives only a step the sum has held (rule 17)", T, float,
@@ -310,10 +294,9 @@ TEST_CASE_TEMPLATE("load-cell offsets: followed_step() gives only a step the sum
   // step the sum follows): followed at first, then no longer (while still a candidate:
   // pending). A step the sum holds: RO +3 N, followed.
   const T w = T(50);
-  auto o = enabled<T>();
   F<T> raw;
   raw << T(5), T(5), T(20), T(20);
-  for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+  auto o = settled<T>(raw, w, ms(0));
   raw(2) -= T(5);
   o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
   CHECK(double(o.followed_step(2)) == doctest::Approx(-5.0).epsilon(1e-4));
@@ -331,9 +314,8 @@ TEST_CASE_TEMPLATE("load-cell offsets: followed_step() gives only a step the sum
   CHECK(o.offsets().isZero(0));
   CHECK(o.steps_detected() == 0);
 
-  auto p = enabled<T>();
   raw << T(5), T(5), T(20), T(20);
-  for (int k = 0; k < 200; ++k) p.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+  auto p = settled<T>(raw, w, ms(0));
   raw(0) += T(3);
   for (int k = 0; k < 30; ++k) p.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
   CHECK(double(p.followed_step(0)) == doctest::Approx(3.0).epsilon(1e-4));
@@ -350,27 +332,23 @@ TEST_CASE_TEMPLATE("load-cell offsets: the swing foot's re-zeroing keeps an in-a
   // air from tick 0 (window 0.25-0.4 s), RO +3 N at tick 399. Expected: RO +3 N by the in-air
   // test, step_window ticks later (the between-swings test, rule 16, would take 0.1 s).
   const T w = T(50);
-  auto o = enabled<T>();
   F<T> raw;
   raw << T(10), T(10), T(15), T(15);
-  for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(2000), T(0.001), w, true);
+  auto o = settled<T>(raw, w, ms(2000));
   raw << T(0), T(0), T(25), T(25);
   for (int k = 0; k < 420; ++k) {
     if (k == 399) raw(0) += T(3);
     o.update(raw, right_foot, ms(k), ms(2000), T(0.001), w, true);
   }
-  CHECK(double(o.offsets()(0)) == doctest::Approx(3.0).epsilon(1e-4));
-  CHECK(others(o, 0) < 1e-6);
-  CHECK(o.steps_detected() == 1);
+  check_only(o, 0, 3.0);
 
   // Traced (16): -3 N on the support foot's RI in the very tick the swing foot's re-zeroing
   // ended; the history started anew from the stepped reading, so no step was seen. By hand:
   // the right foot in the air, RO reading +2 N there (an offset, re-zeroed at tick 400: the
   // history is moved by it, so no step of RO appears either), LI -3 N at tick 400, the sum
   // steady. Expected: RO +2 N (the re-zeroing), LI -3 N (a step), in the single support.
-  auto p = enabled<T>();
   raw << T(10), T(10), T(15), T(15);
-  for (int k = 0; k < 200; ++k) p.update(raw, 0u, ms(0), ms(2000), T(0.001), w, true);
+  auto p = settled<T>(raw, w, ms(2000));
   raw << T(2), T(0), T(25), T(25);
   for (int k = 0; k < 700; ++k) {
     if (k == 400) raw(2) -= T(3);
@@ -392,10 +370,9 @@ TEST_CASE_TEMPLATE("load-cell offsets: a step held through a single support hide
   // step back: held in single support); in the approach (after air_end), the swing foot's RO
   // +3 N at tick 1200 with the sum. Expected: RO's step followed (pending, followed_step).
   const T w = T(50);
-  auto o = enabled<T>();
   F<T> raw;
   raw << T(10), T(10), T(15), T(15);
-  for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(900), T(0.001), w, true);
+  auto o = settled<T>(raw, w, ms(900));
   raw << T(0), T(0), T(25), T(25);
   for (int k = 0; k < 1210; ++k) {
     if (k == 100) raw(3) += T(4.5);
@@ -419,10 +396,9 @@ TEST_CASE_TEMPLATE("load-cell offsets: a held step that fails in the touchdown's
   // touchdown), judged twice too if it had been good on half: nothing.
   const T w = T(50);
   auto run = [&](bool offset) {
-    auto o = enabled<T>();
     F<T> raw;
     raw << T(10), T(10), T(15), T(15);
-    for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(900), T(0.001), w, true);
+    auto o = settled<T>(raw, w, ms(900));
     F<T> load;
     load << T(0), T(0), T(25), T(25);
     for (int k = 0; k < 1600; ++k) {
@@ -438,9 +414,7 @@ TEST_CASE_TEMPLATE("load-cell offsets: a held step that fails in the touchdown's
     return o;
   };
   const auto o = run(true);
-  CHECK(double(o.offsets()(0)) == doctest::Approx(3.0).epsilon(1e-4));
-  CHECK(others(o, 0) < 1e-6);
-  CHECK(o.steps_detected() == 1);
+  check_only(o, 0, 3.0);
   const auto t = run(false);
   CHECK(t.offsets().isZero(0));
   CHECK(t.steps_detected() == 0);
@@ -457,10 +431,9 @@ TEST_CASE_TEMPLATE("load-cell offsets: a swing cell's step just before its touch
   // step (RO back at the touchdown): nothing.
   const T w = T(50);
   auto run = [&](bool offset) {
-    auto o = enabled<T>();
     F<T> raw;
     raw << T(10), T(10), T(15), T(15);
-    for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(900), T(0.001), w, true);
+    auto o = settled<T>(raw, w, ms(900));
     F<T> load;
     load << T(0), T(0), T(25), T(25);
     for (int k = 0; k < 1600; ++k) {
@@ -475,9 +448,7 @@ TEST_CASE_TEMPLATE("load-cell offsets: a swing cell's step just before its touch
     return o;
   };
   const auto o = run(true);
-  CHECK(double(o.offsets()(0)) == doctest::Approx(3.0).epsilon(1e-4));
-  CHECK(others(o, 0) < 1e-6);
-  CHECK(o.steps_detected() == 1);
+  check_only(o, 0, 3.0);
   const auto t = run(false);
   CHECK(t.offsets().isZero(0));
   CHECK(t.steps_detected() == 0);
@@ -497,10 +468,9 @@ TEST_CASE_TEMPLATE("load-cell offsets: a lift's held transients and a touchdown'
   // double support, a transient RO +5 N with the sum at tick 1510, back at 1513. Expected:
   // LI -3 N, nothing else.
   const T w = T(50);
-  auto o = enabled<T>();
   F<T> raw;
   raw << T(10), T(10), T(15), T(15);
-  for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(900), T(0.001), w, true);
+  auto o = settled<T>(raw, w, ms(900));
   F<T> load;
   load << T(0), T(0), T(25), T(25);
   for (int k = 0; k < 2000; ++k) {
@@ -516,9 +486,7 @@ TEST_CASE_TEMPLATE("load-cell offsets: a lift's held transients and a touchdown'
     const bool swinging = k < 1500;
     o.update(read, swinging ? right_foot : 0u, swinging ? ms(k) : ms(0), ms(900), T(0.001), w, true);
   }
-  CHECK(double(o.offsets()(2)) == doctest::Approx(-3.0).epsilon(1e-4));
-  CHECK(others(o, 2) < 1e-6);
-  CHECK(o.steps_detected() == 1);
+  check_only(o, 2, -3.0);
 }
 
 TEST_CASE_TEMPLATE("load-cell offsets: pending_followed() names a step the sum holds, from step_window ticks (rule 22)",
@@ -531,10 +499,9 @@ TEST_CASE_TEMPLATE("load-cell offsets: pending_followed() names a step the sum h
   // hold it).
   const T w = T(50);
   auto run = [&](bool offset) {
-    auto o = enabled<T>();
     F<T> raw;
     raw << T(5), T(5), T(20), T(20);
-    for (int k = 0; k < 200; ++k) o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+    auto o = settled<T>(raw, w, ms(0));
     raw(1) -= T(3);
     int first = -1, last = -1, pending = 0;
     for (int k = 0; k < 200; ++k) {
@@ -576,10 +543,9 @@ TEST_CASE_TEMPLATE("load-cell offsets: an older candidate about as large does no
   // 10 to 69 the load rolls from RO to LO (0.1 N a tick, the sum flat); at tick 78 LO -3 N
   // with the sum, for good. Expected: LO -3 N, nothing else.
   const T w = T(50);
-  auto o = enabled<T>();
   F<T> raw;
   raw << T(25), T(12.5), T(10), T(2.5);
-  for (int k = 0; k < 300; ++k) o.update(raw, 0u, ms(0), ms(0), T(0.001), w, true);
+  auto o = settled<T>(raw, w, ms(0), 300);
   for (int k = 0; k < 400; ++k) {
     F<T> read = raw;
     if (k >= 10 && k < 70) {
@@ -591,7 +557,5 @@ TEST_CASE_TEMPLATE("load-cell offsets: an older candidate about as large does no
     if (k >= 78) read(3) -= T(3);
     o.update(read, 0u, ms(0), ms(0), T(0.001), w, true);
   }
-  CHECK(double(o.offsets()(3)) == doctest::Approx(-3.0).epsilon(1e-4));
-  CHECK(others(o, 3) < 1e-6);
-  CHECK(o.steps_detected() == 1);
+  check_only(o, 3, -3.0);
 }
