@@ -601,8 +601,8 @@ TEST_SUITE("faults_slope") {
     check_offset_learned(offset_run("bias=+3:LI@39.728", 0.15, 2, false), 2, 3.0);  // rule 19
   }
   // The falls left by rules 15-19 on the random-onset draw kept aside then (--draw 17), on
-  // draw 7 and at the fixed onsets (the same section, 20-24), no tare: each fell on the code
-  // before its rule.
+  // draw 7, at the fixed onsets and on draw 13 with rules 20-24 (the same section, 20-25), no
+  // tare: each fell on the code before its rule.
   TEST_CASE("offset +3 N on the swing foot's RO 23 ms before its touchdown (-0.15 rad, seed 1)") {
     check_offset_learned(offset_run("bias=+3:RO@54.489", -0.15, 1, false), 0, 3.0);  // rule 20
   }
@@ -617,6 +617,9 @@ TEST_SUITE("faults_slope") {
   }
   TEST_CASE("offset -3 N on LO 78 ms after a contact transient's dip of LO (-0.15 rad, seed 6)") {
     check_offset_learned(offset_run("bias=-3:LO@21.1", -0.15, 6, false), 3, -3.0);  // rule 24
+  }
+  TEST_CASE("offset -3 N on RI learned 1.8 s after its step, the weight estimate drawn down (+0.15 rad, seed 3)") {
+    check_offset_learned(offset_run("bias=-3:RI@38.109", 0.15, 3, false), 1, -3.0);  // rule 25
   }
   // +2 N on all four cells at 20 s, 1.7 s into a single support, no tare: no one-cell step, so
   // nothing was learned; with the measured CoP scaled by W / (W + 8 N) every run of the matrix

@@ -1,9 +1,10 @@
 // SPDX-License-Identifier: MIT
-// LoadCellOffsets (estimation/load_cell_offsets.hpp) around the swing: the rules 8-13, 15-22
-// and 24 of docs/robustness.md, "Contact transients at the switches", each traced on a Box2D
-// run with a +-3 N offset appearing at a random time (rule 24: at a fixed one). Inputs are
-// hand-made force sequences; every expected offset is the value the sequence was built with.
-// Each case fails on the code before its rule (rule 23's case is in test_stepping_controller.cpp).
+// LoadCellOffsets (estimation/load_cell_offsets.hpp) around the swing: the rules 8-13,
+// 15-22, 24 and 25 of docs/robustness.md, "Contact transients at the switches", each traced
+// on a Box2D run with a +-3 N offset appearing at a random time (rule 24: at a fixed one).
+// Inputs are hand-made force sequences; every expected offset is the value the sequence was
+// built with. Each case fails on the code before its rule (rule 23's case, and the
+// controller's part of rule 25, are in test_stepping_controller.cpp).
 #include <doctest/doctest.h>
 #include <poise/poise.hpp>
 
@@ -558,4 +559,32 @@ TEST_CASE_TEMPLATE("load-cell offsets: an older candidate about as large does no
     o.update(read, 0u, ms(0), ms(0), T(0.001), w, true);
   }
   check_only(o, 3, -3.0);
+}
+
+TEST_CASE_TEMPLATE("load-cell offsets: step_applied() and weight_at_step() name a step's weight (rule 25)", T, float,
+                   double) {
+  // The controller puts its weight estimate back to the one of the tick a learned step was
+  // seen. By hand, in double support: RI -3 N with the sum at tick 0, the weight passed 50 N
+  // until then and 49 N after (an estimate drawn toward the offset). Expected: on the one tick
+  // the step is applied (its confirm time, 0.1 s), step_applied() and weight_at_step() = 50 N;
+  // on no other tick step_applied().
+  F<T> raw;
+  raw << T(5), T(5), T(20), T(20);
+  auto o = settled<T>(raw, T(50), ms(0));
+  CHECK_FALSE(o.step_applied());
+  raw(1) -= T(3);
+  o.update(raw, 0u, ms(0), ms(0), T(0.001), T(50), true);
+  int applied = 0, at = -1;
+  for (int k = 1; k < 300; ++k) {
+    o.update(raw, 0u, ms(0), ms(0), T(0.001), T(49.5), true);
+    if (o.step_applied()) {
+      ++applied;
+      at = k;
+      CHECK(double(o.weight_at_step()) == 50.0);
+    }
+  }
+  CHECK(applied == 1);
+  CHECK(at >= 99);
+  CHECK(at <= 101);
+  CHECK(double(o.offsets()(1)) == doctest::Approx(-3.0).epsilon(1e-4));
 }

@@ -460,3 +460,33 @@ TEST_CASE("sensor monitor: a suspect point's deficit is not learned into the wei
   for (int k = 0; k < 3000; ++k) held.update(dead, 0xFu, 0.001, poise::Duration::from_seconds(0.001), c);
   CHECK(held.weight() == doctest::Approx(47.0 + 3.0 * std::pow(1.0 - a, 3000)).epsilon(1e-9));  // as without it
 }
+
+TEST_CASE("sensor monitor: restore_weight() puts a valid estimate back, and refuses bad values") {
+  // W = 50 N on four cells, noise-free, dt = 1 ms (as above). From 2 s cell 1 reads 3 N less
+  // (an offset inside the band): after 1 s the low-pass has drawn W to
+  // 50 - 3 (1 - (1 - a)^1000), a = 0.001 / 2.001. restore_weight(50) puts it back; NaN, Inf,
+  // 0 and a negative value leave it as it is, and so does any value before the warm-up's end.
+  using Mon = poise::SensorMonitor<double, 4>;
+  const Eigen::Vector4d load(20.0, 15.0, 12.0, 3.0);
+  const double a = 0.001 / (2.0 + 0.001);
+  const poise::Duration step = poise::Duration::from_seconds(0.001);
+  Mon m;
+  Mon::Check c;
+  m.restore_weight(50.0);  // before any reading: nothing
+  CHECK_FALSE(m.weight_valid());
+  CHECK(m.weight() == 0.0);
+  for (int k = 0; k < 2000; ++k) m.update(load, 0xFu, 0.001, step, c);
+  REQUIRE(m.weight_valid());
+  Eigen::Vector4d offset = load;
+  offset(1) -= 3.0;
+  for (int k = 0; k < 1000; ++k) m.update(offset, 0xFu, 0.001, step, c);
+  const double drawn = 50.0 - 3.0 * (1.0 - std::pow(1.0 - a, 1000));
+  CHECK(m.weight() == doctest::Approx(drawn).epsilon(1e-9));
+  for (double bad : {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(), 0.0, -50.0}) {
+    m.restore_weight(bad);
+    CHECK(m.weight() == doctest::Approx(drawn).epsilon(1e-9));
+  }
+  m.restore_weight(50.0);
+  CHECK(m.weight() == 50.0);
+  CHECK(m.weight_valid());
+}

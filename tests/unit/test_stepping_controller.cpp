@@ -336,7 +336,8 @@ TEST_CASE_TEMPLATE("controller: a cell dying under a loaded foot is failed and r
   CHECK((cmd.failed_points & 1u) == 0u);
 }
 
-TEST_CASE_TEMPLATE("controller: a learned offset leaves the force low-pass at once (rule 23)", T, float, double) {
+TEST_CASE_TEMPLATE("controller: a learned offset leaves the force low-pass at once, and the weight estimate (rules 23, 25)",
+                   T, float, double) {
   // Traced (with a first version of rule 22): -3 N on LO learned 2 ms before a lift-off; the
   // 20 Hz low-pass still carried the old error, the filtered CoP was 6 mm off and allowed the
   // lift-off, and the robot fell back onto the swing foot (docs/robustness.md, "Contact transients at the switches", 23). By
@@ -344,7 +345,8 @@ TEST_CASE_TEMPLATE("controller: a learned offset leaves the force low-pass at on
   // constant; the weight estimate valid after 0.5 s); from tick 700 RI reads 3 N more (the sum follows: an offset). Until it is
   // learned the measured CoP is that of the biased readings, eq. (18):
   // 3 N * x_RI / (W + 3 N), x_RI = -(x_f - l_f); from the tick it is learned, that of the
-  // true forces, 0.
+  // true forces, 0. Rule 25: the monitor's weight estimate, which the low-pass (2 s) drew toward
+  // the offset while it was being confirmed, is back at its value of the tick before the step.
   poise::LateralSteppingConfig<T> c;
   REQUIRE(double(c.sensing.force_filter_hz) > 0.0);  // the default low-pass is on
   poise::LateralSteppingController<T> ctl(c);
@@ -352,7 +354,7 @@ TEST_CASE_TEMPLATE("controller: a learned offset leaves the force low-pass at on
   typename poise::LateralSteppingController<T>::Command cmd;
   const double x_ri = -(double(c.robot.chain.half_stance) - double(c.robot.chain.half_foot_width));
   int learned = -1;
-  double w = 0.0, cop_before = 1.0;
+  double w = 0.0, cop_before = 1.0, w_estimate = 0.0, w_drawn = 0.0;
   int after = 0;
   for (int k = 0; k < 1000 && after < 20; ++k) {
     auto m = plant.measure(cmd);
@@ -360,16 +362,24 @@ TEST_CASE_TEMPLATE("controller: a learned offset leaves the force low-pass at on
     if (k >= 700) m.forces(1) += T(3);
     cmd = ctl.update(m);
     REQUIRE(cmd.phase == Phase::balance);
-    if (k == 699) CHECK(std::fabs(double(cmd.cop)) < 1e-6);
+    if (k == 699) {
+      CHECK(std::fabs(double(cmd.cop)) < 1e-6);
+      w_estimate = double(ctl.sensor_monitor().weight());
+    }
     if (learned < 0 && ctl.load_cell_offsets().offsets()(1) != T(0)) learned = k;
-    if (k >= 700 && learned < 0) cop_before = double(cmd.cop);
+    if (k >= 700 && learned < 0) {
+      cop_before = double(cmd.cop);
+      w_drawn = double(ctl.sensor_monitor().weight());
+    }
     if (learned >= 0) {  // the tick it is learned and the 19 after
       CHECK(double(ctl.load_cell_offsets().offsets()(1)) == doctest::Approx(3.0).epsilon(1e-4));
       CHECK(std::fabs(double(cmd.cop)) < 1e-5);
+      if (after == 0) CHECK(std::fabs(double(ctl.sensor_monitor().weight()) - w_estimate) < 1e-4);
       ++after;
     }
   }
   REQUIRE(learned > 700);
   CHECK(after == 20);
   CHECK(cop_before == doctest::Approx(3.0 * x_ri / (w + 3.0)).epsilon(1e-3));
+  CHECK(w_drawn - w_estimate > 0.05);  // drawn toward the offset while it was confirmed
 }

@@ -291,6 +291,9 @@ class LateralSteppingController {
         // 6 mm off, allowed; the robot fell back onto the swing foot; docs/robustness.md,
         // "Contact transients at the switches", 23).
         if (have_filter_) filtered_ -= offsets_.offsets() - before;
+        // The weight estimate followed the offset from its step on; the step taken out, the
+        // sum is the weight as it was then (the same section, 25).
+        if (offsets_.step_applied()) monitor_.restore_weight(offsets_.weight_at_step());
       }
       offsets_.correct(m.forces, forces_);
     } else {

@@ -194,6 +194,7 @@ class LoadCellOffsets {
   void update(const Forces& raw, std::uint32_t swing_mask, Duration in_swing, Duration air_end, const Scalar& dt,
               const Scalar& weight, bool weight_valid, std::uint32_t failed_mask = 0u,
               std::uint32_t suspect_mask = 0u) noexcept {
+    step_applied_ = false;
     if (!config_ok_ || !config_.enabled) return;
     failed_ = failed_mask | suspect_mask;
     suspect_ = suspect_mask;
@@ -342,6 +343,16 @@ class LoadCellOffsets {
     }
     return Scalar(0);
   }
+  /// True when this tick's update() applied a step between swings (source 3);
+  /// weight_at_step() is then the weight estimate passed on the tick the step was seen. The
+  /// robot's weight does not change, so the caller's weight estimate, which followed the
+  /// offset in the sum from then on, belongs back there (SensorMonitor::restore_weight;
+  /// measured: a -3 N offset of RI learned 1.8 s after its step, the estimate 1.8 N low by
+  /// then; a contact transient's +2.0 N on RO 0.5 s later was confirmed against it, a false
+  /// offset, and the robot fell at RO's next lift-off; docs/robustness.md, "Contact
+  /// transients at the switches", 25).
+  bool step_applied() const noexcept { return step_applied_; }
+  const Scalar& weight_at_step() const noexcept { return weight_at_step_; }
   const Forces& tare_offsets() const noexcept { return tare_; }
   int steps_detected() const noexcept { return steps_; }
   int rezeroed() const noexcept { return rezeroed_; }
@@ -730,6 +741,8 @@ class LoadCellOffsets {
           apply(k.cell, k.delta);
         }
         ++steps_;
+        step_applied_ = true;
+        weight_at_step_ = k.weight;
         clear_history();  // the corrected readings change: start the history anew
         return;
       }
@@ -1083,6 +1096,8 @@ class LoadCellOffsets {
   bool window_done_ = false;
   int steps_ = 0;
   int rezeroed_ = 0;
+  bool step_applied_ = false;           // update(): this tick applied a step of source 3
+  Scalar weight_at_step_ = Scalar(0);   // [N] its weight estimate when it was seen
   std::uint32_t swing_ = 0u;  // detect_step: the swing foot's cells (0 in double support)
   std::uint32_t failed_support_ = 0u;  // detect_step: failed_ less the swing foot's cells
 };

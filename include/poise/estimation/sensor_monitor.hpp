@@ -186,6 +186,15 @@ class SensorMonitor {
 
   Scalar weight() const noexcept { return weight_; }
   bool weight_valid() const noexcept { return weight_ok_; }
+  /// Puts a valid weight estimate back to `w` (finite and > 0; else, or before the warm-up
+  /// is over, nothing). For a caller that learns a load-cell offset: the low-pass drew W
+  /// toward the offset from its onset (59 % of it in 1.8 s at the 2 s time constant), and
+  /// with the offset taken out the sum is W's old value again (LateralSteppingController:
+  /// the estimate at the offset's step; docs/robustness.md, "Contact transients at the
+  /// switches", 25).
+  void restore_weight(const Scalar& w) noexcept {
+    if (weight_ok_ && is_finite(w) && w > Scalar(0)) weight_ = w;
+  }
   /// Ticks in a row the sum must stay below W - band before a new zero (dead-cell) verdict:
   /// stuck_ticks / 5, at least 1.
   int zero_confirm_ticks() const noexcept { return low_ticks_needed_; }
