@@ -13,11 +13,12 @@ showed was traced and fixed against them, so they are no longer an independent m
 `random` (480 runs): every cell x both signs x the slopes x 20 onsets drawn uniformly from
 [0.5, 60] s, each with a seed drawn from 1-10 (Python's random.Random(N), N = --draw,
 20261222 by default: the same runs every time). docs/robustness.md also reports --draw 7,
---draw 11, --draw 13 and --draw 17; the falls of 20261222 and 7 were traced for the
-estimator's rules 8-13, 11 was kept aside until rules 8-13 were in, 13 from all of them;
-the falls of all four were traced for rules 14-19, and 17 was kept aside from those. Prints the falls (each
-run's flags, fall time, the estimated offsets) and a count; writes OUTDIR/I.summary.json for
-run I of the list.
+--draw 11, --draw 13, --draw 17 and --draw 19; the falls of 20261222 and 7 were traced for
+the estimator's rules 8-13, 11 was kept aside until rules 8-13 were in, 13 from all of them;
+the falls of all four were traced for rules 14-19, and 17 was kept aside from those; the
+falls of 17, 7 and 13 were traced for rules 20-25, and 19 was kept aside from those. Prints
+the falls (each run's flags, fall time, the estimated offsets) and a count; writes
+OUTDIR/I.summary.json for run I of the list.
 """
 import argparse
 import concurrent.futures

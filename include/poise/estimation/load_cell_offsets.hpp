@@ -30,7 +30,7 @@
 ///    other cells flat) is a shift of every
 ///    one's zero (a shared amplifier or reference): an offset of each, confirmed the same way
 ///    (its own candidate slot). Changes are taken over
-///    one tick and over `step_window` ticks, and up to four candidates are followed at once, so
+///    one tick and over `step_window` ticks, and up to eight candidates are followed at once, so
 ///    a transient that coincides with a step does not hide it. Under noise a one-tick change
 ///    must clear `noise_factor` standard deviations of the cell's one-tick change (8.5 N at
 ///    1 N of noise), which hides a 3 N offset; so on such noisy cells changes are also taken
@@ -49,11 +49,15 @@
 ///    load rolling fast between a foot's cells); the swing foot's re-zeroing keeps the support
 ///    cells' candidates and a spread cell's in-air step, and moves the history by its
 ///    correction (a step just after it is seen); a swing cell's failure or suspicion in the
-///    air, and a cell's own suspicion after its step, stop no verdict; a held step that fails
-///    in the touchdown is judged once more if the sum held it. `pending()` tells the
-///    controller a step of the foot about to lift is being followed (its lift-off waits on
-///    it); `followed_step()` gives a step the sum has held, which the controller's zero-cell
-///    scan discounts (a foot-mate reading zero beside it is no suspect).
+///    air, and a cell's own suspicion after its step, stop no verdict; a held step, or a swing
+///    cell's step taken just before its touchdown, that fails in the touchdown is judged once
+///    more if the sum held it; a step is taken for one already followed only within
+///    `step_window` ticks of it. `pending()` tells the controller a step of the foot about to
+///    lift is being followed (its lift-off waits on it), `pending_followed()` one the sum has
+///    held (the lift-off waits on it longer); `followed_step()` gives a step the sum has held,
+///    which the controller's zero-cell scan discounts (a foot-mate reading zero beside it is
+///    no suspect); `step_applied()` and `weight_at_step()` let the caller put its weight
+///    estimate back to the one at a learned step's onset.
 ///
 /// Offsets beyond `max_offset` are not applied: such a cell is a fault, left to the monitor;
 /// so are cells the monitor failed (`failed_mask`) and steps onto a zero reading while the
