@@ -336,17 +336,18 @@ TEST_CASE_TEMPLATE("controller: a cell dying under a loaded foot is failed and r
   CHECK((cmd.failed_points & 1u) == 0u);
 }
 
-TEST_CASE_TEMPLATE("controller: a learned offset leaves the force low-pass at once, and the weight estimate (rules 23, 25)",
-                   T, float, double) {
+TEST_CASE_TEMPLATE("controller: a learned offset leaves the low-pass and the weight estimate at once (rules 23, 25)", T,
+                   float, double) {
   // Traced (with a first version of rule 22): -3 N on LO learned 2 ms before a lift-off; the
   // 20 Hz low-pass still carried the old error, the filtered CoP was 6 mm off and allowed the
-  // lift-off, and the robot fell back onto the swing foot (docs/robustness.md, "Contact transients at the switches", 23). By
-  // hand: the scripted plant in its first balance phase (CoP reference 0: every cell W / 4,
-  // constant; the weight estimate valid after 0.5 s); from tick 700 RI reads 3 N more (the sum follows: an offset). Until it is
-  // learned the measured CoP is that of the biased readings, eq. (18):
-  // 3 N * x_RI / (W + 3 N), x_RI = -(x_f - l_f); from the tick it is learned, that of the
-  // true forces, 0. Rule 25: the monitor's weight estimate, which the low-pass (2 s) drew toward
-  // the offset while it was being confirmed, is back at its value of the tick before the step.
+  // lift-off, and the robot fell back onto the swing foot (docs/robustness.md, "Contact
+  // transients at the switches", 23). By hand: the scripted plant in its first balance phase (CoP
+  // reference 0: every cell W / 4, constant; the weight estimate valid after 0.5 s); from tick
+  // 700 RI reads 3 N more (the sum follows: an offset). Until it is learned the measured CoP is
+  // that of the biased readings, eq. (18): 3 N * x_RI / (W + 3 N), x_RI = -(x_f - l_f); from the
+  // tick it is learned, that of the true forces, 0. Rule 25: the monitor's weight estimate, which
+  // the low-pass (2 s) drew toward the offset while it was being confirmed, is back at its value
+  // of the tick before the step.
   poise::LateralSteppingConfig<T> c;
   REQUIRE(double(c.sensing.force_filter_hz) > 0.0);  // the default low-pass is on
   poise::LateralSteppingController<T> ctl(c);

@@ -527,7 +527,7 @@ class LateralSteppingController {
     const Phase ph = machine_.phase();
     const std::uint32_t foot = foot_mask(foot_index(other(machine_.support())));
     if (!(ph == Phase::shift_to_left || ph == Phase::shift_to_right)) {
-      offset_wait_ = offset_wait_followed_ = 0;  // the bounds are per shift: candidates one after another wait them once
+      offset_wait_ = offset_wait_followed_ = 0;  // per shift: candidates one after another wait the bounds once
       return false;
     }
     if (!offsets_.active() || !offsets_.pending(foot)) return false;
