@@ -4,14 +4,14 @@
 # and the closed-loop simulation speed (see docs/benchmarks.md).
 find_package(benchmark REQUIRED)
 
-if(NOT TARGET poise_box2d_sim)
-  add_subdirectory(${PROJECT_SOURCE_DIR}/examples/box2d ${CMAKE_BINARY_DIR}/box2d_for_benchmarks)
+if(NOT TARGET poise_sim)
+  add_subdirectory(${PROJECT_SOURCE_DIR}/examples/sim ${CMAKE_BINARY_DIR}/sim_for_benchmarks)
 endif()
 
 file(GLOB POISE_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_executable(poise_bench ${POISE_BENCH_SOURCES})
 target_include_directories(poise_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(poise_bench PRIVATE poise::poise poise::box2d_sim benchmark::benchmark)
+target_link_libraries(poise_bench PRIVATE poise::poise poise::sim benchmark::benchmark)
 set_target_properties(poise_bench PROPERTIES
   OUTPUT_NAME poise-bench
   CXX_STANDARD 17

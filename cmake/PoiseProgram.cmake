@@ -2,7 +2,7 @@
 # poise_program_properties(target output_name): the common settings of the project's example
 # and demo programs: C++17 without extensions, warnings on, and the binary named
 # output_name in ${CMAKE_BINARY_DIR}/examples for every configuration (multi-config
-# generators included). Used by examples/ and examples/box2d/ (which tests/ may add first).
+# generators included). Used by examples/ and examples/sim/ (which tests/ may add first).
 function(poise_program_properties target output_name)
   set_target_properties(${target} PROPERTIES
     OUTPUT_NAME ${output_name}

@@ -8,7 +8,7 @@ function(poise_add_example target output_name source)
   poise_program_properties(${target} ${output_name})
 endfunction()
 
-add_subdirectory(box2d)
+add_subdirectory(sim)
 
 poise_add_example(poise_example_cop_torque poise-example-cop-torque 01_cop_and_torque.cpp)
 poise_add_example(poise_example_phase_timeline poise-example-phase-timeline 02_phase_timeline.cpp)

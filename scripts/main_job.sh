@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
 #
-# The main job: builds the Box2D demo (Release, the `release` preset, only the
-# poise-lateral-stepping target and what it links: about 10 objects), runs the default
-# lateral-stepping scenarios (120 s each) into one folder, draws the figures of the key runs
-# and writes the results table.
+# The main job: builds the stepping demo (Release, the `release` preset, only the
+# poise-lateral-stepping target and what it links: about 15 objects), runs the default
+# lateral-stepping scenarios (120 s each) into one folder, in Box2D and, for the flat,
+# +-0.2 rad and slope-schedule cop runs, also in MuJoCo (skipped, with a note in the log,
+# when the binary was built without MuJoCo), draws the figures of the key runs and writes
+# the results table.
 #
 #   scripts/main_job.sh [OUTDIR]
 #
@@ -67,8 +69,21 @@ scenarios=(
   "cop_foot0.015_slope_0.2|0|--controller cop --foot-half-width 0.015 --slope 0.2"
   "cop_noise0.5_slope_0.2|0|--controller cop --seed 1 --force-noise 0.5 --slope 0.2"
   "cop_schedule|1|--controller cop --slope-schedule 0:0,30:0.2,60:-0.2,120:0"
+  "mujoco_cop_flat|0|--engine mujoco --controller cop --slope 0"
+  "mujoco_cop_slope_-0.2|0|--engine mujoco --controller cop --slope -0.2"
+  "mujoco_cop_slope_0.2|1|--engine mujoco --controller cop --slope 0.2"
+  "mujoco_cop_schedule|0|--engine mujoco --controller cop --slope-schedule 0:0,30:0.2,60:-0.2,120:0"
 )
 
+# A build without MuJoCo (POISE_BUILD_MUJOCO off or not found) runs the Box2D scenarios only.
+if "${bin}" --help | grep -q "mujoco (not in this build)"; then
+  kept=()
+  for entry in "${scenarios[@]}"; do
+    [[ "${entry}" == *"--engine mujoco"* ]] || kept+=("${entry}")
+  done
+  echo "main_job.sh: this poise-lateral-stepping has no MuJoCo: its $(( ${#scenarios[@]} - ${#kept[@]} )) MuJoCo scenarios are skipped" | tee -a "${log}"
+  scenarios=("${kept[@]}")
+fi
 echo "main_job.sh: ${#scenarios[@]} scenarios, ${duration} s each, into ${outdir}" | tee -a "${log}"
 for entry in "${scenarios[@]}"; do
   IFS='|' read -r name figures args <<< "${entry}"

@@ -4,7 +4,8 @@
 cell offset of +-3 N appearing at any time from 0 to 60 s, every cell, both signs, slopes 0
 and +-0.15 rad), run with poise-lateral-stepping (120 s each, noise-free).
 
-    scripts/offset_matrix.py BIN OUTDIR [--set fixed|random] [--draw N] [--jobs N] [--extra "FLAGS"]
+    scripts/offset_matrix.py BIN OUTDIR [--set fixed|random] [--draw N] [--jobs N]
+                             [--engine box2d|mujoco] [--extra "FLAGS"]
     scripts/offset_matrix.py --list [--set fixed|random] [--draw N]
 
 `fixed` (1440 runs): every cell x both signs x the onsets 0 s (with the start-up tare),
@@ -75,6 +76,8 @@ def main():
     ap.add_argument("--set", default="random", choices=("fixed", "random"))
     ap.add_argument("--draw", type=int, default=20261222, help="generator seed of --set random")
     ap.add_argument("--jobs", type=int, default=1)
+    ap.add_argument("--engine", default="box2d", choices=("box2d", "mujoco"),
+                    help="the plant's engine (poise-lateral-stepping --engine)")
     ap.add_argument("--extra", default="")
     a = ap.parse_args()
     rs = runs(a.set, a.draw)
@@ -85,7 +88,7 @@ def main():
     if a.bin is None or a.outdir is None:
         ap.error("BIN and OUTDIR are required (or --list)")
     os.makedirs(a.outdir, exist_ok=True)
-    extra = a.extra.split()
+    extra = ["--engine", a.engine] + a.extra.split()
     with concurrent.futures.ThreadPoolExecutor(max_workers=a.jobs) as ex:
         res = list(ex.map(lambda j: run(a.bin, a.outdir, j[0], j[1], extra), enumerate(rs)))
     errors = [(f, r) for f, r in zip(rs, res) if r.get("error")]

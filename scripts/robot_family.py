@@ -5,7 +5,7 @@ described to poise-lateral-stepping by its dimensions (plant and controller alik
 controller's settings built by make_stepping_config) and run on 0 and +-0.15 rad.
 
     scripts/robot_family.py BIN OUTDIR [--duration S] [--jobs N] [--set corners|axes|all]
-                            [--extra "FLAGS"]
+                            [--engine box2d|mujoco] [--extra "FLAGS"]
     scripts/robot_family.py --list [--set corners|axes|all]
 
 Family: x_f/L in {0.25, 0.35, 0.45}, L in {0.15, 0.20, 0.30} m, l_f in {0.012, 0.02,
@@ -74,6 +74,8 @@ def main():
     ap.add_argument("--duration", type=float, default=120.0)
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--set", default="all", choices=("axes", "corners", "all"))
+    ap.add_argument("--engine", default="box2d", choices=("box2d", "mujoco"),
+                    help="the plant's engine (poise-lateral-stepping --engine)")
     ap.add_argument("--extra", default="")
     a = ap.parse_args()
     if a.list:
@@ -83,7 +85,7 @@ def main():
     if a.bin is None or a.outdir is None:
         ap.error("BIN and OUTDIR are required (or --list)")
     os.makedirs(a.outdir, exist_ok=True)
-    extra = a.extra.split()
+    extra = ["--engine", a.engine] + a.extra.split()
     rs = robots(a.set)
     jobs = [(r, s) for r in rs for s in SLOPES]
     with concurrent.futures.ThreadPoolExecutor(max_workers=a.jobs) as ex:

@@ -67,7 +67,7 @@ fi
   echo "machine with ${cpus} CPUs (load average ${load} when it ended). Everything below except"
   echo "the wall time is deterministic for a given build: each run is one Box2D world, seeded per"
   echo "episode, whatever the thread count. The robot, controllers and disturbances are those of"
-  echo "\`poise-lateral-stepping\` ([examples/box2d/STEPPING.md](../examples/box2d/STEPPING.md));"
+  echo "\`poise-lateral-stepping\` ([examples/sim/STEPPING.md](../examples/sim/STEPPING.md));"
   echo "the controllers are never told the slope, the mass mismatch or the faults."
   echo
   echo "![fall rate per slope and mass-scale bin, cop and replay](figures/stability_map.png)"

@@ -65,6 +65,8 @@ endforeach()
 add_subdirectory(headers)
 add_subdirectory(readme)
 add_subdirectory(box2d)
+add_subdirectory(plant)
+add_subdirectory(mujoco)
 add_subdirectory(packaging)
 # Optional parts that live in their own folders (each adds its CTest entries).
 foreach(part baselines mcu)

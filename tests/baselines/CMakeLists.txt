@@ -6,15 +6,15 @@
 if(NOT TARGET doctest::doctest)
   find_package(doctest REQUIRED)
 endif()
-if(NOT TARGET poise_box2d_sim)
-  add_subdirectory(${PROJECT_SOURCE_DIR}/examples/box2d ${CMAKE_BINARY_DIR}/box2d_for_baselines)
+if(NOT TARGET poise_sim)
+  add_subdirectory(${PROJECT_SOURCE_DIR}/examples/sim ${CMAKE_BINARY_DIR}/sim_for_baselines)
 endif()
 
 add_executable(poise_baselines_test
   test_baselines.cpp
   ${PROJECT_SOURCE_DIR}/benchmarks/src/bench_inputs.cpp)
 target_include_directories(poise_baselines_test PRIVATE ${PROJECT_SOURCE_DIR}/benchmarks)
-target_link_libraries(poise_baselines_test PRIVATE poise_doctest_main_cxx17 poise::poise poise::box2d_sim doctest::doctest)
+target_link_libraries(poise_baselines_test PRIVATE poise_doctest_main_cxx17 poise::poise poise::sim doctest::doctest)
 set_target_properties(poise_baselines_test PROPERTIES
   CXX_STANDARD 17
   CXX_STANDARD_REQUIRED ON

@@ -1,23 +1,20 @@
 # SPDX-License-Identifier: MIT
-# Tests of the Box2D plant (examples/box2d): executable poise_box2d_tests, CTest box2d_plant.
+# Box2D's own plant tests (examples/box2d; the engine-generic ones are tests/plant) and the
+# closed-loop scenarios in Box2D: executables poise_box2d_tests (CTest box2d_plant) and
+# poise_box2d_stepping_tests.
 if(NOT TARGET doctest::doctest)
   find_package(doctest REQUIRED)
 endif()
-if(NOT TARGET poise_box2d_sim)
-  # The examples are off (or added later): build the simulation library here. Its
+if(NOT TARGET poise_sim)
+  # The examples are off (or added later): build the simulation libraries here. Their
   # CMakeLists returns early when the target already exists.
-  add_subdirectory(${CMAKE_CURRENT_SOURCE_DIR}/../../examples/box2d
-                   ${CMAKE_CURRENT_BINARY_DIR}/poise_box2d_sim)
+  add_subdirectory(${CMAKE_CURRENT_SOURCE_DIR}/../../examples/sim ${CMAKE_CURRENT_BINARY_DIR}/poise_sim)
 endif()
 
 add_executable(poise_box2d_tests
-  test_build_pose.cpp
-  test_torque_mapping.cpp
-  test_statics.cpp
-  test_hold_and_fall.cpp
-  test_slope_schedule.cpp
-  test_cost.cpp)
-target_link_libraries(poise_box2d_tests PRIVATE poise_doctest_main_cxx17 poise::box2d_sim doctest::doctest)
+  test_box2d_bodies.cpp
+  test_slope_schedule.cpp)
+target_link_libraries(poise_box2d_tests PRIVATE poise_doctest_main_cxx17 poise::sim doctest::doctest)
 set_target_properties(poise_box2d_tests PROPERTIES
   CXX_STANDARD 17
   CXX_STANDARD_REQUIRED ON
@@ -34,7 +31,7 @@ add_executable(poise_box2d_stepping_tests
   test_stepping_cli.cpp
   test_faults.cpp
   test_robot_family.cpp)
-target_link_libraries(poise_box2d_stepping_tests PRIVATE poise_doctest_main_cxx17 poise::box2d_sim doctest::doctest)
+target_link_libraries(poise_box2d_stepping_tests PRIVATE poise_doctest_main_cxx17 poise::sim doctest::doctest)
 set_target_properties(poise_box2d_stepping_tests PROPERTIES
   CXX_STANDARD 17
   CXX_STANDARD_REQUIRED ON
@@ -59,7 +56,7 @@ endforeach()
 # load-cell offset estimation became the default and are in faults_flat / faults_slope.
 
 if(TARGET poise_lateral_stepping)
-  foreach(mode help bad summary plot_missing outputs)
+  foreach(mode help bad summary plot_missing outputs engines)
     add_test(NAME box2d_stepping_cli_${mode}
              COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:poise_lateral_stepping> -DMODE=${mode}
                      -DWORK=${CMAKE_CURRENT_BINARY_DIR}/stepping_cli_${mode}

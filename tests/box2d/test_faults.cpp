@@ -140,7 +140,7 @@ SteppingSummary run_with(const std::vector<SensorFault>& faults, double duration
   if (more) more(sc);
   if (trace != nullptr) sc.on_measurement = [trace](const SteppingInput& m) { trace->push_back(m); };
   if (truth != nullptr) {
-    sc.on_tick = [truth](poise_sim::Box2DRobot&, const poise_sim::SteppingTick& t) {
+    sc.on_tick = [truth](poise_sim::Plant&, const poise_sim::SteppingTick& t) {
       truth->push_back(t.sensors->force);
     };
   }
@@ -351,7 +351,7 @@ TEST_SUITE("fault_injection") {
       SteppingScenario sc;
       sc.duration = 0.6;
       sc.pushes.push_back(LateralPush{j, 0.5});
-      sc.on_tick = [&](poise_sim::Box2DRobot&, const poise_sim::SteppingTick& t) {
+      sc.on_tick = [&](poise_sim::Plant&, const poise_sim::SteppingTick& t) {
         if (t.index == 500) vx = t.sensors->truth.com_vx;  // right after the push
       };
       const SteppingSummary s = run_stepping(sc);
@@ -365,7 +365,7 @@ TEST_SUITE("fault_injection") {
     sc.duration = 3.0;
     sc.torque_limit = 0.5;
     double max_tau = 0.0;
-    sc.on_tick = [&](poise_sim::Box2DRobot&, const poise_sim::SteppingTick& t) {
+    sc.on_tick = [&](poise_sim::Plant&, const poise_sim::SteppingTick& t) {
       for (const double v : t.sensors->tau) max_tau = std::max(max_tau, std::fabs(v));
     };
     const SteppingSummary s = run_stepping(sc);
@@ -711,7 +711,7 @@ TEST_SUITE("disturbances") {
     sc.seed = 2;
     sc.force_noise = 2.0;
     TouchdownWatch watch;
-    sc.on_tick = [&](poise_sim::Box2DRobot&, const poise_sim::SteppingTick& t) { watch.on_tick(t); };
+    sc.on_tick = [&](poise_sim::Plant&, const poise_sim::SteppingTick& t) { watch.on_tick(t); };
     const SteppingSummary s = run_stepping(sc);
     REQUIRE_MESSAGE(s.error.empty(), s.error);
     CHECK(watch.touchdowns >= 6);
@@ -731,7 +731,7 @@ TEST_SUITE("disturbances") {
     sc.seed = 1;
     sc.force_noise = 1.0;
     TouchdownWatch watch;
-    sc.on_tick = [&](poise_sim::Box2DRobot&, const poise_sim::SteppingTick& t) { watch.on_tick(t); };
+    sc.on_tick = [&](poise_sim::Plant&, const poise_sim::SteppingTick& t) { watch.on_tick(t); };
     const SteppingSummary s = run_stepping(sc);
     REQUIRE_MESSAGE(s.error.empty(), s.error);
     CHECK(watch.touchdowns >= 3);
@@ -756,7 +756,7 @@ TEST_SUITE("disturbances") {
     double min_inner = 1e9;
     poise::Phase prev = poise::Phase::balance;
     std::size_t support = 0;  // [right, left] forces index of the old support foot's inner corner
-    sc.on_tick = [&](poise_sim::Box2DRobot&, const poise_sim::SteppingTick& t) {
+    sc.on_tick = [&](poise_sim::Plant&, const poise_sim::SteppingTick& t) {
       if (poise::is_single_support(t.phase)) support = t.phase == poise::Phase::single_left ? 2 : 1;  // LI or RI
       if (t.phase == poise::Phase::touchdown_hold) {
         if (prev != poise::Phase::touchdown_hold) ++holds;

@@ -1,8 +1,11 @@
 // SPDX-License-Identifier: MIT
-// Closed-loop lateral stepping in the Box2D plant (poise_sim::run_stepping): the cop
-// controller on slopes -0.2..0.2 rad, with a mass mismatch and on a slope schedule; the
+// Closed-loop lateral stepping (poise_sim::run_stepping): the cop controller on slopes
+// -0.2..0.2 rad, with a mass mismatch, latency, a stance error and on a slope schedule; the
 // replay baseline; the runner's CSV, callback and error paths. The realtime factor is
-// reported, never asserted (machines are noisy).
+// reported, never asserted (machines are noisy). Built for Box2D (poise_box2d_stepping_tests)
+// and, with POISE_TEST_ENGINE=mujoco, for MuJoCo (poise_mujoco_stepping_tests, which CTest
+// runs for the suites stepping_slopes and stepping_robustness): the same scenarios and
+// checks in both engines.
 
 #include <poise_sim/stepping_runner.hpp>
 
@@ -21,12 +24,25 @@ using poise_sim::SteppingController;
 using poise_sim::SteppingScenario;
 using poise_sim::SteppingSummary;
 
+#ifndef POISE_TEST_ENGINE
+#define POISE_TEST_ENGINE box2d
+#endif
+
 namespace {
+
+constexpr poise_sim::Engine kEngine = poise_sim::Engine::POISE_TEST_ENGINE;
+
+/// A scenario in the engine under test.
+SteppingScenario engine_scenario() {
+  SteppingScenario sc;
+  sc.engine = kEngine;
+  return sc;
+}
 
 constexpr double kDuration = 120.0;  // [s] the default scenario length (about 1-3 s CPU each)
 
 SteppingSummary run_cop(double alpha, double mass_scale = 1.0, double duration = kDuration) {
-  SteppingScenario sc;
+  SteppingScenario sc = engine_scenario();
   sc.controller = SteppingController::cop;
   sc.slope = SlopeSchedule::constant(alpha);
   sc.robot.mass_scale = mass_scale;
@@ -55,8 +71,8 @@ const SteppingSummary& flat_cop() {
   return flat;
 }
 
-/// 120 s on a constant slope: no fall, >= 20 steps, CoP RMS <= 3 mm, feet within 2 mm of their
-/// start, lean = alpha +- 0.02.
+/// 120 s on a constant slope: no fall, >= 20 steps, CoP RMS <= 2 mm, feet within 2 mm of their
+/// start, lean = alpha within 10 %.
 void check_slope(double alpha) {
   const SteppingSummary& flat = flat_cop();
   REQUIRE_MESSAGE(flat.error.empty(), flat.error);
@@ -69,13 +85,13 @@ void check_slope(double alpha) {
   CHECK(s.steps_completed >= 20);
   CHECK(s.steps_observed == s.steps_completed);
   CHECK(s.steps_right_support + s.steps_left_support == s.steps_completed);
-  CHECK(s.cop_tracking_rms_mm <= 3.0);
+  CHECK(s.cop_tracking_rms_mm <= 2.0);
   // In place: each foot within 2 mm of where it started (docs/robustness.md, "Foot drift over
   // 600 s"; 3.8 mm on +-0.2 rad in 120 s before the landing friction limit).
   CHECK(s.max_foot_drift_mm <= 2.0);
   const double lean = s.mean_phi_rad - flat.mean_phi_rad;
   CAPTURE(lean);
-  CHECK(std::fabs(lean - alpha) <= 0.02);
+  CHECK(std::fabs(lean - alpha) <= 0.1 * std::fabs(alpha));
   CHECK(s.sim_time_s == doctest::Approx(kDuration));
 }
 
@@ -100,7 +116,7 @@ TEST_SUITE("stepping_slopes") {
   // figures on the same slope.
   TEST_CASE("float cop controller steps on 0 and +-0.2 rad like the double one") {
     for (const double alpha : {0.0, -0.2, 0.2}) {
-      SteppingScenario sc;
+      SteppingScenario sc = engine_scenario();
       sc.controller = SteppingController::cop;
       sc.scalar = poise_sim::SteppingScalar::single_precision;
       sc.slope = SlopeSchedule::constant(alpha);
@@ -124,7 +140,10 @@ TEST_SUITE("stepping_slopes") {
 
 TEST_SUITE("stepping_robustness") {
   TEST_CASE("cop controller keeps stepping with a 0.7x and 1.5x mass mismatch on 0.2 rad") {
+    // MuJoCo: the plant 1.5x heavier than its model falls at its first touchdown (a known
+    // fall, stepping_known_falls below).
     for (const double k : {0.7, 1.5}) {
+      if (k > 1.0 && kEngine == poise_sim::Engine::mujoco) continue;
       CAPTURE(k);
       const SteppingSummary s = run_cop(0.2, k);
       REQUIRE_MESSAGE(s.error.empty(), s.error);
@@ -145,7 +164,7 @@ TEST_SUITE("stepping_robustness") {
       double alpha;
     };
     for (const Case c : {Case{4, 4, 7, 0.0}, Case{1, 0, 9, -0.2}}) {
-      SteppingScenario sc;
+      SteppingScenario sc = engine_scenario();
       sc.controller = SteppingController::cop;
       sc.latency_ticks = c.latency;
       sc.model_latency_ticks = c.told;
@@ -168,7 +187,7 @@ TEST_SUITE("stepping_robustness") {
     // x_f = 0.07 m; the plant's ankles are 0.06 or 0.08 m from the midpoint.
     for (const double stance : {0.06, 0.08}) {
       for (const double alpha : {-0.2, 0.2}) {
-        SteppingScenario sc;
+        SteppingScenario sc = engine_scenario();
         sc.controller = SteppingController::cop;
         sc.robot.half_stance = stance;
         sc.model.half_stance = 0.07;
@@ -188,7 +207,7 @@ TEST_SUITE("stepping_robustness") {
   }
 
   TEST_CASE("cop controller follows the slope schedule 0 -> 0.2 -> -0.2 -> 0 rad") {
-    SteppingScenario sc;
+    SteppingScenario sc = engine_scenario();
     std::string error;
     const auto schedule = SlopeSchedule::parse("0:0,30:0.2,60:-0.2,120:0", &error);
     REQUIRE_MESSAGE(schedule, error);
@@ -196,7 +215,7 @@ TEST_SUITE("stepping_robustness") {
     sc.duration = kDuration;
     double max_alpha = 0.0;
     double min_alpha = 0.0;
-    sc.on_tick = [&](poise_sim::Box2DRobot&, const poise_sim::SteppingTick& t) {
+    sc.on_tick = [&](poise_sim::Plant&, const poise_sim::SteppingTick& t) {
       max_alpha = std::max(max_alpha, t.slope);
       min_alpha = std::min(min_alpha, t.slope);
     };
@@ -214,7 +233,7 @@ TEST_SUITE("stepping_robustness") {
 TEST_SUITE("stepping_robustness") {
   TEST_CASE("joint-space swing (the paper's hip extension, legs parallel) steps on 0 and +-0.2 rad") {
     for (double alpha : {0.0, 0.2, -0.2}) {
-      SteppingScenario sc;
+      SteppingScenario sc = engine_scenario();
       sc.slope = SlopeSchedule::constant(alpha);
       sc.duration = 60.0;
       sc.configure = [](poise::LateralSteppingConfig<double>& c) { c.single_support.swing.mode = poise::SwingMode::joint_space; };
@@ -231,7 +250,7 @@ TEST_SUITE("stepping_robustness") {
 TEST_SUITE("stepping_runner") {
   TEST_CASE("replay: the flat cop trajectory replays on flat ground and falls on 0.2 rad") {
     poise_sim::clear_replay_cache();
-    SteppingScenario sc;
+    SteppingScenario sc = engine_scenario();
     sc.controller = SteppingController::replay;
     sc.duration = 20.0;
     sc.slope = SlopeSchedule::constant(0.0);
@@ -257,7 +276,7 @@ TEST_SUITE("stepping_runner") {
   }
 
   TEST_CASE("experiment controller runs (support ankle position-controlled)") {
-    SteppingScenario sc;
+    SteppingScenario sc = engine_scenario();
     sc.controller = SteppingController::experiment;
     sc.experiment_ankle = std::array<double, 4>{-0.05, 0.6, 0.5, 0.6};
     sc.duration = 12.0;
@@ -274,13 +293,13 @@ TEST_SUITE("stepping_runner") {
 
   TEST_CASE("CSV rows, per-tick callback, summary JSON") {
     const std::string path = "poise_test_stepping_runner.csv";
-    SteppingScenario sc;
+    SteppingScenario sc = engine_scenario();
     sc.duration = 2.0;
     sc.csv_path = path;
     sc.csv_every = 10;
     long long ticks = 0;
     bool commands = true;
-    sc.on_tick = [&](poise_sim::Box2DRobot&, const poise_sim::SteppingTick& t) {
+    sc.on_tick = [&](poise_sim::Plant&, const poise_sim::SteppingTick& t) {
       ++ticks;
       commands = commands && t.command != nullptr && t.sensors != nullptr;
     };
@@ -322,10 +341,11 @@ TEST_SUITE("stepping_runner") {
       CAPTURE(key);
       CHECK(json.find(key) != std::string::npos);
     }
+    CHECK(json.find(std::string("\"engine\": \"") + poise_sim::engine_name(kEngine) + "\"") != std::string::npos);
   }
 
   TEST_CASE("invalid scenarios are reported, not run") {
-    SteppingScenario sc;
+    SteppingScenario sc = engine_scenario();
     sc.duration = -1.0;
     SteppingSummary s = run_stepping(sc);
     CHECK(s.error.find("duration") != std::string::npos);
@@ -342,5 +362,18 @@ TEST_SUITE("stepping_runner") {
     sc.csv_path = "no_such_directory_poise/x.csv";
     s = run_stepping(sc);
     CHECK(s.error.find("CSV") != std::string::npos);
+  }
+}
+
+// Scenarios that stand in one engine and fall in the other, traced (docs/robustness.md, "Two
+// engines"): should_fail cases, so CTest passes while they fall and fails once one stands.
+TEST_SUITE("stepping_known_falls") {
+  // Box2D: stepping_robustness above (it stands).
+  TEST_CASE("MuJoCo: a plant 1.5x heavier than its model on 0.2 rad falls at a touchdown that bounces" *
+            doctest::should_fail() * doctest::skip(kEngine != poise_sim::Engine::mujoco)) {
+    const SteppingSummary s = run_cop(0.2, 1.5);
+    REQUIRE_MESSAGE(s.error.empty(), s.error);
+    report("mass_scale 1.5", s);
+    CHECK_FALSE(s.fell);
   }
 }

@@ -28,7 +28,8 @@ if(MODE STREQUAL "help")
   foreach(flag --slope --slope-schedule --duration --controller --mass-scale --body-mass
                --leg-mass --foot-half-width --stance --seed --csv --csv-every --summary --plot
                --noise --force-noise --fault --latency --dropout --push --torque-limit
-               --experiment-ankle --replay-feedforward --name --scalar --ideal-sensors --real-robot)
+               --experiment-ankle --replay-feedforward --name --scalar --ideal-sensors --real-robot
+               --engine --mujoco --write-mjcf)
     string(FIND "${OUT}" "${flag}" at)
     if(at LESS 0)
       message(FATAL_ERROR "--help does not mention ${flag}")
@@ -47,14 +48,17 @@ if(MODE STREQUAL "help")
   if(ankle_default STREQUAL ankle_paper)
     message(FATAL_ERROR "--experiment-ankle: default and paper profile both ${ankle_default}")
   endif()
-  set(stepping_md "${CMAKE_CURRENT_LIST_DIR}/../../examples/box2d/STEPPING.md")
-  if(EXISTS "${stepping_md}")
+  set(stepping_md "${CMAKE_CURRENT_LIST_DIR}/../../examples/sim/STEPPING.md")
+  if(NOT EXISTS "${stepping_md}")
+    message(FATAL_ERROR "${stepping_md} is missing (the demo's documentation moved?)")
+  endif()
+  if(TRUE)
     file(READ "${stepping_md}" md)
     string(REGEX REPLACE "[ \n]+" " " md "${md}")
     string(FIND "${md}" "default support-ankle profile of `LateralSteppingConfig::single_support.experiment.ankle`, `${ankle_default}`" at)
     string(FIND "${md}" "The paper's profile, `${ankle_paper}`" at_paper)
     if(at LESS 0 OR at_paper LESS 0)
-      message(FATAL_ERROR "examples/box2d/STEPPING.md does not give the --experiment-ankle default ${ankle_default} (paper ${ankle_paper}) that --help prints")
+      message(FATAL_ERROR "examples/sim/STEPPING.md does not give the --experiment-ankle default ${ankle_default} (paper ${ankle_paper}) that --help prints")
     endif()
   endif()
 
@@ -137,7 +141,14 @@ elseif(MODE STREQUAL "bad")
     "--plot=>--plot|--name|x"
     "--name=>--name|-h"
     "--fault=>--fault|--push|1@2"
-    "--experiment-ankle=>--experiment-ankle|--controller|experiment")
+    "--experiment-ankle=>--experiment-ankle|--controller|experiment"
+    # engines and MuJoCo's settings
+    "--engine=>--engine|ode"
+    "--engine=>--engine"
+    "--mujoco=>--mujoco|speed=3"
+    "--mujoco=>--mujoco|solref=0.0001:1"
+    "--mujoco=>--mujoco|substeps"
+    "--write-mjcf=>--write-mjcf|--duration|3")
   foreach(case IN LISTS cases named_cases)
     set(flag "")
     string(FIND "${case}" "=>" sep)
@@ -329,6 +340,46 @@ elseif(MODE STREQUAL "plot_missing")
   string(FIND "${ERR}" "figures skipped" at)
   if(at LESS 0 OR NOT EXISTS "${WORK}/p.json" OR NOT EXISTS "${WORK}/figs/stepping.csv")
     message(FATAL_ERROR "--plot without python: no 'figures skipped' message or missing outputs\n${ERR}")
+  endif()
+
+elseif(MODE STREQUAL "engines")
+  # --write-mjcf works in every build: the model of the robot the flags describe, no run.
+  set(mjcf "${WORK}/robot.xml")
+  file(REMOVE "${mjcf}")
+  run(0 --write-mjcf "${mjcf}" --stance 0.08 --slope 0.1)
+  file(READ "${mjcf}" xml)
+  foreach(text "<mujoco model=\"poise_lateral_robot\">" "name=\"edge_LO\"" "stance 2 x_f = 0.16 m")
+    string(FIND "${xml}" "${text}" at)
+    if(at LESS 0)
+      message(FATAL_ERROR "--write-mjcf: the model lacks '${text}'\n${xml}")
+    endif()
+  endforeach()
+  if(NOT OUT STREQUAL "")
+    message(FATAL_ERROR "--write-mjcf ran a scenario: ${OUT}")
+  endif()
+  # The summary names the engine; MuJoCo, when this build has it, also its settings.
+  run(0 --duration 0.5)
+  string(JSON engine GET "${OUT}" engine)
+  if(NOT engine STREQUAL "box2d")
+    message(FATAL_ERROR "default engine ${engine}, expected box2d")
+  endif()
+  run(0 --help)
+  string(FIND "${OUT}" "mujoco (not in this build)" absent)
+  if(absent LESS 0)
+    run(0 --engine mujoco --mujoco substeps=2,armature=body --duration 0.5)
+    string(JSON engine GET "${OUT}" engine)
+    string(JSON settings GET "${OUT}" mujoco)
+    string(FIND "${settings}" "substeps=2" s1)
+    string(FIND "${settings}" "armature=body" s2)
+    if(NOT engine STREQUAL "mujoco" OR s1 LESS 0 OR s2 LESS 0)
+      message(FATAL_ERROR "--engine mujoco: engine ${engine}, settings ${settings}\n${OUT}")
+    endif()
+  else()
+    run(2 --engine mujoco)
+    string(FIND "${ERR}" "not in this build" at)
+    if(at LESS 0)
+      message(FATAL_ERROR "--engine mujoco without MuJoCo: ${ERR}")
+    endif()
   endif()
 
 else()

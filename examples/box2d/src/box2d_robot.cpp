@@ -35,34 +35,7 @@ constexpr std::array<double, 4> kOffset = {0.0, kPi / 2, kPi / 2, 0.0};
 // that far below the soles so the build pose is already the resting pose.
 constexpr float kRestGap = 2.0f * b2_polygonRadius - b2_linearSlop;
 
-bool finite_positive(double v) { return std::isfinite(v) && v > 0.0; }
-
 }  // namespace
-
-std::string SimConfig::validate() const {
-  std::string r;
-  auto require = [&r](bool ok, const char* field, const char* reason) {
-    if (ok) return;
-    r += field;
-    r += ": ";
-    r += reason;
-    r += '\n';
-  };
-  require(finite_positive(scale), "scale", "must be finite and > 0");
-  require(finite_positive(dt), "dt", "must be finite and > 0");
-  require(velocity_iterations > 0, "velocity_iterations", "must be > 0");
-  require(position_iterations >= 0, "position_iterations", "must be >= 0");
-  require(std::isfinite(gravity) && gravity >= 0.0, "gravity", "must be finite and >= 0");
-  require(std::isfinite(initial_slope) && std::fabs(initial_slope) < kPi / 2, "initial_slope",
-          "must be finite and in (-pi/2, pi/2)");
-  require(std::isfinite(phi0), "phi0", "must be finite");
-  require(std::isfinite(initial_lift) && initial_lift >= 0.0, "initial_lift",
-          "must be finite and >= 0");
-  require(finite_positive(ground_half_length), "ground_half_length", "must be finite and > 0");
-  require(finite_positive(fall_tilt_limit), "fall_tilt_limit", "must be finite and > 0");
-  require(std::isfinite(fall_com_height), "fall_com_height", "must be finite");
-  return r;
-}
 
 struct Box2DRobot::Impl : public b2ContactListener {
   std::unique_ptr<b2World> world;
@@ -71,7 +44,6 @@ struct Box2DRobot::Impl : public b2ContactListener {
   std::array<b2RevoluteJoint*, 4> joints{};
   std::array<double, 5> mass{};     // [kg]
   std::array<double, 5> inertia{};  // [kg m^2] about each body's CoM, armature included
-  long long steps = 0;
 
   // Per-step accumulators filled by PostSolve (Box2D units: impulses).
   std::array<double, 4> corner_impulse{};
@@ -135,28 +107,15 @@ std::unique_ptr<Box2DRobot> Box2DRobot::create(const RobotParams& params, const 
 }
 
 Box2DRobot::Box2DRobot(const RobotParams& params, const SimConfig& config)
-    : params_(params), config_(config), impl_(std::make_unique<Impl>()) {
-  const std::string perr = params.validate();
-  const std::string cerr = config.validate();
-  if (!perr.empty() || !cerr.empty()) {
-    throw std::invalid_argument("invalid Box2D robot parameters:\n" + perr + cerr);
-  }
-  const poise::ClosedChain<double> chain(params.to_closed_chain_params());
-  const poise::ChainPosture<double> posture = chain.inverse(config.phi0);
-  if (!poise::is_ok(posture.status)) {
-    throw std::invalid_argument("no closed-chain build pose for phi0 = " +
-                                std::to_string(config.phi0));
-  }
-  for (int i = 0; i < 4; ++i) initial_theta_[static_cast<std::size_t>(i)] = posture.theta(i);
-
-  const double S = config.scale;
+    : Plant(params, config, "Box2D"), impl_(std::make_unique<Impl>()) {
+  const double S = config.box2d.scale;
   const double g = config.gravity;
   Impl& im = *impl_;
   im.world = std::make_unique<b2World>(b2Vec2(0.0f, static_cast<float>(-g * S)));
   im.world->SetAllowSleeping(false);     // sleeping bodies get no PostSolve
   im.world->SetContinuousPhysics(false); // TOI sub-steps would call PostSolve again
   im.world->SetContactListener(impl_.get());
-  set_slope(config.initial_slope);
+  apply_gravity(config.initial_slope);
 
   auto f = [](double v) { return static_cast<float>(v); };
 
@@ -192,17 +151,13 @@ Box2DRobot::Box2DRobot(const RobotParams& params, const SimConfig& config)
   const double lift = config.initial_lift;
   const double arm = params.armature;
 
-  // Body poses from the closed-chain posture (the ankle angles are leg tilts with the feet
-  // flat): legR angle -theta_RA, legL angle +theta_LA, body angle pi/2 - theta_LH + theta_LA.
-  const double th_ra = posture.theta(poise::right_ankle);
-  const double th_la = posture.theta(poise::left_ankle);
-  const double th_lh = posture.theta(poise::left_hip);
-  const poise::ChainHips<double> hips = chain.hips(posture.theta);
-  const double a_leg_r = -th_ra;
-  const double a_leg_l = th_la;
-  const double a_body = kPi / 2 - th_lh + th_la;
-  const double hip_mid_x = 0.5 * (hips.right(0) + hips.left(0));
-  const double hip_mid_y = 0.5 * (hips.right(1) + hips.left(1));
+  // Body poses from the closed-chain build pose (Plant::build_pose).
+  const BuildPose& pose = build_pose();
+  const double a_leg_r = pose.leg_angle_right;
+  const double a_leg_l = pose.leg_angle_left;
+  const double a_body = pose.body_angle;
+  const double hip_mid_x = pose.hip_mid_x;
+  const double hip_mid_y = pose.hip_mid_y;
 
   // Create one dynamic body with a box fixture and explicit mass data (SI inputs).
   auto make_body = [&](Part part, double x, double y, double angle, double box_hx,
@@ -279,62 +234,46 @@ Box2DRobot::Box2DRobot(const RobotParams& params, const SimConfig& config)
 
 Box2DRobot::~Box2DRobot() = default;
 
-bool Box2DRobot::set_slope(double alpha) {
-  if (!std::isfinite(alpha) || !(std::fabs(alpha) < kPi / 2)) return false;
-  slope_ = alpha;
-  const double gs = config_.gravity * config_.scale;
+void Box2DRobot::apply_gravity(double alpha) {
+  const double gs = config().gravity * config().box2d.scale;
   impl_->world->SetGravity(
       b2Vec2(static_cast<float>(-gs * std::sin(alpha)), static_cast<float>(-gs * std::cos(alpha))));
-  return true;
 }
 
-void Box2DRobot::apply_impulse(double impulse) {
-  if (!std::isfinite(impulse)) return;
+void Box2DRobot::apply_lateral_impulse(double impulse) {
   b2Body* b = impl_->bodies[static_cast<std::size_t>(Part::body)];
-  b->ApplyLinearImpulseToCenter(b2Vec2(static_cast<float>(impulse * config_.scale), 0.0f), true);
+  b->ApplyLinearImpulseToCenter(b2Vec2(static_cast<float>(impulse * config().box2d.scale), 0.0f), true);
 }
 
-const Sensors& Box2DRobot::step(const std::array<double, 4>& tau) {
+void Box2DRobot::advance(const std::array<double, 4>& tau) {
   Impl& im = *impl_;
-  const double limit = params_.torque_limit;
-  const double S2 = config_.scale * config_.scale;
-  sensors_.saturated = 0;
+  const double S2 = config().box2d.scale * config().box2d.scale;
   for (std::size_t i = 0; i < 4; ++i) {
-    double t = std::isfinite(tau[i]) ? tau[i] : 0.0;
-    if (t > limit || t < -limit) {
-      t = std::clamp(t, -limit, limit);
-      sensors_.saturated |= 1u << i;
-    }
-    sensors_.tau[i] = t;
-    const float T = static_cast<float>(kSign[i] * t * S2);
+    const float T = static_cast<float>(kSign[i] * tau[i] * S2);
     b2RevoluteJoint* j = im.joints[i];
     j->GetBodyB()->ApplyTorque(T, true);
     j->GetBodyA()->ApplyTorque(-T, true);
   }
   im.clear_accumulators();
-  im.world->Step(static_cast<float>(config_.dt), config_.velocity_iterations,
-                 config_.position_iterations);
-  ++im.steps;
+  im.world->Step(static_cast<float>(config().dt), config().box2d.velocity_iterations,
+                 config().box2d.position_iterations);
   read_sensors();
-  check_fall();
-  return sensors_;
 }
 
 void Box2DRobot::read_sensors() {
   Impl& im = *impl_;
-  const double S = config_.scale;
+  const double S = config().box2d.scale;
   Sensors& s = sensors_;
-  s.time = static_cast<double>(im.steps) * config_.dt;
   for (std::size_t i = 0; i < 4; ++i) {
     const b2RevoluteJoint* j = im.joints[i];
     s.theta[i] = kOffset[i] + kSign[i] * static_cast<double>(j->GetJointAngle());
     s.theta_dot[i] = kSign[i] * static_cast<double>(j->GetJointSpeed());
   }
-  const double force_scale = 1.0 / (config_.dt * S);
+  const double force_scale = 1.0 / (config().dt * S);
   for (std::size_t c = 0; c < 4; ++c) s.force[c] = im.corner_impulse[c] * force_scale;
 
   GroundTruth& g = s.truth;
-  g.slope = slope_;
+  g.slope = slope();
   double mt = 0.0, cx = 0.0, cy = 0.0, vx = 0.0, vy = 0.0, ke = 0.0;
   for (std::size_t k = 0; k < 5; ++k) {
     const b2Body* b = im.bodies[k];
@@ -379,16 +318,6 @@ void Box2DRobot::read_sensors() {
     if (other == tag_of(Part::right_leg)) g.right_leg_on_ground = true;
     if (other == tag_of(Part::left_leg)) g.left_leg_on_ground = true;
   }
-}
-
-void Box2DRobot::check_fall() {
-  const GroundTruth& g = sensors_.truth;
-  std::uint32_t r = fall_none;
-  if (g.body_on_ground || g.right_leg_on_ground || g.left_leg_on_ground) r |= fall_contact;
-  if (std::fabs(g.body_tilt) > config_.fall_tilt_limit) r |= fall_tilt;
-  if (g.com_y < config_.fall_com_height) r |= fall_com_low;
-  if (r != fall_none && fall_reason_ == fall_none) fall_time_ = sensors_.time;
-  fall_reason_ |= r;
 }
 
 b2World& Box2DRobot::world() noexcept { return *impl_->world; }

@@ -3,9 +3,12 @@
 
 /// @file stepping_runner.hpp
 /// Closed-loop scenario runner: poise::LateralSteppingController (or the trajectory-replay
-/// baseline) driving the Box2D plant on a slope, with a summary of the run. Linked by the
-/// CLI `poise-lateral-stepping`, the stepping tests (tests/box2d/test_stepping*.cpp) and
-/// benchmarks. SI units and the signs of docs/conventions.md throughout.
+/// baseline) driving a plant (plant.hpp: Box2D or MuJoCo, SteppingScenario::engine) on a
+/// slope, with a summary of the run. One runner for every engine: the scenario (slope
+/// schedule, faults, noise, latency, pushes), the metrics, the summary and the CSV are the
+/// same whichever engine simulates. Linked by the CLI `poise-lateral-stepping`, the stepping
+/// tests (tests/box2d, tests/mujoco) and benchmarks. SI units and the signs of
+/// docs/conventions.md throughout.
 ///
 /// Controllers (SteppingController):
 /// - `cop`: LateralSteppingConfig defaults, single support by law (17) on the support
@@ -34,7 +37,7 @@
 /// the controller's per-joint limits and the plant's actuator limit. The replay's flat
 /// recording is made without faults, pushes, latency or dropout (same noise and seed).
 
-#include <poise_sim/box2d_robot.hpp>
+#include <poise_sim/plant.hpp>
 #include <poise_sim/disturbances.hpp>
 #include <poise_sim/robot_model.hpp>
 #include <poise_sim/scenario.hpp>
@@ -86,7 +89,7 @@ struct SteppingTick {
   double cop_ref = 0.0;       ///< [m] CoP reference (replay: the recording's)
   double phi = 0.0;           ///< [rad] eq. (25) from the joint angles
   int steps_completed = 0;    ///< as in SteppingSummary::steps_completed, so far
-  bool fallen = false;        ///< Box2DRobot::fallen() after this step
+  bool fallen = false;        ///< Plant::fallen() after this step
   /// The measurement given to the controller this tick (after noise, faults, latency and
   /// dropout; replay: the one its joint PD used).
   const SteppingInput* measurement = nullptr;
@@ -116,6 +119,8 @@ poise::ClosedChainParams<double> controller_model(const RobotParams& plant, cons
 
 /// One closed-loop run.
 struct SteppingScenario {
+  /// The physics engine of the plant (engines.hpp): Box2D by default.
+  Engine engine = Engine::box2d;
   /// The plant. Defaults: the paper's robot (robot_model.hpp). See the file comment for
   /// which fields the controller is told.
   RobotParams robot{};
@@ -178,7 +183,7 @@ struct SteppingScenario {
   /// running, usually in its safe state). The metrics stop at the fall.
   double post_fall_time = 0.5;
   /// Called after every control tick (optional): logging, pushes (robot.apply_impulse).
-  std::function<void(Box2DRobot&, const SteppingTick&)> on_tick;
+  std::function<void(Plant&, const SteppingTick&)> on_tick;
   /// Called with the exact measurement given to the controller, just before every update
   /// (cop / experiment): records traces (benchmarks/ replays them for the worst-case mode).
   std::function<void(const poise::SteppingMeasurement<double, 4>&)> on_measurement;
@@ -218,6 +223,10 @@ struct SteppingSummary {
   /// The controller refused the settings built for its model (LateralSteppingConfig::
   /// validate(); `error` says which): nothing ran. A property of the robot, not a failure.
   bool config_refused = false;
+  std::string engine;         ///< the plant's engine: "box2d" or "mujoco"
+  /// MuJoCo: its settings (to_string(MujocoSettings), parse_mujoco_settings' form); empty
+  /// for Box2D.
+  std::string mujoco_settings;
   std::string controller;     ///< "cop", "experiment", "replay"
   std::string scalar;         ///< the controller's scalar: "double" or "float" (replay: "double")
   std::string slope;          ///< slope label (number or schedule text)

@@ -2,10 +2,10 @@
 #pragma once
 
 /// @file scenario.hpp
-/// Scenario helpers around the Box2D plant: a slope schedule alpha(t) and a joint-PD hold
-/// used to validate the plant (no balance controller).
+/// Scenario helpers around the plants (plant.hpp): a slope schedule alpha(t) and a joint-PD
+/// hold used to validate a plant (no balance controller).
 
-#include <poise_sim/box2d_robot.hpp>
+#include <poise_sim/plant.hpp>
 
 #include <array>
 #include <cstdint>
@@ -72,12 +72,13 @@ struct PdGains {
 };
 
 struct PdHoldOptions {
+  Engine engine = Engine::box2d;  ///< the plant's engine (engines.hpp)
   SimConfig sim;           ///< plant settings (sim.initial_slope is replaced by slope.at(0))
   PdGains gains;           ///< tau = kp (theta0 - theta) - kd thetadot
   bool stop_on_fall = true;  ///< end the run at the first fall
   /// Called after every step (optional), e.g. to record forces or to push the robot
   /// (set_slope() from here is overridden by the schedule at the next step).
-  std::function<void(Box2DRobot&, const Sensors&)> on_step;
+  std::function<void(Plant&, const Sensors&)> on_step;
 };
 
 struct PdHoldSummary {

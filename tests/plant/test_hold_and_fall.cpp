@@ -9,8 +9,8 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <vector>
 
-using poise_sim::Box2DRobot;
 using poise_sim::RobotParams;
 using poise_sim::SimConfig;
 using poise_sim::SlopeSchedule;
@@ -22,15 +22,18 @@ TEST_CASE("with zero torques the four-bar falls sideways within about 3 s") {
     double limit;  // [s]
   };
   // The exact symmetric pose on flat ground is an unstable equilibrium: only Box2D's float
-  // rounding starts that fall (2.6 s measured), hence the looser bound there.
-  const Case cases[] = {{0.0, 0.0, 3.5}, {0.0, 0.01, 3.0}, {0.2, 0.0, 3.0}, {-0.3, 0.0, 3.0}};
+  // rounding starts that fall (2.6 s measured), hence the looser bound there; MuJoCo's
+  // double-precision, mirror-symmetric model has no such rounding to start it, so that case
+  // is Box2D's only.
+  std::vector<Case> cases = {{0.0, 0.01, 3.0}, {0.2, 0.0, 3.0}, {-0.3, 0.0, 3.0}};
+  if (plant_test::kEngine == poise_sim::Engine::box2d) cases.push_back({0.0, 0.0, 3.5});
   for (const Case& c : cases) {
     CAPTURE(c.alpha);
     CAPTURE(c.phi0);
     SimConfig cfg;
     cfg.initial_slope = c.alpha;
     cfg.phi0 = c.phi0;
-    auto robot = Box2DRobot::create(RobotParams(), cfg);
+    auto robot = plant_test::make(RobotParams(), cfg);
     REQUIRE(robot);
     while (!robot->fallen() && robot->time() < 5.0) robot->step({0, 0, 0, 0});
     CHECK(robot->fallen());
@@ -50,7 +53,7 @@ TEST_CASE("with zero torques the four-bar falls sideways within about 3 s") {
 }
 
 TEST_CASE("joint PD holds the robot on 0, 0.2 and 0.3 rad slopes") {
-  const double duration = box2d_test::kLongHold;
+  const double duration = plant_test::kLongHold;
   const RobotParams params;
   for (const double alpha : {0.0, 0.2, 0.3}) {
     CAPTURE(alpha);
@@ -59,10 +62,14 @@ TEST_CASE("joint PD holds the robot on 0, 0.2 and 0.3 rad slopes") {
     REQUIRE(r.error.empty());
     CHECK_FALSE(r.fell);
     CHECK(r.simulated_time == doctest::Approx(duration));
-    CHECK(r.max_foot_slip < 1e-3);
+    // The feet do not creep: no more than 0.5 mm in 60 s, also where friction carries the
+    // downhill weight (MuJoCo's soft friction needs its noslip pass for this,
+    // examples/mujoco/README.md; Box2D's contacts stick).
+    CHECK(r.max_foot_slip < 0.5e-3);
     // The residual of eq. (29) from the joint encoders is the angle between the two feet:
-    // a foot may tilt inside Box2D's slop band (0.05 mm over 4 cm, 1.25 mrad).
-    CHECK(std::fabs(box2d_test::closure_residual(r.final_theta)) < 2e-3);
+    // a foot may tilt inside Box2D's slop band (0.05 mm over 4 cm, 1.25 mrad) or, in
+    // MuJoCo, on its soft contacts' unequal compression.
+    CHECK(std::fabs(plant_test::closure_residual(r.final_theta)) < 2e-3);
     MESSAGE("alpha " << alpha << ", " << duration << " s: fell " << r.fell << ", max foot slip "
                      << r.max_foot_slip * 1e3 << " mm, final phi "
                      << (r.final_theta[0] - r.final_theta[3]) / 2 << " rad, "
@@ -76,7 +83,7 @@ TEST_CASE("joint PD follows a slope schedule 0 -> 0.3 -> -0.2 rad") {
   REQUIRE_MESSAGE(slope, error);
   double max_alpha_seen = 0.0;
   poise_sim::PdHoldOptions options;
-  options.on_step = [&](Box2DRobot& robot, const poise_sim::Sensors& s) {
+  options.on_step = [&](poise_sim::Plant& robot, const poise_sim::Sensors& s) {
     max_alpha_seen = std::max(max_alpha_seen, s.truth.slope);
     CHECK(robot.slope() == s.truth.slope);
   };
@@ -92,7 +99,7 @@ TEST_CASE("a strong lateral push topples the PD-held robot, a small one does not
     CAPTURE(impulse);
     poise_sim::PdHoldOptions options;
     bool pushed = false;
-    options.on_step = [&](Box2DRobot& robot, const poise_sim::Sensors& s) {
+    options.on_step = [&](poise_sim::Plant& robot, const poise_sim::Sensors& s) {
       if (!pushed && s.time >= 0.5) {
         robot.apply_impulse(impulse);
         pushed = true;

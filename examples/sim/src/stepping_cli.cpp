@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: MIT
 #include <poise_sim/stepping_cli.hpp>
+#include <poise_sim/engines.hpp>
 #include <poise_sim/scenario.hpp>
 
 #include <array>
@@ -286,6 +287,7 @@ std::string check_stepping_outputs(const SteppingCliOptions& options) {
       }
     }
     if (!options.summary_path.empty()) files.emplace_back("--summary", options.summary_path);
+    if (!options.mjcf_path.empty()) files.emplace_back("--write-mjcf", options.mjcf_path);
     for (const auto& [flag, path] : files) {
       if (!plot.empty()) {
         const fs::path file = comparable_path(path);
@@ -322,16 +324,24 @@ std::string stepping_cli_usage(const std::string& program) {
   const std::string duration = format_number(SteppingScenario{}.duration);
   return "Usage: " + program + " [options]\n"
          "\n"
-         "Closed-loop in-place lateral stepping of the paper's robot (Ito et al.) in Box2D,\n"
-         "driven by poise::LateralSteppingController. Prints a JSON summary (or writes it\n"
-         "with --summary). Exit code 0 when the run completed (also if the robot fell: the\n"
-         "summary says so), 2 on invalid arguments (checked before anything runs: also an\n"
-         "output that cannot be written), 1 on internal errors.\n"
+         "Closed-loop in-place lateral stepping of the paper's robot (Ito et al.) in Box2D\n"
+         "(default) or MuJoCo, driven by poise::LateralSteppingController. Prints a JSON\n"
+         "summary (or writes it with --summary). Exit code 0 when the run completed (also\n"
+         "if the robot fell: the summary says so), 2 on invalid arguments (checked before\n"
+         "anything runs: also an output that cannot be written), 1 on internal errors.\n"
          "Values: \"--flag VALUE\" or \"--flag=VALUE\"; a next argument starting with \"--\" is\n"
          "an option, not a value (negative numbers such as -0.2 are values). Every flag may\n"
          "be given once, except --fault and --push, which are repeatable.\n"
          "\n"
          "Scenario:\n"
+         "  --engine NAME           the plant's physics engine: box2d (default) or mujoco" +
+         std::string(engine_available(Engine::mujoco) ? "" : " (not in this build)") + "\n"
+         "  --mujoco KEY=VALUE,...  MuJoCo's settings, changed from the defaults of\n"
+         "                          examples/mujoco/README.md (the summary lists all):\n"
+         "                          substeps=N, cone=elliptic|pyramidal, impratio=X,\n"
+         "                          noslip=N, iterations=N, tolerance=X, solref=TC:DR,\n"
+         "                          solimp=D0:DW:W:MID:POW, edge_radius=M,\n"
+         "                          armature=joint|body\n"
          "  --slope RAD             constant slope alpha, |alpha| < 1.5 (default 0)\n"
          "  --slope-schedule TEXT   piecewise-linear alpha(t) \"T:RAD,T:RAD,...\" (times >= 0\n"
          "                          and non-decreasing; two equal times T > 0 make a step;\n"
@@ -420,6 +430,9 @@ std::string stepping_cli_usage(const std::string& program) {
          "                          scripts/plot_stepping.py (matplotlib); without --csv the\n"
          "                          CSV goes to DIR/NAME.csv\n"
          "  --name NAME             figure file prefix (default: the CSV's stem, or stepping)\n"
+         "  --write-mjcf FILE       write the MuJoCo model (MJCF) of the robot these flags\n"
+         "                          describe, in its build pose, and exit without a run\n"
+         "                          (works without MuJoCo in the build)\n"
          "  -h, --help              this text\n";
 }
 
@@ -508,6 +521,32 @@ SteppingCliParse parse_stepping_cli(int argc, const char* const* argv) {
         } else {
           err = "--controller: unknown controller \"" + v + "\" (expected cop, experiment or replay)";
         }
+      } else if (arg == "--engine") {
+        std::string v;
+        if (!take(v)) {
+          err = "--engine: missing value (expected box2d or mujoco)";
+        } else if (const auto e = parse_engine(v)) {
+          if (!engine_available(*e)) {
+            err = "--engine: " + v + " is not in this build (configure with POISE_BUILD_MUJOCO=ON; Debian: "
+                  "apt-get install libmujoco-dev libqhull-dev)";
+          } else {
+            o.scenario.engine = *e;
+          }
+        } else {
+          err = "--engine: unknown engine \"" + v + "\" (expected box2d or mujoco)";
+        }
+      } else if (arg == "--mujoco") {
+        std::string v;
+        std::string perr;
+        if (!take(v)) {
+          err = "--mujoco: missing value (expected KEY=VALUE[,KEY=VALUE...])";
+        } else if (!parse_mujoco_settings(v, o.scenario.sim.mujoco, &perr)) {
+          err = "--mujoco: " + perr;
+        } else if (const std::string bad = o.scenario.sim.validate(); !bad.empty()) {
+          err = "--mujoco: " + bad.substr(0, bad.find('\n'));
+        }
+      } else if (arg == "--write-mjcf") {
+        if (!take(o.mjcf_path) || o.mjcf_path.empty()) err = "--write-mjcf: missing file name";
       } else if (arg == "--scalar") {
         std::string v;
         if (!take(v)) {
@@ -682,7 +721,8 @@ SteppingCliParse parse_stepping_cli(int argc, const char* const* argv) {
       }
       if (!err.empty()) {
         if (!option_as_value.empty()) {
-          const bool text = arg == "--csv" || arg == "--summary" || arg == "--plot" || arg == "--name";
+          const bool text = arg == "--csv" || arg == "--summary" || arg == "--plot" || arg == "--name" ||
+                            arg == "--write-mjcf";
           err += " (" + in_quotes(option_as_value) + " is an option, not a value" +
                  (text ? "; a value starting with -- can be given as " + arg + "=VALUE)" : std::string(")"));
         }
@@ -759,7 +799,7 @@ SteppingCliParse parse_stepping_cli(int argc, const char* const* argv) {
       std::string build_error;
       SimConfig sim = o.scenario.sim;
       sim.initial_slope = o.scenario.slope.at(0.0);
-      if (!Box2DRobot::create(o.scenario.robot, sim, &build_error)) {
+      if (!make_plant(o.scenario.engine, o.scenario.robot, sim, &build_error)) {
         result.error = "the robot cannot be built with these values: " +
                        build_error.substr(0, build_error.find('\n'));
         return result;

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 #include <poise_sim/stepping_runner.hpp>
 
+#include <poise_sim/engines.hpp>
+
 #include <poise/model/closed_chain.hpp>
 
 #include <algorithm>
@@ -61,19 +63,21 @@ std::map<std::string, std::shared_ptr<const Recording>>& cache() {
 std::string recording_key(const SteppingScenario& sc) {
   const RobotParams& r = sc.robot;
   const SimConfig& s = sc.sim;
-  char buf[1024];
+  const MujocoSettings& mj = s.mujoco;
+  char buf[1536];
   std::snprintf(buf, sizeof buf,
-                "%.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g "
+                "%s | %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g "
                 "%.17g %.17g | %.17g %.17g %d %d %.17g %.17g %.17g %.17g %.17g %.17g | %.17g %llu "
-                "%.17g %.17g",
-                r.body_mass, r.leg_mass, r.foot_mass, r.mass_scale, r.leg_length, r.leg_com,
-                r.half_hip_width, r.body_height, r.half_foot_width, r.foot_height, r.half_stance,
+                "%.17g %.17g | %d %d %.17g %d %d %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %d",
+                engine_name(sc.engine), r.body_mass, r.leg_mass, r.foot_mass, r.mass_scale, r.leg_length,
+                r.leg_com, r.half_hip_width, r.body_height, r.half_foot_width, r.foot_height, r.half_stance,
                 r.armature, r.friction, r.torque_limit, sc.torque_limit ? *sc.torque_limit : 0.0,
-                s.scale, s.dt,
-                s.velocity_iterations, s.position_iterations, s.gravity, s.initial_lift,
-                s.ground_half_length, s.fall_tilt_limit, s.fall_com_height, 0.0, sc.duration,
-                static_cast<unsigned long long>(sc.seed), sc.initial_phi_spread,
-                sc.force_noise);
+                s.box2d.scale, s.dt, s.box2d.velocity_iterations, s.box2d.position_iterations, s.gravity,
+                s.initial_lift, s.ground_half_length, s.fall_tilt_limit, s.fall_com_height, 0.0, sc.duration,
+                static_cast<unsigned long long>(sc.seed), sc.initial_phi_spread, sc.force_noise, mj.substeps,
+                mj.elliptic_cone ? 1 : 0, mj.impratio, mj.noslip_iterations, mj.iterations, mj.tolerance,
+                mj.solref[0], mj.solref[1], mj.solimp[0], mj.solimp[1], mj.solimp[2], mj.solimp[3],
+                mj.solimp[4], mj.edge_radius, static_cast<int>(mj.armature));
   // The controller's model (the flat run's settings are built from it) and gain rule.
   const poise::ClosedChainParams<double> m = controller_model(sc.robot, sc.model);
   char model_buf[512];
@@ -323,6 +327,8 @@ double percentile(std::vector<double>& v, std::size_t n, double q) {
 SteppingSummary run_loop(const SteppingScenario& sc, SteppingController kind,
                          Recording* record, const Recording* replay) {
   SteppingSummary out;
+  out.engine = engine_name(sc.engine);
+  if (sc.engine == Engine::mujoco) out.mujoco_settings = to_string(sc.sim.mujoco);
   out.controller = controller_name(kind);
   out.scalar = kind == SteppingController::replay ? "double" : scalar_name(sc.scalar);
   out.duration_s = sc.duration;
@@ -367,7 +373,7 @@ SteppingSummary run_loop(const SteppingScenario& sc, SteppingController kind,
   for (const LateralPush& p : sc.pushes) first_fault = std::min(first_fault.value_or(p.time), p.time);
   out.first_fault_time_s = first_fault;
 
-  std::unique_ptr<Box2DRobot> robot = Box2DRobot::create(plant_params(sc), sim, &out.error);
+  std::unique_ptr<Plant> robot = make_plant(sc.engine, plant_params(sc), sim, &out.error);
   if (!robot) {
     if (out.error.empty()) out.error = "the robot could not be built";
     return out;
@@ -813,6 +819,9 @@ std::string SteppingScenario::validate() const {
   require(r, controller == SteppingController::cop || controller == SteppingController::experiment ||
                  controller == SteppingController::replay,
           "controller", "unknown controller");
+  require(r, engine == Engine::box2d || engine == Engine::mujoco, "engine", "unknown engine");
+  require(r, engine_available(engine), "engine",
+          std::string(engine_name(engine)) + " is not in this build (POISE_BUILD_MUJOCO)");
   return r;
 }
 
@@ -924,6 +933,8 @@ void clear_replay_cache() {
 std::string to_json(const SteppingSummary& s) {
   std::string out;
   JsonObject o(out, 0);
+  o.str("engine", s.engine);
+  if (!s.mujoco_settings.empty()) o.str("mujoco", s.mujoco_settings);
   o.str("controller", s.controller);
   o.str("scalar", s.scalar);
   o.key("slope");
@@ -1126,7 +1137,7 @@ PhaseIntervals first_phase_intervals(SteppingScenario scenario) {
   PhaseIntervals out;
   poise::Phase current = poise::Phase::balance;
   double since = 0.0;
-  scenario.on_tick = [&](Box2DRobot&, const SteppingTick& t) {
+  scenario.on_tick = [&](Plant&, const SteppingTick& t) {
     if (t.phase != current) {
       if (out.first.find(current) == out.first.end()) out.first[current] = {since, t.time};
       current = t.phase;

@@ -1,16 +1,14 @@
 // SPDX-License-Identifier: MIT
-// Build pose: the Box2D bodies sit in the closed-chain posture ClosedChain::inverse(phi0).
+// Build pose: the plant's bodies sit in the closed-chain posture ClosedChain::inverse(phi0).
 
 #include "test_support.hpp"
 
-#include <poise_sim/box2d_robot.hpp>
-
-#include <box2d/box2d.h>
 #include <doctest/doctest.h>
 
 #include <poise/model/closed_chain.hpp>
 
-using poise_sim::Box2DRobot;
+#include <stdexcept>
+
 using poise_sim::RobotParams;
 using poise_sim::SimConfig;
 
@@ -22,51 +20,39 @@ TEST_CASE("build pose is the closed-chain posture of phi0") {
     SimConfig cfg;
     cfg.phi0 = phi0;
     std::string error;
-    auto robot = Box2DRobot::create(params, cfg, &error);
+    auto robot = plant_test::make(params, cfg, &error);
     REQUIRE_MESSAGE(robot, error);
     const poise_sim::Sensors& s = robot->sensors();
     const poise::ChainPosture<double> ref = chain.inverse(phi0);
     REQUIRE(poise::is_ok(ref.status));
 
-    // Joint angles read back through the Box2D joints and the angle mapping.
+    // Joint angles read back through the engine's joints and the angle mapping.
     for (int i = 0; i < 4; ++i) {
       CAPTURE(i);
       CHECK(std::fabs(s.theta[static_cast<std::size_t>(i)] - ref.theta(i)) < 1e-5);
       CHECK(robot->initial_theta()[static_cast<std::size_t>(i)] == doctest::Approx(ref.theta(i)));
     }
-    CHECK(std::fabs(box2d_test::closure_residual(s.theta)) < 1e-5);
+    CHECK(std::fabs(plant_test::closure_residual(s.theta)) < 1e-5);
     CHECK(std::fabs((s.theta[0] - s.theta[3]) / 2 - phi0) < 1e-5);
     if (phi0 == 0.0) CHECK(std::fabs((s.theta[0] - s.theta[3]) / 2) < 1e-6);
 
-    // Hips where eq. (31) puts them, read from both the legs and the body link.
-    const double S = cfg.scale;
-    const double L = params.leg_length;
+    // Hips where eq. (31) puts them: the body link's CoM -+ l_B along its tilt.
     const double lB = params.half_hip_width;
     const poise::ChainHips<double> hips = chain.hips(ref.theta);
-    auto world = [&](Box2DRobot::Part part, double x, double y) {
-      const b2Vec2 p = robot->body(part)->GetWorldPoint(
-          b2Vec2(static_cast<float>(x * S), static_cast<float>(y * S)));
-      return std::array<double, 2>{p.x / S, p.y / S};
-    };
-    const auto rh_leg = world(Box2DRobot::Part::right_leg, 0.0, L);
-    const auto lh_leg = world(Box2DRobot::Part::left_leg, 0.0, L);
-    const auto rh_body = world(Box2DRobot::Part::body, -lB, 0.0);
-    const auto lh_body = world(Box2DRobot::Part::body, lB, 0.0);
-    const double tol = 1e-4;  // 0.1 mm
-    for (int k = 0; k < 2; ++k) {
-      const auto ku = static_cast<std::size_t>(k);
-      CHECK(std::fabs(rh_leg[ku] - hips.right(k)) < tol);
-      CHECK(std::fabs(rh_body[ku] - hips.right(k)) < tol);
-      CHECK(std::fabs(lh_leg[ku] - hips.left(k)) < tol);
-      CHECK(std::fabs(lh_body[ku] - hips.left(k)) < tol);
-    }
+    const double c = std::cos(s.truth.body_tilt);
+    const double sn = std::sin(s.truth.body_tilt);
+    const double tol = 1e-6;
+    CHECK(std::fabs(s.truth.hip_mid_x - lB * c - hips.right(0)) < tol);
+    CHECK(std::fabs(s.truth.hip_mid_y - lB * sn - hips.right(1)) < tol);
+    CHECK(std::fabs(s.truth.hip_mid_x + lB * c - hips.left(0)) < tol);
+    CHECK(std::fabs(s.truth.hip_mid_y + lB * sn - hips.left(1)) < tol);
     // Feet flat at the ankles +-x_f, soles at y = 0.
     CHECK(s.truth.ankle_x[0] == doctest::Approx(-params.half_stance));
     CHECK(s.truth.ankle_x[1] == doctest::Approx(params.half_stance));
     CHECK(std::fabs(s.truth.ankle_y[0]) < 1e-9);
     CHECK(std::fabs(s.truth.ankle_y[1]) < 1e-9);
-    CHECK(s.truth.foot_angle[0] == 0.0);
-    CHECK(s.truth.foot_angle[1] == 0.0);
+    CHECK(std::fabs(s.truth.foot_angle[0]) < 1e-9);
+    CHECK(std::fabs(s.truth.foot_angle[1]) < 1e-9);
     // Ground-truth CoM equals poise's CoG (feet at the ankles there, here h_f / 2 higher).
     const Eigen::Vector2d cog = chain.cog(ref.theta);
     const double foot_lift = params.foot_height / 2 * 2 * params.effective_foot_mass() / params.total_mass();
@@ -81,7 +67,7 @@ TEST_CASE("invalid parameters are reported, not thrown") {
   bad.leg_mass = -1.0;
   bad.torque_limit = 0.0;
   std::string error;
-  CHECK_FALSE(Box2DRobot::create(bad, SimConfig(), &error));
+  CHECK_FALSE(plant_test::make(bad, SimConfig(), &error));
   CHECK(error.find("leg_mass") != std::string::npos);
   CHECK(error.find("torque_limit") != std::string::npos);
 
@@ -91,19 +77,18 @@ TEST_CASE("invalid parameters are reported, not thrown") {
   SimConfig cfg;
   cfg.phi0 = 0.5;
   error.clear();
-  CHECK_FALSE(Box2DRobot::create(wide, cfg, &error));
+  CHECK_FALSE(plant_test::make(wide, cfg, &error));
   CHECK(error.find("phi0") != std::string::npos);
   cfg.phi0 = 0.0;
-  CHECK(Box2DRobot::create(wide, cfg));
+  CHECK(plant_test::make(wide, cfg));
 
   cfg = SimConfig();
   cfg.dt = 0.0;
   error.clear();
-  CHECK_FALSE(Box2DRobot::create(RobotParams(), cfg, &error));
+  CHECK_FALSE(plant_test::make(RobotParams(), cfg, &error));
   CHECK(error.find("dt") != std::string::npos);
-  CHECK_THROWS_AS(Box2DRobot(RobotParams(), cfg), std::invalid_argument);
 
-  auto robot = Box2DRobot::create(RobotParams());
+  auto robot = plant_test::make(RobotParams());
   REQUIRE(robot);
   CHECK(robot->set_slope(0.1));
   CHECK_FALSE(robot->set_slope(std::nan("")));

@@ -4,13 +4,10 @@
 
 #include "test_support.hpp"
 
-#include <poise_sim/box2d_robot.hpp>
-
 #include <doctest/doctest.h>
 
 #include <cmath>
 
-using poise_sim::Box2DRobot;
 using poise_sim::RobotParams;
 using poise_sim::SimConfig;
 
@@ -32,7 +29,7 @@ TEST_CASE("a positive torque on one joint increases that joint's angle") {
     for (const double sign : {1.0, -1.0}) {
       CAPTURE(joint);
       CAPTURE(sign);
-      auto robot = Box2DRobot::create(params, weightless());
+      auto robot = plant_test::make(params, weightless());
       REQUIRE(robot);
       const std::array<double, 4> theta0 = robot->sensors().theta;
       std::array<double, 4> tau{};
@@ -50,7 +47,7 @@ TEST_CASE("a positive torque on one joint increases that joint's angle") {
 
 TEST_CASE("torque power equals the rate of change of kinetic energy (gravity off)") {
   const RobotParams params;
-  auto robot = Box2DRobot::create(params, weightless());
+  auto robot = plant_test::make(params, weightless());
   REQUIRE(robot);
   const double dt = robot->config().dt;
   double work = 0.0;
@@ -63,7 +60,7 @@ TEST_CASE("torque power equals the rate of change of kinetic energy (gravity off
   // Torques that change sign, so energy goes in and comes back out.
   for (int n = 0; n < 400; ++n) {
     const double t = n * dt;
-    const double w = 2.0 * box2d_test::kPi * 4.0;
+    const double w = 2.0 * plant_test::kPi * 4.0;
     const std::array<double, 4> tau = {0.010 * std::sin(w * t), -0.020 * std::cos(w * t),
                                        0.015 * std::sin(w * t + 1.0), -0.008 * std::sin(w * t)};
     const poise_sim::Sensors& s = robot->step(tau);
@@ -96,7 +93,7 @@ TEST_CASE("torque power equals the rate of change of kinetic energy (gravity off
 TEST_CASE("torques are clamped to the torque limit") {
   RobotParams params;
   params.torque_limit = 2.0;
-  auto robot = Box2DRobot::create(params, weightless());
+  auto robot = plant_test::make(params, weightless());
   REQUIRE(robot);
   const poise_sim::Sensors& s = robot->step({5.0, -1.0, -7.0, std::nan("")});
   CHECK(s.tau[0] == 2.0);
@@ -108,7 +105,7 @@ TEST_CASE("torques are clamped to the torque limit") {
 
 TEST_CASE("a lateral impulse changes the momentum by exactly that impulse") {
   const RobotParams params;
-  auto robot = Box2DRobot::create(params, weightless());
+  auto robot = plant_test::make(params, weightless());
   REQUIRE(robot);
   robot->apply_impulse(0.05);  // [N s]
   const poise_sim::Sensors& s = robot->step({0, 0, 0, 0});

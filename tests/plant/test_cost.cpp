@@ -1,15 +1,18 @@
 // SPDX-License-Identifier: MIT
 // Measured cost of one 1 ms step (reported, not asserted).
 
+#include "test_support.hpp"
+
 #include <poise_sim/scenario.hpp>
 
 #include <doctest/doctest.h>
 
 #include <chrono>
 #include <ctime>
+#include <string>
 
 TEST_CASE("cost per 1 ms step (reported)") {
-  auto robot = poise_sim::Box2DRobot::create(poise_sim::RobotParams());
+  auto robot = plant_test::make(poise_sim::RobotParams());
   REQUIRE(robot);
   const std::array<double, 4> theta0 = robot->initial_theta();
   const poise_sim::PdGains k;
@@ -27,8 +30,7 @@ TEST_CASE("cost per 1 ms step (reported)") {
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const double cpu_seconds = static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC;
   CHECK_FALSE(robot->fallen());
-  MESSAGE("Box2D plant, Step(" << robot->config().dt << " s, " << robot->config().velocity_iterations
-                               << ", " << robot->config().position_iterations << "): "
+  MESSAGE(std::string(poise_sim::engine_name(robot->engine())) << " plant, " << robot->config().dt << " s steps: "
                                << seconds / steps * 1e6 << " us per step wall clock, "
                                << cpu_seconds / steps * 1e6 << " us CPU ("
                                << robot->config().dt * steps / cpu_seconds << "x real time)");

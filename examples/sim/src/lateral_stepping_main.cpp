@@ -1,8 +1,10 @@
 // SPDX-License-Identifier: MIT
-// poise-lateral-stepping: the Box2D demo. In-place lateral stepping of the paper's robot on
-// a slope, driven by poise::LateralSteppingController (or the trajectory-replay baseline);
-// JSON summary, CSV log and figures (scripts/plot_stepping.py). See --help.
+// poise-lateral-stepping: the stepping demo. In-place lateral stepping of the paper's robot
+// on a slope, simulated in Box2D (default) or MuJoCo (--engine), driven by
+// poise::LateralSteppingController (or the trajectory-replay baseline); JSON summary, CSV
+// log and figures (scripts/plot_stepping.py). See --help.
 
+#include <poise_sim/mjcf_model.hpp>
 #include <poise_sim/stepping_cli.hpp>
 #include <poise_sim/stepping_runner.hpp>
 
@@ -90,7 +92,8 @@ int make_figures(const std::string& csv, const std::string& dir, const std::stri
     return kExitOk;
   }
   const std::string python = python_interpreter();
-  std::string title = std::string(summary.controller) + ", slope " + summary.slope;
+  std::string title = std::string(summary.controller) + ", slope " + summary.slope +
+                      (summary.engine == "mujoco" ? " (MuJoCo)" : " (Box2D)");
   const std::vector<std::string> args = {python, script, "--csv", csv, "--out", dir,
                                          "--name", name, "--title", title};
   const int rc = run_process(args);
@@ -137,6 +140,17 @@ int run(int argc, char** argv) {
     std::fprintf(stderr, "%s: %s\n", program.c_str(), bad_output.c_str());
     std::fprintf(stderr, "Try '%s --help'.\n", program.c_str());
     return kExitUsage;
+  }
+  if (!opt.mjcf_path.empty()) {  // the model of the robot the flags describe; no run
+    poise_sim::SimConfig sim = opt.scenario.sim;
+    sim.initial_slope = opt.scenario.slope.at(0.0);
+    std::string error;
+    if (!poise_sim::write_mjcf(opt.scenario.robot, sim, opt.mjcf_path, &error)) {
+      std::fprintf(stderr, "%s: --write-mjcf: %s\n", program.c_str(), error.c_str());
+      return kExitInternal;
+    }
+    std::fprintf(stderr, "%s: wrote the MuJoCo model to %s\n", program.c_str(), opt.mjcf_path.c_str());
+    return kExitOk;
   }
   const std::string name = poise_sim::stepping_figure_name(opt);
   if (!opt.plot_dir.empty()) {

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 #include <poise_sim/scenario.hpp>
 
+#include <poise_sim/engines.hpp>
+
 #include <algorithm>
 #include <charconv>
 #include <chrono>
@@ -151,7 +153,7 @@ PdHoldSummary run_pd_hold(const RobotParams& params, const SlopeSchedule& slope,
   try {
     SimConfig sim = options.sim;
     sim.initial_slope = slope.at(0.0);
-    std::unique_ptr<Box2DRobot> robot = Box2DRobot::create(params, sim, &out.error);
+    std::unique_ptr<Plant> robot = make_plant(options.engine, params, sim, &out.error);
     if (!robot) return out;
     const std::array<double, 4> theta0 = robot->initial_theta();
     const std::array<double, 2> ankle0 = robot->sensors().truth.ankle_x;

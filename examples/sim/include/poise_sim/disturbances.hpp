@@ -18,7 +18,7 @@
 ///   -> SteppingScenario::on_measurement -> controller
 /// ```
 
-#include <poise_sim/box2d_robot.hpp>
+#include <poise_sim/plant.hpp>
 
 #include <poise/control/lateral_stepping_controller.hpp>
 

@@ -38,6 +38,7 @@ struct SteppingCliOptions {
   std::string summary_path;  ///< --summary FILE (empty: the JSON goes to stdout)
   std::string plot_dir;      ///< --plot DIR (empty: no figures)
   std::string name;          ///< --name NAME: figure file prefix (default: CSV stem or "stepping")
+  std::string mjcf_path;     ///< --write-mjcf FILE: write the MuJoCo model and exit (no run)
   bool help = false;         ///< --help / -h
 };
 
