@@ -31,8 +31,10 @@ Matrices (NAME: what, runs):
 
 A run is the same flags in either engine (--engine is added), so "both" pairs each run with
 its twin: the table gives each engine's falls and the runs that fall in one engine only.
-Prints a Markdown table per matrix and writes OUTDIR/ENGINE/MATRIX/I.summary.json.
-Standard library only.
+Prints a Markdown table per matrix and writes OUTDIR/ENGINE/MATRIX/I.summary.json. With
+--trace-falls, every run that falls is run again with a full-rate CSV (every tick: the true
+edge forces, what the cells read, the joint angles and rates the controller got; runs are
+deterministic) into OUTDIR/ENGINE/MATRIX/I.csv. Standard library only.
 """
 import argparse
 import concurrent.futures
@@ -159,6 +161,7 @@ def main():
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--extra", default="")
     ap.add_argument("--list", action="store_true", help="print the runs' flags and exit")
+    ap.add_argument("--trace-falls", action="store_true", help="rerun each fall with a full-rate CSV")
     a = ap.parse_args()
     names = a.matrix or [m for m in MATRICES if m != "drift600"]
     for n in names:
@@ -184,6 +187,12 @@ def main():
     by = {}
     for (n, i, e, flags), r in zip(jobs, res):
         by.setdefault(n, {}).setdefault(i, {"flags": flags})[e] = r
+    if a.trace_falls:
+        falls = [(n, i, e, flags) for (n, i, e, flags), r in zip(jobs, res) if not r.get("error") and r["fell"]]
+        with concurrent.futures.ThreadPoolExecutor(max_workers=a.jobs) as ex:
+            list(ex.map(lambda j: run(a.bin, os.path.join(a.outdir, j[2], j[0], "%d.summary.json" % j[1]),
+                                      j[3] + ["--csv", os.path.join(a.outdir, j[2], j[0], "%d.csv" % j[1])],
+                                      j[2], extra), falls))
     status = 0
     for n in names:
         rows = by[n]

@@ -144,12 +144,29 @@ int main(int argc, char** argv) {
   // ---- 4. The 1 kHz loop: read mjData, update, write ctrl, step -----------------------
   // The body link (the hips' parent), for this example's fall test.
   const int trunk = m->body_parentid[m->jnt_bodyid[mj_name2id(m, mjOBJ_JOINT, kJoint[1])]];
-  mj_forward(m, d);  // the contacts and poses of the initial state
+
+  // ---- 4. Stand first: the controller starts on a robot at rest --------------------------
+  // As at a real robot's power-on, the first tick's forces must be the stance's: the model's
+  // soles start exactly on the floor, where MuJoCo's soft contacts carry nothing yet. A joint
+  // PD holds the initial posture for 0.3 s while the soles settle (gains [N m/rad], [N m s/rad]
+  // for RA, RH, LH, LA).
+  const double kp[4] = {20.0, 80.0, 80.0, 20.0};
+  const double kd[4] = {0.5, 3.0, 3.0, 0.5};
+  std::array<double, 4> theta0{};
+  for (std::size_t i = 0; i < 4; ++i) theta0[i] = kOffset[i] + kSign[i] * d->qpos[qadr[i]];
+  for (long n = 0; n < std::lround(0.3 / m->opt.timestep); ++n) {
+    for (std::size_t i = 0; i < 4; ++i) {
+      const double theta = kOffset[i] + kSign[i] * d->qpos[qadr[i]];
+      d->ctrl[act[i]] = kp[i] * (theta0[i] - theta) - kd[i] * kSign[i] * d->qvel[vadr[i]];
+    }
+    mj_step(m, d);
+  }
   poise::LateralSteppingController<double>::Measurement meas;
   poise::SteppingCommand<double> command;
   const long ticks = std::lround(seconds / m->opt.timestep);
   bool fell = false;
-  for (long n = 0; n < ticks && !fell; ++n) {
+  long n_done = 0;
+  for (long n = 0; n < ticks && !fell; ++n, ++n_done) {
     for (std::size_t i = 0; i < 4; ++i) {
       const int ii = static_cast<int>(i);
       meas.theta(ii) = kOffset[i] + kSign[i] * d->qpos[qadr[i]];  // [rad] what an encoder reads
@@ -163,12 +180,13 @@ int main(int argc, char** argv) {
     // A fall, for this example: the body link's CoM below 7 cm or the controller's safe state.
     fell = d->xipos[3 * trunk + 2] < 0.07 || command.phase == poise::Phase::safe;
     if (n % 1000 == 999) {
-      std::printf("t %5.1f s  %-14s  CoP %+7.2f mm (ref %+7.2f)  phi %+.3f rad  steps %d\n", d->time,
-                  poise::phase_name(command.phase), command.cop * 1e3, command.cop_ref * 1e3, command.phi,
-                  command.steps_completed);
+      std::printf("t %5.1f s  %-14s  CoP %+7.2f mm (ref %+7.2f)  phi %+.3f rad  steps %d\n",
+                  static_cast<double>(n + 1) * m->opt.timestep, poise::phase_name(command.phase), command.cop * 1e3,
+                  command.cop_ref * 1e3, command.phi, command.steps_completed);
     }
   }
-  std::printf("%s after %.1f s: %d steps\n", fell ? "FELL" : "no fall", d->time, command.steps_completed);
+  std::printf("%s after %.1f s: %d steps\n", fell ? "FELL" : "no fall", static_cast<double>(n_done) * m->opt.timestep,
+              command.steps_completed);
   const bool stepped = !fell && command.steps_completed >= 2;
   mj_deleteData(d);
   mj_deleteModel(m);

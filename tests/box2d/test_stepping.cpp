@@ -206,6 +206,23 @@ TEST_SUITE("stepping_robustness") {
     }
   }
 
+  TEST_CASE("a wider stance (x_f = 0.08 m, x_f / L = 0.40) steps on 0 and +-0.15 rad") {
+    // The robot built from its dimensions (plant and controller alike).
+    for (const double alpha : {0.0, 0.15, -0.15}) {
+      SteppingScenario sc = engine_scenario();
+      sc.robot.half_stance = 0.08;
+      sc.slope = SlopeSchedule::constant(alpha);
+      sc.duration = kDuration;
+      const SteppingSummary s = run_stepping(sc);
+      REQUIRE_MESSAGE(s.error.empty(), s.error);
+      CAPTURE(alpha);
+      report("stance 0.08, alpha " + std::to_string(alpha), s);
+      CHECK_FALSE(s.fell);
+      CHECK(s.steps_completed >= 20);
+      CHECK(s.cop_tracking_rms_mm <= 2.0);
+    }
+  }
+
   TEST_CASE("cop controller follows the slope schedule 0 -> 0.2 -> -0.2 -> 0 rad") {
     SteppingScenario sc = engine_scenario();
     std::string error;
@@ -374,6 +391,38 @@ TEST_SUITE("stepping_known_falls") {
     const SteppingSummary s = run_cop(0.2, 1.5);
     REQUIRE_MESSAGE(s.error.empty(), s.error);
     report("mass_scale 1.5", s);
+    CHECK_FALSE(s.fell);
+  }
+  // The family's long, narrow-footed robot, masses x2 (x_f / L = 0.25, L = 0.30 m, l_f =
+  // 0.012 m): its landed foot is pushed to its friction limit in the touchdown hold in both
+  // engines, and slides away in MuJoCo's.
+  TEST_CASE("MuJoCo: the long narrow-footed robot x2 on -0.15 rad falls in its first touchdown hold" *
+            doctest::should_fail() * doctest::skip(kEngine != poise_sim::Engine::mujoco)) {
+    SteppingScenario sc = engine_scenario();
+    sc.robot.half_stance = 0.075;
+    sc.robot.leg_length = 0.30;
+    sc.robot.leg_com = 0.15;
+    sc.robot.half_foot_width = 0.012;
+    sc.robot.mass_scale = 2.0;
+    sc.slope = SlopeSchedule::constant(-0.15);
+    sc.duration = 20.0;
+    const SteppingSummary s = run_stepping(sc);
+    REQUIRE_MESSAGE(s.error.empty(), s.error);
+    report("long narrow x2, -0.15 rad", s);
+    CHECK_FALSE(s.fell);
+  }
+  // A case for the contact sensing (docs/robustness.md, "Two engines"): +3 N on RO 0.8 s
+  // before a lift-off, not learned before it.
+  TEST_CASE("MuJoCo: +3 N on RO at 34.808 s on +0.15 rad (seed 2) falls before the offset is learned" *
+            doctest::should_fail() * doctest::skip(kEngine != poise_sim::Engine::mujoco)) {
+    SteppingScenario sc = engine_scenario();
+    sc.slope = SlopeSchedule::constant(0.15);
+    sc.seed = 2;
+    sc.faults.push_back(*poise_sim::parse_fault("bias=+3:RO@34.808"));
+    sc.duration = 40.0;
+    const SteppingSummary s = run_stepping(sc);
+    REQUIRE_MESSAGE(s.error.empty(), s.error);
+    report("+3 N RO@34.808, +0.15 rad, seed 2", s);
     CHECK_FALSE(s.fell);
   }
 }

@@ -36,6 +36,13 @@ TEST_CASE("build pose is the closed-chain posture of phi0") {
     CHECK(std::fabs((s.theta[0] - s.theta[3]) / 2 - phi0) < 1e-5);
     if (phi0 == 0.0) CHECK(std::fabs((s.theta[0] - s.theta[3]) / 2) < 1e-6);
 
+    // The soles rest on the ground, both feet at one height: Box2D's ground sits at the rest
+    // gap, MuJoCo's soft contacts are compressed by the settled weight (examples/mujoco/
+    // README.md, "The model"), by at most a tenth of a millimetre. Every height below is
+    // taken from the soles.
+    const double sink = 0.5 * (s.truth.ankle_y[0] + s.truth.ankle_y[1]);
+    CHECK(std::fabs(sink) < 1e-4);
+    CHECK(std::fabs(s.truth.ankle_y[0] - s.truth.ankle_y[1]) < 1e-9);
     // Hips where eq. (31) puts them: the body link's CoM -+ l_B along its tilt.
     const double lB = params.half_hip_width;
     const poise::ChainHips<double> hips = chain.hips(ref.theta);
@@ -43,21 +50,19 @@ TEST_CASE("build pose is the closed-chain posture of phi0") {
     const double sn = std::sin(s.truth.body_tilt);
     const double tol = 1e-6;
     CHECK(std::fabs(s.truth.hip_mid_x - lB * c - hips.right(0)) < tol);
-    CHECK(std::fabs(s.truth.hip_mid_y - lB * sn - hips.right(1)) < tol);
+    CHECK(std::fabs(s.truth.hip_mid_y - sink - lB * sn - hips.right(1)) < tol);
     CHECK(std::fabs(s.truth.hip_mid_x + lB * c - hips.left(0)) < tol);
-    CHECK(std::fabs(s.truth.hip_mid_y + lB * sn - hips.left(1)) < tol);
-    // Feet flat at the ankles +-x_f, soles at y = 0.
+    CHECK(std::fabs(s.truth.hip_mid_y - sink + lB * sn - hips.left(1)) < tol);
+    // Feet flat at the ankles +-x_f.
     CHECK(s.truth.ankle_x[0] == doctest::Approx(-params.half_stance));
     CHECK(s.truth.ankle_x[1] == doctest::Approx(params.half_stance));
-    CHECK(std::fabs(s.truth.ankle_y[0]) < 1e-9);
-    CHECK(std::fabs(s.truth.ankle_y[1]) < 1e-9);
     CHECK(std::fabs(s.truth.foot_angle[0]) < 1e-9);
     CHECK(std::fabs(s.truth.foot_angle[1]) < 1e-9);
     // Ground-truth CoM equals poise's CoG (feet at the ankles there, here h_f / 2 higher).
     const Eigen::Vector2d cog = chain.cog(ref.theta);
     const double foot_lift = params.foot_height / 2 * 2 * params.effective_foot_mass() / params.total_mass();
     CHECK(std::fabs(s.truth.com_x - cog(0)) < 1e-6);
-    CHECK(std::fabs(s.truth.com_y - (cog(1) + foot_lift)) < 1e-6);
+    CHECK(std::fabs(s.truth.com_y - sink - (cog(1) + foot_lift)) < 1e-6);
     CHECK_FALSE(robot->fallen());
   }
 }

@@ -96,14 +96,7 @@ struct Box2DRobot::Impl : public b2ContactListener {
 
 std::unique_ptr<Box2DRobot> Box2DRobot::create(const RobotParams& params, const SimConfig& config,
                                                std::string* error) {
-  try {
-    return std::make_unique<Box2DRobot>(params, config);
-  } catch (const std::exception& e) {
-    if (error != nullptr) *error = e.what();
-  } catch (...) {
-    if (error != nullptr) *error = "unknown error while building the Box2D robot";
-  }
-  return nullptr;
+  return make_or_report<Box2DRobot>(params, config, error);
 }
 
 Box2DRobot::Box2DRobot(const RobotParams& params, const SimConfig& config)

@@ -15,12 +15,14 @@ namespace poise_sim {
 namespace {
 
 /// MuJoCo prints its warnings to stdout by default, where the demo writes its JSON: send
-/// them to stderr instead (set once per process; the counters in mjData::warning are what
-/// the plant acts on).
+/// them to stderr instead (once per process, and only if the program has not installed a
+/// handler of its own; the counters in mjData::warning are what the plant acts on).
 void route_warnings_once() {
   static std::once_flag once;
   std::call_once(once, [] {
-    mju_user_warning = [](const char* msg) { std::fprintf(stderr, "MuJoCo warning: %s\n", msg); };
+    if (mju_user_warning == nullptr) {
+      mju_user_warning = [](const char* msg) { std::fprintf(stderr, "MuJoCo warning: %s\n", msg); };
+    }
   });
 }
 
@@ -64,14 +66,7 @@ struct MujocoRobot::Impl {
 
 std::unique_ptr<MujocoRobot> MujocoRobot::create(const RobotParams& params, const SimConfig& config,
                                                  std::string* error) {
-  try {
-    return std::make_unique<MujocoRobot>(params, config);
-  } catch (const std::exception& e) {
-    if (error != nullptr) *error = e.what();
-  } catch (...) {
-    if (error != nullptr) *error = "unknown error while building the MuJoCo robot";
-  }
-  return nullptr;
+  return make_or_report<MujocoRobot>(params, config, error);
 }
 
 MujocoRobot::MujocoRobot(const RobotParams& params, const SimConfig& config)
@@ -113,8 +108,29 @@ MujocoRobot::MujocoRobot(const RobotParams& params, const SimConfig& config)
     im.foot[k] = im.id(mjOBJ_BODY, MjcfNames::feet[k]);
     im.leg_geom[k] = im.id(mjOBJ_GEOM, MjcfNames::leg_geoms[k]);
   }
-  // qpos0 is the build pose (the hinges' ref); positions, no contact forces yet.
-  mj_forward(im.model.get(), im.data.get());
+  // qpos0 is the build pose (the hinges' ref), its soles exactly on the floor. MuJoCo's soft
+  // contacts carry load only once compressed, so a robot started there drops into them on
+  // its first steps (a contact transient the Box2D plant does not have: its ground sits at
+  // the rest gap, so its build pose is the resting pose). Settle the soles first: every
+  // coordinate but the body's height held at the build pose, 0.3 s, then all at rest.
+  mjModel* m = im.model.get();
+  mjData* d = im.data.get();
+  mj_forward(m, d);
+  if (config.with_ground && !(config.initial_lift > 0.0) && config.gravity > 0.0) {
+    const int root_z = m->jnt_qposadr[im.id(mjOBJ_JOINT, MjcfNames::root[1])];
+    const int root_z_dof = m->jnt_dofadr[im.id(mjOBJ_JOINT, MjcfNames::root[1])];
+    const auto settle_steps = static_cast<int>(std::lround(0.3 / m->opt.timestep));
+    for (int k = 0; k < settle_steps; ++k) {
+      mj_step(m, d);
+      for (int i = 0; i < m->nq; ++i)
+        if (i != root_z) d->qpos[i] = m->qpos0[i];
+      for (int i = 0; i < m->nv; ++i)
+        if (i != root_z_dof) d->qvel[i] = 0.0;
+    }
+    for (int i = 0; i < m->nv; ++i) d->qvel[i] = 0.0;
+    d->time = 0.0;
+    mj_forward(m, d);
+  }
   read_sensors({0.0, 0.0, 0.0, 0.0}, {0.0, 0.0}, 0);
 }
 

@@ -30,6 +30,8 @@
 
 #include <array>
 #include <cstdint>
+#include <exception>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -242,5 +244,19 @@ class Plant {
 
   void check_fall();  // the fall bits from sensors_.truth, after every step
 };
+
+/// The engines' non-throwing factories: a `P(params, config)`, or nullptr and `*error` (if
+/// given) with the exception's message.
+template <typename P>
+std::unique_ptr<P> make_or_report(const RobotParams& params, const SimConfig& config, std::string* error) {
+  try {
+    return std::make_unique<P>(params, config);
+  } catch (const std::exception& e) {
+    if (error != nullptr) *error = e.what();
+  } catch (...) {
+    if (error != nullptr) *error = "unknown error while building the robot";
+  }
+  return nullptr;
+}
 
 }  // namespace poise_sim

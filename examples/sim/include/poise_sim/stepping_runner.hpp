@@ -353,8 +353,10 @@ std::string to_json(const SteppingSummary& summary);
 /// body_tilt, contact_R, contact_L, plus half_foot_width, foot_height (constant columns);
 /// then what the controller was given: meas_RO, meas_RI, meas_LI, meas_LO [N] (after noise,
 /// faults, latency, dropout; nan for a nan fault), stale (0/1), status (Command::status |
-/// cop_status | sensor_status bits; replay 0). `phase` is the name (poise::phase_name),
-/// `phase_id` its number.
+/// cop_status | sensor_status bits; replay 0), H_R, H_L, swing_target_x, swing_x, and the
+/// joint angles and rates given to the controller: meas_theta_RA..LA [rad],
+/// meas_thetadot_RA..LA [rad/s]. `phase` is the name (poise::phase_name), `phase_id` its
+/// number.
 const char* csv_header() noexcept;
 
 }  // namespace poise_sim
