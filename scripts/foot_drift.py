@@ -23,14 +23,20 @@ The peel slide is undone by the placement (the swing foot is placed relative to 
 ankle), so the net drift per cycle is the placement error against the nominal stance width
 (also printed, at first contact and at the end of the hold) plus the slip after landing.
 
-Usage: foot_drift.py RUN.csv [--half-stance 0.07]. Standard library only.
+Usage: foot_drift.py RUN.csv [--half-stance 0.07], or foot_drift.py --run BIN [--engine
+box2d|mujoco] [--half-stance 0.07] [-- FLAGS...]: run poise-lateral-stepping BIN with FLAGS
+(e.g. --slope 0.15 --duration 600) in that engine into a temporary full-rate CSV and book
+that. Standard library only.
 """
 
 import argparse
 import collections
 import csv
 import math
+import os
+import subprocess
 import sys
+import tempfile
 
 FEET = (
     ("ankle_R_x", "ankle_R_y", "foot_R_angle", "contact_R", "H_R", "F_RO", "F_RI"),
@@ -50,9 +56,28 @@ def flat_equivalent(row, f, lf):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("csv")
+    ap.add_argument("csv", nargs="?")
     ap.add_argument("--half-stance", type=float, default=0.07, help="x_f [m] of the run's robot")
-    args = ap.parse_args()
+    ap.add_argument("--run", metavar="BIN", help="run poise-lateral-stepping BIN first (flags after --)")
+    ap.add_argument("--engine", default="box2d", choices=("box2d", "mujoco"), help="with --run: the engine")
+    argv = sys.argv[1:]
+    run_flags = argv[argv.index("--") + 1:] if "--" in argv else []
+    args = ap.parse_args(argv[:argv.index("--")] if "--" in argv else argv)
+    args.flags = run_flags
+    if args.run:
+        flags = args.flags
+        tmp = tempfile.NamedTemporaryFile(suffix=".csv", delete=False)
+        tmp.close()
+        cmd = [args.run, "--engine", args.engine] + flags + ["--csv", tmp.name, "--csv-every", "1",
+                                                             "--summary", os.devnull]
+        p = subprocess.run(cmd, capture_output=True, text=True)
+        if p.returncode != 0:
+            print("foot_drift.py: the run failed: %s" % (p.stderr.strip() or p.returncode), file=sys.stderr)
+            os.unlink(tmp.name)
+            return 2
+        args.csv = tmp.name
+    elif args.csv is None:
+        ap.error("RUN.csv or --run BIN is required")
     try:
         rows = csv.DictReader(open(args.csv, newline=""))
     except OSError as e:
@@ -126,7 +151,8 @@ def main():
         prev_phase = phase
         steps = int(row["steps"])
     cycles = max(1.0, steps / 2.0)
-    print(f"{args.csv}: {steps} steps ({cycles:g} cycles)")
+    label = " ".join([args.engine] + args.flags) if args.run else args.csv
+    print(f"{label}: {steps} steps ({cycles:g} cycles)")
     print(f"{'event':<13} {'right [mm]':>11} {'left [mm]':>11} {'per cycle R, L [um]':>22}   max |H|/V R, L")
     for e in EVENTS:
         if e in slip[0] or e in slip[1]:
@@ -141,6 +167,8 @@ def main():
             m2 = 1e6 * sum(width_hold[f]) / max(1, len(width_hold[f]))
             print(f"{name} landings {n}: placement error (landed foot minus support foot minus the"
                   f" nominal 2 x_f, +x) {m1:.1f} um at first contact, {m2:.1f} um after the hold")
+    if args.run:
+        os.unlink(args.csv)
     return 0
 
 
