@@ -2,13 +2,14 @@
 # SPDX-License-Identifier: MIT
 # The test command of README.md (.ci/run runs it, then the main job, then --extended):
 #
-#   scripts/run_tests.sh             the default suite, about 11 minutes on 2 cores from a clean
+#   scripts/run_tests.sh             the default suite, about 9 minutes on 2 cores from a clean
 #                                    clone (build included): the `dev` workflow. Debug build
 #                                    with warnings as errors; unit and closed-loop tests (C++17),
 #                                    every public header compiled alone as C++17 and C++20, the
 #                                    zero-allocation tests (C++17 and C++20), the runtime
 #                                    header's include check, the README's code blocks, packaging,
-#                                    the Box2D plant, stepping and fault scenarios, the demo's
+#                                    the two plants (Box2D, MuJoCo), the stepping and fault
+#                                    scenarios (the stepping ones in both engines), the demo's
 #                                    command line, the examples, the baselines' equivalence,
 #                                    smoke runs of poise-bench, the callgrind count, the
 #                                    Cortex-M4F cross build and the API reference (Doxygen,
@@ -18,7 +19,7 @@
 #                                    after the default suite): `ci-release` (Release with
 #                                    warnings as errors, the unit suite also as C++20), `asan`
 #                                    (the suite under AddressSanitizer + UBSan) and `fuzz`
-#                                    (10^6 libFuzzer executions). About 35 minutes here.
+#                                    (10^6 libFuzzer executions). About 27 minutes here.
 #
 # Each workflow builds in build/<preset>. Any failure stops the script with a non-zero status.
 set -euo pipefail
