@@ -127,6 +127,14 @@ TEST_CASE("MJCF: invalid robots and settings are reported, not written") {
   error.clear();
   CHECK_FALSE(poise_sim::make_mjcf(RobotParams(), cfg, &error));
   CHECK(error.find("mujoco.solref") != std::string::npos);
+  // The bound ties MuJoCo's contact to its timestep only: a 10 ms step is still a valid
+  // setting (for Box2D), MuJoCo's default 5 ms contact then is not.
+  SimConfig coarse;
+  coarse.dt = 0.01;
+  CHECK(coarse.validate().empty());
+  CHECK(poise_sim::mujoco_timing_error(coarse).find("mujoco.solref") != std::string::npos);
+  coarse.mujoco.substeps = 4;  // 2.5 ms MuJoCo steps: 5 ms is two of them
+  CHECK(poise_sim::mujoco_timing_error(coarse).empty());
   RobotParams wide;
   wide.half_stance = 0.2;
   cfg = SimConfig();

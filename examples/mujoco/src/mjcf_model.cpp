@@ -47,7 +47,8 @@ std::string box_inertia(double m, double x, double y, double z, double extra) {
 std::optional<std::string> make_mjcf(const RobotParams& params, const SimConfig& config, std::string* error) {
   try {
     const std::string perr = params.validate();
-    const std::string cerr = config.validate();
+    std::string cerr = config.validate();
+    if (const std::string t = mujoco_timing_error(config); !t.empty()) cerr += t + "\n";
     if (!perr.empty() || !cerr.empty()) {
       if (error != nullptr) *error = "invalid MuJoCo robot parameters:\n" + perr + cerr;
       return std::nullopt;

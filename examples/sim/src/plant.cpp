@@ -164,9 +164,8 @@ std::string SimConfig::validate() const {
           "must be in 0..1000");
   require(mj.iterations >= 1 && mj.iterations <= 10000, "mujoco.iterations", "must be in 1..10000");
   require(finite_positive(mj.tolerance), "mujoco.tolerance", "must be finite and > 0");
-  // MuJoCo clamps a time constant below two timesteps; refuse it instead of hiding it.
-  require(std::isfinite(mj.solref[0]) && mj.solref[0] >= 2.0 * dt / std::max(1, mj.substeps) - 1e-15,
-          "mujoco.solref", "time constant must be finite and >= 2 MuJoCo timesteps (dt / substeps)");
+  // Its bound against the timestep (MuJoCo's, dt / substeps) is mujoco_timing_error()'s.
+  require(finite_positive(mj.solref[0]), "mujoco.solref", "time constant must be finite and > 0");
   require(finite_positive(mj.solref[1]), "mujoco.solref", "damping ratio must be finite and > 0");
   require(std::isfinite(mj.solimp[0]) && std::isfinite(mj.solimp[1]) && mj.solimp[0] > 0.0 &&
               mj.solimp[0] <= mj.solimp[1] && mj.solimp[1] < 1.0,
@@ -178,6 +177,18 @@ std::string SimConfig::validate() const {
   require(finite_positive(mj.edge_radius) && mj.edge_radius <= 0.01, "mujoco.edge_radius",
           "must be finite and in (0, 0.01] m");
   return r;
+}
+
+std::string mujoco_timing_error(const SimConfig& config) {
+  const MujocoSettings& mj = config.mujoco;
+  const double timestep = config.dt / std::max(1, mj.substeps);
+  // MuJoCo raises a contact time constant below two timesteps to that silently (its
+  // "refsafe"): refuse it instead of simulating another contact than the one asked for.
+  if (!(mj.solref[0] >= 2.0 * timestep - 1e-15)) {
+    return "mujoco.solref: the time constant " + number_text(mj.solref[0]) + " s is below two MuJoCo timesteps (" +
+           number_text(2.0 * timestep) + " s = 2 dt / substeps)";
+  }
+  return {};
 }
 
 Plant::~Plant() = default;

@@ -542,7 +542,8 @@ SteppingCliParse parse_stepping_cli(int argc, const char* const* argv) {
           err = "--mujoco: missing value (expected KEY=VALUE[,KEY=VALUE...])";
         } else if (!parse_mujoco_settings(v, o.scenario.sim.mujoco, &perr)) {
           err = "--mujoco: " + perr;
-        } else if (const std::string bad = o.scenario.sim.validate(); !bad.empty()) {
+        } else if (const std::string bad = o.scenario.sim.validate() + mujoco_timing_error(o.scenario.sim);
+                   !bad.empty()) {
           err = "--mujoco: " + bad.substr(0, bad.find('\n'));
         }
       } else if (arg == "--write-mjcf") {

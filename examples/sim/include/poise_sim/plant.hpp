@@ -106,9 +106,14 @@ struct SimConfig {
   Box2DSettings box2d;              ///< Box2D only
   MujocoSettings mujoco;            ///< MuJoCo only
 
-  /// Empty when valid, otherwise one "field: reason" per line (both engines' settings).
+  /// Empty when valid, otherwise one "field: reason" per line (both engines' settings, each
+  /// on its own; mujoco_timing_error() ties MuJoCo's to dt).
   std::string validate() const;
 };
+
+/// Empty when MuJoCo's contact time constant is at least two MuJoCo timesteps (dt /
+/// substeps), else the reason (MuJoCo would raise it silently). Only MuJoCo runs need it.
+std::string mujoco_timing_error(const SimConfig& config);
 
 /// Reasons for Plant::fallen() (bit set).
 enum FallReason : std::uint32_t {
