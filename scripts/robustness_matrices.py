@@ -37,6 +37,7 @@ edge forces, what the cells read, the joint angles and rates the controller got;
 deterministic) into OUTDIR/ENGINE/MATRIX/I.csv. Standard library only.
 """
 import argparse
+import random
 import concurrent.futures
 import json
 import os
@@ -112,6 +113,30 @@ def matrix(name):
                         for s in (1, 2):
                             out.append(["--duration", "30", "--mass-scale", m, "--model-mass-scale", "1",
                                         "--noise", n, "--seed", str(s), "--fault", "bias=%s:%s@5" % (v, c)])
+    elif name == "offset_noise":
+        # +-3 N on one cell at a random onset (5-60 s) with 0.5, 1 or 2 N of noise on every
+        # cell: every cell and sign, 0 / +-0.1 / +-0.15 rad; a draw kept aside (20261225).
+        rng = random.Random(20261225)
+        for c in CELLS:
+            for v in ("+3", "-3"):
+                for a in ("0", "0.1", "-0.1", "0.15", "-0.15"):
+                    for n in ("0.5", "1", "2"):
+                        for _ in range(4):
+                            t = round(rng.uniform(5.0, 60.0), 3)
+                            out.append(["--slope", a, "--seed", str(rng.randint(1, 1000)), "--noise", n,
+                                        "--fault", "bias=%s:%s@%g" % (v, c, t)])
+    elif name == "offset_noise_mass":
+        rng = random.Random(20261226)
+        for c in CELLS:
+            for v in ("+3", "-3"):
+                for m in ("0.6", "1.6"):
+                    for n in ("0.5", "1", "2"):
+                        for _ in range(5):
+                            a = rng.choice(("0", "0.1", "-0.1", "0.15", "-0.15"))
+                            t = round(rng.uniform(5.0, 60.0), 3)
+                            out.append(["--slope", a, "--seed", str(rng.randint(1, 1000)), "--noise", n,
+                                        "--mass-scale", m, "--model-mass-scale", "1",
+                                        "--fault", "bias=%s:%s@%g" % (v, c, t)])
     elif name == "drift600":
         for a in ("0.15", "-0.15"):
             out.append(["--duration", "600", "--slope", a])
@@ -126,7 +151,7 @@ def matrix(name):
 
 
 MATRICES = ("nominal", "offsets", "latency", "all_four", "drift", "noise", "stance", "wide", "stance08",
-            "family", "mass_noise", "drift600", "mass")
+            "family", "mass_noise", "drift600", "mass", "offset_noise", "offset_noise_mass")
 
 
 def run(bin_, path, flags, engine, extra):

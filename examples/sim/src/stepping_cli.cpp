@@ -379,6 +379,9 @@ std::string stepping_cli_usage(const std::string& program) {
          "                          20 Hz force low-pass, the hips designed for 3 ms of\n"
          "                          untold latency (docs/robustness.md)\n"
          "  --real-robot            accepted, no effect: those estimators are the default\n"
+         "  --sensing NAME          the load cells' offset estimation: rules (default,\n"
+         "                          LoadCellOffsets) or model (poise::ContactSensing: a\n"
+         "                          Kalman filter with the CoP's standard deviation)\n"
          "  --tare                  start-up tare: the controller is given 200 readings of\n"
          "                          the robot held in the air (noise and the faults active\n"
          "                          at 0 s on zero force) before the run\n"
@@ -628,6 +631,15 @@ SteppingCliParse parse_stepping_cli(int argc, const char* const* argv) {
       } else if (arg == "--ideal-sensors") {
         err = flag_only();
         o.scenario.ideal_sensors = true;
+      } else if (arg == "--sensing") {
+        std::string v;
+        if (!take(v)) {
+          err = "--sensing: missing value (expected rules or model)";
+        } else if (v == "model") {
+          o.scenario.sensing_model = true;
+        } else if (v != "rules") {
+          err = "--sensing: unknown sensing \"" + v + "\" (expected rules or model)";
+        }
       } else if (arg == "--tare") {
         err = flag_only();
         o.scenario.tare = true;

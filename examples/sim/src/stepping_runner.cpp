@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <exception>
 #include <map>
 #include <memory>
@@ -84,6 +85,7 @@ std::string recording_key(const SteppingScenario& sc) {
   std::snprintf(model_buf, sizeof model_buf, " | %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %d %d", m.body_mass,
                 m.leg_mass, m.foot_mass, m.leg_length, m.leg_com, m.half_hip_width, m.half_foot_width,
                 m.half_stance, static_cast<int>(sc.gain_rule), sc.ideal_sensors ? 1 : 0);
+  if (sc.sensing_model) std::strncat(model_buf, " model", sizeof model_buf - std::strlen(model_buf) - 1);
   return std::string(buf) + model_buf;
 }
 
@@ -125,6 +127,10 @@ poise::LateralSteppingConfig<T> controller_config_for(const SteppingScenario& sc
     cfg.sensing.offsets.enabled = false;
     cfg.sensing.force_filter_hz = T(0);
   }
+  if (sc.sensing_model) {
+    cfg.sensing.model.enabled = true;
+    cfg.sensing.offsets.enabled = false;
+  }
   apply_configure(sc, cfg);
   if (kind == SteppingController::experiment && sc.experiment_ankle) {
     const auto& e = *sc.experiment_ankle;
@@ -162,11 +168,16 @@ class ScenarioController {
   std::array<double, 4> offsets() const {
     std::array<double, 4> o{};
     for (int i = 0; i < 4; ++i)
-      o[static_cast<std::size_t>(i)] = double_ ? double_->load_cell_offsets().offsets()(i)
-                                               : double(single_->load_cell_offsets().offsets()(i));
+      o[static_cast<std::size_t>(i)] =
+          double_ ? (double_->config().sensing.model.enabled ? double_->sensing_estimate().offsets(i)
+                                                             : double_->load_cell_offsets().offsets()(i))
+                  : double(single_->config().sensing.model.enabled ? single_->sensing_estimate().offsets(i)
+                                                                   : single_->load_cell_offsets().offsets()(i));
     return o;
   }
   int offset_steps() const {
+    if (double_ && double_->config().sensing.model.enabled) return double_->sensing_estimate().changes;
+    if (single_ && single_->config().sensing.model.enabled) return single_->sensing_estimate().changes;
     return double_ ? double_->load_cell_offsets().steps_detected() : single_->load_cell_offsets().steps_detected();
   }
   std::string validation() const {
@@ -195,6 +206,9 @@ class ScenarioController {
     c.law_status = f.law_status;
     c.allocator_status = f.allocator_status;
     c.cop = f.cop;
+    c.cop_model = f.cop_model;
+    c.cop_std = f.cop_std;
+    c.sensing_settled = f.sensing_settled;
     c.cop_ref = f.cop_ref;
     c.phi = f.phi;
     c.phi_dot = f.phi_dot;
@@ -353,6 +367,7 @@ SteppingSummary run_loop(const SteppingScenario& sc, SteppingController kind,
   out.model_latency_ticks = sc.model_latency_ticks;
   out.tare = sc.tare;
   out.ideal_sensors = sc.ideal_sensors;
+  out.sensing_model = sc.sensing_model;
   out.dropout = sc.dropout;
   out.torque_limit = sc.torque_limit;
   // The measurement path: noise from the main stream (after the initial sway angle, as
@@ -431,6 +446,8 @@ SteppingSummary run_loop(const SteppingScenario& sc, SteppingController kind,
   double max_drift = 0.0;  // [m] over the ticks a foot is on the ground
   double err_sq = 0.0;
   double err_max = 0.0;
+  long long covered_ticks = 0;       // sensing_model: the calibration (SteppingSummary)
+  std::vector<float> cop_stds;
   long long err_n = 0;
   double phi_sum = 0.0;
   long long phi_n = 0;
@@ -568,6 +585,22 @@ SteppingSummary run_loop(const SteppingScenario& sc, SteppingController kind,
       record->steps_completed.push_back(steps);
     }
 
+    if (ctl && sc.sensing_model && !fell && !fallen_now && poise::is_double_support(phase) && s.time > 1.0) {
+      // Calibration of the model's CoP standard deviation against the plant's true CoP.
+      const double xf = sc.robot.half_stance, lf = sc.robot.half_foot_width;
+      const double pos[4] = {-(xf + lf), -(xf - lf), xf - lf, xf + lf};
+      double f_sum = 0.0, moment = 0.0;
+      for (std::size_t i = 0; i < 4; ++i) {
+        f_sum += s.force[i];
+        moment += s.force[i] * pos[i];
+      }
+      if (f_sum > 0.0) {
+        const double truth = moment / f_sum;
+        ++out.calibration_ticks;
+        if (std::fabs(truth - cmd.cop_model) <= 2.0 * cmd.cop_std) ++covered_ticks;
+        cop_stds.push_back(static_cast<float>(cmd.cop_std));
+      }
+    }
     if (csv.is_open() || sc.on_tick) {
       tick.index = k;
       tick.time = s.time;
@@ -615,6 +648,11 @@ SteppingSummary run_loop(const SteppingScenario& sc, SteppingController kind,
   out.max_abs_phi_rad = phi_max;
   out.max_foot_slip_mm = 1e3 * max_slip;
   out.max_foot_drift_mm = 1e3 * max_drift;
+  if (out.calibration_ticks > 0) {
+    out.calibration_coverage = static_cast<double>(covered_ticks) / static_cast<double>(out.calibration_ticks);
+    std::nth_element(cop_stds.begin(), cop_stds.begin() + static_cast<std::ptrdiff_t>(cop_stds.size() / 2), cop_stds.end());
+    out.median_cop_std = cop_stds[cop_stds.size() / 2];
+  }
   if (ctl) {
     out.estimated_offsets_n = ctl->offsets();
     out.offset_steps_detected = ctl->offset_steps();
@@ -1055,6 +1093,12 @@ std::string to_json(const SteppingSummary& s) {
   o.boolean("tare", s.tare);
   o.boolean("real_robot", !s.ideal_sensors);  // the estimators were on (now the default)
   o.boolean("ideal_sensors", s.ideal_sensors);
+  o.str("sensing", s.sensing_model ? "model" : "rules");
+  if (s.sensing_model) {
+    o.integer("calibration_ticks", s.calibration_ticks);
+    o.num("calibration_coverage", s.calibration_coverage);
+    o.num("median_cop_std_mm", s.median_cop_std * 1e3);
+  }
   o.num("dropout", s.dropout);
   o.integer("dropped_frames", s.dropped_frames);
   o.key("torque_limit_nm");

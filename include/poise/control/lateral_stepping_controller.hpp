@@ -39,6 +39,7 @@
 #include <poise/core/duration.hpp>
 #include <poise/core/scalar.hpp>
 #include <poise/core/status.hpp>
+#include <poise/estimation/contact_sensing.hpp>
 #include <poise/estimation/cop_estimator.hpp>
 #include <poise/estimation/load_cell_offsets.hpp>
 #include <poise/estimation/sensor_monitor.hpp>
@@ -79,6 +80,12 @@ struct SteppingCommand {
   Status allocator_status = Status::ok;///< TorqueAllocator (double support)
   // Diagnostics
   Scalar cop = Scalar(0);        ///< [m] measured total CoP
+  /// sensing.model on (else 0): the model's CoP [m] (its corrected forces, before the low-pass),
+  /// its standard deviation [m], and whether the estimate is settled (no change under test,
+  /// every offset known within its settle_std)
+  Scalar cop_model = Scalar(0);
+  Scalar cop_std = Scalar(0);
+  bool sensing_settled = false;
   Scalar cop_ref = Scalar(0);    ///< [m] CoP reference P_d in double support (else the CoP)
   Scalar phi = Scalar(0);        ///< [rad] eq. (25)
   Scalar phi_dot = Scalar(0);    ///< [rad/s] eq. (28)
@@ -109,6 +116,8 @@ class LateralSteppingController {
   static constexpr int points = Model::points;
   using Monitor = SensorMonitor<Scalar, points>;
   using Offsets = LoadCellOffsets<Scalar, points>;
+  using Sensing = ContactSensing<Scalar, Layout>;
+  using SensingEstimate = typename Sensing::Estimate;
   using Forces = Eigen::Matrix<Scalar, points, 1>;
   using Measurement = SteppingMeasurement<Scalar, points>;
   using Command = SteppingCommand<Scalar>;
@@ -136,15 +145,24 @@ class LateralSteppingController {
   /// Start-up tare (load_cell_offsets.hpp): call every tick for a while (say 0.2 s) with
   /// the raw readings while the robot is held in the air, before the first update(); the
   /// mean becomes each cell's offset. Kept by reset().
-  void tare(const Forces& raw) noexcept { offsets_.tare(raw); }
+  void tare(const Forces& raw) noexcept {
+    offsets_.tare(raw);
+    sensing_.tare(raw);
+  }
   /// The load-cell offsets estimated so far [N] (subtracted from every reading).
   const Offsets& load_cell_offsets() const noexcept { return offsets_; }
+  /// The model-based contact sensing (sensing.model) and its last estimate.
+  const Sensing& contact_sensing() const noexcept { return sensing_; }
+  const SensingEstimate& sensing_estimate() const noexcept { return sensing_est_; }
 
   /// Back to the initial balance (integrators zero, no steps; the tare is kept).
   void reset() noexcept {
     machine_.reset();
     monitor_.reset();
     offsets_.reset();
+    sensing_.reset();
+    sensing_est_ = SensingEstimate();
+    model_wait_ = 0;
     filtered_.setZero();
     unfiltered_.setZero();
     have_filter_ = false;
@@ -234,6 +252,7 @@ class LateralSteppingController {
 
   void configure() {
     offsets_.set_config(cfg().sensing.offsets);
+    sensing_ = Sensing(model_.estimator().geometry(), cfg().sensing.model);
     monitor_.set_config(cfg().sensing.sensors);
     ds_law_.set_config(cfg().double_support.law);
     ss_law_.set_config(cfg().single_support.law);
@@ -274,7 +293,15 @@ class LateralSteppingController {
     // subtracted. Per-sensor validation; a stale frame repeats the previous verdict.
     // Without estimation and tare every offset is 0: the readings pass as they are.
     if (!m.stale) scan_zero_cells(m);
-    if (offsets_.active()) {
+    if (model_on()) {
+      sense_model(m, dt_ok);
+      cmd.cop_model = sensing_est_.cop;
+      cmd.cop_std = sensing_est_.cop_std;
+      cmd.sensing_settled = sensing_est_.settled;
+    }
+    if (model_corrects()) {
+      for (int i = 0; i < points; ++i) forces_(i) = is_finite(m.forces(i)) ? Scalar(m.forces(i) - sensing_est_.offsets(i)) : m.forces(i);
+    } else if (offsets_.active()) {
       if (!m.stale && dt_ok) {
         const Phase ph = machine_.phase();
         const std::uint32_t swing = is_single_support(ph) ? foot_mask(foot_index(other(machine_.support()))) : 0u;
@@ -333,6 +360,30 @@ class LateralSteppingController {
     control_ok_ = input_ok && dt_ok;
     integrate_ = cop_ok_ && !m.stale;
     return st;
+  }
+
+  bool model_on() const noexcept { return cfg().sensing.model.enabled; }
+  bool model_corrects() const noexcept { return model_on() && cfg().sensing.model_offsets; }
+  /// The offsets the controller subtracts (the model's or LoadCellOffsets').
+  Scalar offset_of(int i) const noexcept { return model_corrects() ? sensing_est_.offsets(i) : offsets_.offsets()(i); }
+  Scalar noise_of(int i) const noexcept { return model_corrects() ? sensing_est_.noise_std(i) : offsets_.noise_std(i); }
+
+  /// The model's tick: the raw readings of the cells the monitor passed (last tick's verdict)
+  /// and the contact state, the swing foot's cells from air_settle into single support until
+  /// SteppingModel::air_end. A stale frame or a bad dt leaves it as it was.
+  void sense_model(const Measurement& m, bool dt_ok) noexcept {
+    typename Sensing::Input in;
+    in.forces = m.forces;
+    in.valid_mask = m.valid_mask & ~dead_mask_ & ~(have_check_ ? check_.failed_mask : 0u);
+    const Phase ph = machine_.phase();
+    in.single_support = is_single_support(ph);
+    const Duration t = machine_.phase_time();
+    if (in.single_support && !(t < Duration::from_seconds(cfg().sensing.air_settle)) && t < model_.air_end())
+      in.air_mask = foot_mask(foot_index(other(machine_.support())));
+    const Forces before = sensing_est_.offsets;
+    sensing_.update(in, (m.stale || !dt_ok) ? Scalar(0) : m.dt, sensing_est_);
+    // A changed offset moves the low-pass's state by its change at once (as for LoadCellOffsets).
+    if (model_corrects() && have_filter_) filtered_ -= sensing_est_.offsets - before;
   }
 
   // ---- stage 2: phase --------------------------------------------------------------------
@@ -409,7 +460,7 @@ class LateralSteppingController {
       }
       if (dead_mask_ & b) continue;
       const bool foot_loaded = (loaded_mask_ & foot_mask(Geometry::foot_of(i)) & ~b) != 0u;
-      const Scalar lost = before_zero_(i) - offsets_.offsets()(i);
+      const Scalar lost = before_zero_(i) - offset_of(i);
       const bool consistent = w_ok && foot_loaded && failed == 0u && dead_mask_ == 0u && sc.min_band < deficit &&
                               !(deficit < Scalar(0.5) * lost) && !(Scalar(1.5) * lost < deficit);
       dead_ticks_[i] = consistent ? dead_ticks_[i] + 1 : 0;
@@ -439,15 +490,16 @@ class LateralSteppingController {
     zero_mask_ = suspect_mask_ = 0;
     if (sc.enabled) {
       std::uint32_t zero = 0, loaded = 0;
-      const bool corrected = offsets_.active();  // else every offset is 0
+      const bool corrected = offsets_.active() || model_corrects();  // else every offset is 0
       for (int i = 0; i < points; ++i) {
         const Scalar r = m.forces(i);
         zero_mask_ |= std::uint32_t(abs_value(r) <= sc.zero_band) << i;  // NaN: neither
         if (corrected) {
-          const Scalar c = r - offsets_.offsets()(i);
+          const Scalar c = r - offset_of(i);
           zero |= std::uint32_t(abs_value(c) <= sc.zero_band) << i;
           // A step followed as a possible offset carries no load (LoadCellOffsets::followed_step).
-          loaded |= std::uint32_t(sc.zero_band < Scalar(c - offsets_.followed_step(i))) << i;
+          const Scalar followed = model_corrects() ? Scalar(0) : offsets_.followed_step(i);
+          loaded |= std::uint32_t(sc.zero_band < Scalar(c - followed)) << i;
         } else {
           loaded |= std::uint32_t(sc.zero_band < r) << i;
         }
@@ -527,7 +579,15 @@ class LateralSteppingController {
     const Phase ph = machine_.phase();
     const std::uint32_t foot = foot_mask(foot_index(other(machine_.support())));
     if (!(ph == Phase::shift_to_left || ph == Phase::shift_to_right)) {
-      offset_wait_ = offset_wait_followed_ = 0;  // per shift: candidates one after another wait the bounds once
+      offset_wait_ = offset_wait_followed_ = model_wait_ = 0;  // per shift: candidates one after another wait the bounds once
+      return false;
+    }
+    if (model_corrects()) {  // a change under test waits, at most model_max_wait per shift
+      const Scalar dt = step_.template seconds<Scalar>();
+      if (sensing_est_.testing && dt > Scalar(0) && Scalar(model_wait_) * dt < cfg().sensing.model_max_wait) {
+        ++model_wait_;
+        return true;
+      }
       return false;
     }
     if (!offsets_.active() || !offsets_.pending(foot)) return false;
@@ -579,7 +639,7 @@ class LateralSteppingController {
     // robot is 16 % of its weight, one standard deviation).
     using std::sqrt;
     Scalar var = Scalar(0);
-    for (int i = 0; i < points; ++i) var += offsets_.noise_std(i) * offsets_.noise_std(i);
+    for (int i = 0; i < points; ++i) var += noise_of(i) * noise_of(i);
     const Scalar off = abs_value(Scalar(unfiltered_.sum() - w)) - Scalar(4) * Scalar(sqrt(var));
     return off > Scalar(0) ? Scalar(off / w) : Scalar(0);
   }
@@ -632,12 +692,13 @@ class LateralSteppingController {
   /// In the approach, and without the offset estimation, 0: the guard's plain threshold.
   Scalar touchdown_noise() const noexcept {
     using std::sqrt;
-    if (!offsets_.active() || !is_single_support(machine_.phase()) || !(machine_.phase_time() < model_.air_end()))
+    if (!(offsets_.active() || model_corrects()) || !is_single_support(machine_.phase()) ||
+        !(machine_.phase_time() < model_.air_end()))
       return Scalar(0);
     const int swing = foot_index(other(machine_.support()));
     Scalar var = Scalar(0);
     for (int i = 0; i < points; ++i)
-      if (Geometry::foot_of(i) == swing) var += offsets_.noise_std(i) * offsets_.noise_std(i);
+      if (Geometry::foot_of(i) == swing) var += noise_of(i) * noise_of(i);
     const Scalar a = force_filter_coefficient(step_.template seconds<Scalar>());
     if (a > Scalar(0)) var *= a / (Scalar(2) - a);
     return sqrt(var);
@@ -1202,6 +1263,9 @@ class LateralSteppingController {
   Model model_;
   // The state of a run.
   Offsets offsets_;
+  Sensing sensing_;
+  SensingEstimate sensing_est_{};
+  int model_wait_ = 0;
   Forces forces_ = Forces::Zero();  // this tick's readings less the offsets
   Forces filtered_ = Forces::Zero();  // the low-pass state (sensing.force_filter_hz)
   Forces unfiltered_ = Forces::Zero();  // this frame's readings less offsets, before the low-pass

@@ -28,6 +28,7 @@
 #include <poise/control/stepping_policies.hpp>
 #include <poise/core/scalar.hpp>
 #include <poise/core/validation.hpp>
+#include <poise/estimation/contact_sensing.hpp>
 #include <poise/estimation/cop_estimator.hpp>
 #include <poise/estimation/load_cell_offsets.hpp>
 #include <poise/estimation/sensor_monitor.hpp>
@@ -104,6 +105,16 @@ struct SensingSettings {
   /// Load-cell offsets, estimated online and subtracted before the monitor (start-up tare,
   /// in-swing re-zeroing, steps that the force sum follows). See load_cell_offsets.hpp.
   LoadCellOffsetConfig<Scalar> offsets{};
+  /// The model-based contact sensing (contact_sensing.hpp): off by default. On, it runs every
+  /// fresh tick and gives SteppingCommand::cop_std; with `model_offsets` its offsets replace
+  /// those of `offsets` (which is then not run) in everything the controller corrects.
+  ContactSensingConfig<Scalar> model{};
+  bool model_offsets = true;
+  /// [s] into single support before the swing foot's cells are taken as carrying nothing
+  /// (until SteppingModel::air_end): the contact state the model is given. Robot-independent
+  Scalar air_settle = Scalar(0.25);
+  /// [s] longest wait of a lift-off on a change under test of the model (per shift)
+  Scalar model_max_wait = Scalar(0.2);
   /// [Hz] first-order low-pass of the corrected forces before the monitor and the CoP
   /// (0: off). 20 Hz by default: it delays the CoP by 1 / (2 pi f) (8 ms at 20 Hz); with it
   /// 2 N noise made 4 of 25 runs fall instead of most (docs/robustness.md). Relative:
@@ -124,6 +135,9 @@ struct SensingSettings {
     r.merge(cop.validate(), "sensing.");  // reported as sensing.cop.*
     r.merge(sensors.validate(), "sensing.");
     r.merge(offsets.validate(), "sensing.");
+    r.merge(model.validate(), "sensing.");
+    r.require(detail::non_negative(air_settle), "sensing.air_settle", "must be finite and >= 0");
+    r.require(detail::non_negative(model_max_wait), "sensing.model_max_wait", "must be finite and >= 0");
     r.require(detail::non_negative(force_filter_hz), "sensing.force_filter_hz", "must be finite and >= 0");
     r.require(detail::positive(max_dt), "sensing.max_dt", "must be finite and > 0");
     r.require(detail::positive(max_joint_angle), "sensing.max_joint_angle", "must be finite and > 0");

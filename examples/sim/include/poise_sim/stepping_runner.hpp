@@ -159,6 +159,9 @@ struct SteppingScenario {
   /// (docs/robustness.md): load-cell offset estimation, the 20 Hz force low-pass and the
   /// 3 ms untold-latency margin in the hips' design (demo: --ideal-sensors).
   bool ideal_sensors = false;
+  /// The model-based contact sensing (poise::ContactSensing, sensing.model) replaces the
+  /// rule-based offset estimation (sensing.offsets off): --sensing model.
+  bool sensing_model = false;
   /// Start-up tare: before the run the controller is given 200 readings of the robot held in
   /// the air (the measurement path's noise and the faults active at t = 0 on zero force),
   /// LateralSteppingController::tare.
@@ -303,6 +306,12 @@ struct SteppingSummary {
   /// The controller's load-cell offsets at the end of the run [N], RO RI LI LO (replay: 0).
   bool tare = false;  ///< the start-up tare ran (SteppingScenario::tare)
   bool ideal_sensors = false;  ///< SteppingScenario::ideal_sensors
+  bool sensing_model = false;  ///< SteppingScenario::sensing_model
+  /// sensing_model: the double-support ticks (after 1 s, not fallen) on which the true CoP
+  /// (the plant's forces) lay within 2 sigma of the model's CoP, their count, the median sigma [m]
+  long long calibration_ticks = 0;
+  double calibration_coverage = 0.0;
+  double median_cop_std = 0.0;
   int model_latency_ticks = 0;  ///< the latency the controller was told [ticks]
   std::array<double, 4> estimated_offsets_n{};
   int offset_steps_detected = 0;  ///< offsets taken from steps the force sum followed

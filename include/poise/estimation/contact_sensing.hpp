@@ -1,0 +1,756 @@
+// SPDX-License-Identifier: MIT
+#pragma once
+
+/// @file contact_sensing.hpp
+/// ContactSensing: a Kalman filter over the load cells' offsets and the robot's normal load,
+/// with a gate on every fusion and a change test for offset jumps, returning the corrected
+/// forces and the CoP with its standard deviation. Allocation-free, fixed-size, noexcept.
+///
+/// **Model** (docs/robustness.md, "A stated model of the load cells"). Per cell i of P:
+///   r_i(k) = f_i(k) + b_i(k) + v_i(k),    v_i white, std sigma_i (estimated, at least
+///                                         `cell_noise_floor`)
+///   b_i(k+1) = b_i(k) + w_i,              w_i white, std drift_std sqrt(dt); plus rare jumps
+///   sum_i f_i(k) = N + d(k),              N = W cos(alpha), the normal load (unknown, constant
+///                                         but for a random walk of weight_walk_std); d the
+///                                         dynamic term: std sum_dynamic_fraction N in double
+///                                         support, sum_dynamic_single_fraction N in single
+///   f_i(k) = 0 for the cells of a foot in the air (`air_mask`: the caller's contact state)
+/// State x = [b_1 .. b_P, N], covariance Pxx (P+1 square). The moment balance
+/// (sum x_i f_i = N x_G) is not used: 1 mm of CoG model error is worth ~0.3 N of offset on
+/// the reference robot, more than what the swing observations below give.
+///
+/// **Observations**, fused once per block of `block_time` (the dynamic term is correlated over
+/// tens of ms; its block mean is about as uncertain as one sample, the cell noise averages
+/// down), each a scalar Kalman update in Joseph form, so Pxx stays symmetric and positive
+/// definite in float:
+///   sum:       mean over the block of sum_i r_i = N + sum_i b_i,  R = d^2 + sum sigma_i^2 / n
+///   air cell:  mean over the block of r_i = b_i,                  R = air_std^2 + sigma_i^2 / n
+/// Observability: the sum gives N + sum b; a foot in the air gives its cells' offsets one by
+/// one; so over the two single supports of a cycle (offsets constant across it) every offset
+/// and N are known; in double support an offset jump is seen in the sum but not where.
+///
+/// **Gate.** An innovation nu with nu^2 / S > gate^2 (chi-square, one degree of freedom) is
+/// not fused: a contact transient, an impact, a scuff of the swing foot.
+///
+/// **Change test.** Each observation's normalised innovation z = nu / sqrt(S), fused or gated,
+/// drives a two-sided CUSUM (drift `cusum_drift`, threshold `cusum_threshold`, in sigmas). At
+/// an alarm of the sum's test the jump Delta (the mean innovation since the test left zero)
+/// is located by a generalized likelihood ratio over the hypotheses "cell j jumped" (its
+/// one-tick step signature in the raw readings, the second difference of the block means of
+/// `step_window` ticks around the onset, std sqrt(6 sigma_j^2 / m + (flow_fraction N)^2), and the force sum's
+/// signature there) and "the
+/// normal load changed" (no cell step, prior `load_change_prior`). The state moves by the
+/// posterior mean of the jump and its covariance by the mixture's spread: a jump that cannot
+/// be located raises the uncertainty of every candidate until the next swings resolve it. An
+/// air cell's own test alarms on that cell alone (located by construction).
+///
+/// **Output** per tick: corrected forces r - b, the CoP of eqs. (16), (18), (19) over the
+/// valid cells, and its standard deviation from sigma_CoP^2 = g^T (Pbb + diag sigma^2) g,
+/// g_i = (x_i - CoP) / F (the first-order error of the CoP in the corrected forces), the
+/// offsets and their standard deviations, N and its standard deviation, `settled` (no test
+/// above half its threshold and every offset's std below settle_std).
+///
+/// Where it fails: a dead or stuck cell is not a jump of its offset (the SensorMonitor tests
+/// those and passes a valid_mask); a jump while every cell of the foot that carries it stays
+/// loaded and the noise hides its step signature is located only at that foot's next swing.
+/// Units: N, m, s. Cell order and frames: docs/conventions.md.
+
+#include <poise/contact/concepts.hpp>
+#include <poise/core/scalar.hpp>
+#include <poise/core/validation.hpp>
+
+#include <Eigen/Core>
+
+#include <cstdint>
+
+namespace poise {
+
+/// Noise parameters and thresholds of ContactSensing. Cell properties are robot-independent
+/// (datasheet values); the dynamic terms are fractions of the normal load (measured on the
+/// plants, docs/robustness.md); the test thresholds are in standard deviations.
+template <typename Scalar>
+struct ContactSensingConfig {
+  bool enabled = false;                        ///< run the estimator
+  Scalar cell_noise_floor = Scalar(0.05);      ///< [N] smallest noise std of a cell (its resolution)
+  Scalar noise_time = Scalar(2.0);             ///< [s] time constant of each cell's noise estimate
+  Scalar drift_std = Scalar(0.05);             ///< [N/sqrt(s)] random walk of an offset
+  Scalar weight_walk_fraction = Scalar(1e-3);  ///< [1/sqrt(s)] random walk of N, fraction of N
+  Scalar sum_dynamic_fraction = Scalar(0.01);  ///< [-] std of the force sum's block mean about N, fraction of N
+  Scalar lift_dynamic_fraction = Scalar(0.05); ///< [-] the same in the first lift_time of a single support
+  Scalar lift_time = Scalar(0.5);              ///< [s] how long a lift-off's dynamic term lasts
+  Scalar air_std = Scalar(0.05);               ///< [N] a cell of a foot in the air: reading beyond offset and noise
+  /// The step signature of the force sum and of its moment without a step (the dynamics):
+  /// std of the sum's, fraction of N, and of the moment's over N [m] (a CoP signature).
+  Scalar sum_flow_fraction = Scalar(0.006);
+  Scalar cop_flow_std = Scalar(0.00075);
+  /// Their heavy tail (impacts, contact transients): with this probability a signature is
+  /// drawn from tail_factor times the std instead.
+  Scalar tail_probability = Scalar(0.02);
+  Scalar tail_factor = Scalar(4);
+  Scalar block_time = Scalar(0.025);           ///< [s] observations are block means over this long
+  int step_window = 16;                        ///< [ticks] m, the block of the step signature (1..40)
+  Scalar gate = Scalar(3.5);                   ///< [sigma] innovations beyond are not fused
+  Scalar cusum_drift = Scalar(0.5);            ///< [sigma] kappa of the CUSUM
+  Scalar cusum_threshold = Scalar(6.0);        ///< [sigma] h of the CUSUM
+  Scalar load_change_prior = Scalar(0.1);      ///< prior probability that a change is a jump of the normal load
+  Scalar estimate_off_prior = Scalar(0.3);     ///< ... that it is an error of the estimate (not a new jump)
+  Scalar initial_offset_std = Scalar(2.0);     ///< [N] prior std of each offset (no tare)
+  Scalar tare_offset_std = Scalar(0.2);        ///< [N] prior std of each offset after a tare
+  Scalar initial_load_fraction = Scalar(0.5);  ///< [-] prior std of N, fraction of the first sum
+  Scalar settle_std = Scalar(0.3);             ///< [N] settled: every offset's std below this
+  Scalar max_offset = Scalar(10);              ///< [N] a jump to a larger offset is a fault, not an offset (the cells' zero tolerance)
+
+  ValidationReport validate() const noexcept {
+    ValidationReport r;
+    auto pos = [](const Scalar& v) { return is_finite(v) && v > Scalar(0); };
+    auto nonneg = [](const Scalar& v) { return is_finite(v) && !(v < Scalar(0)); };
+    r.require(pos(cell_noise_floor), "model.cell_noise_floor", "must be finite and > 0");
+    r.require(pos(noise_time), "model.noise_time", "must be finite and > 0");
+    r.require(nonneg(drift_std), "model.drift_std", "must be finite and >= 0");
+    r.require(nonneg(weight_walk_fraction), "model.weight_walk_fraction", "must be finite and >= 0");
+    r.require(pos(sum_dynamic_fraction), "model.sum_dynamic_fraction", "must be finite and > 0");
+    r.require(pos(lift_dynamic_fraction), "model.lift_dynamic_fraction", "must be finite and > 0");
+    r.require(nonneg(lift_time), "model.lift_time", "must be finite and >= 0");
+    r.require(pos(air_std), "model.air_std", "must be finite and > 0");
+    r.require(nonneg(sum_flow_fraction), "model.sum_flow_fraction", "must be finite and >= 0");
+    r.require(nonneg(cop_flow_std), "model.cop_flow_std", "must be finite and >= 0");
+    r.require(nonneg(tail_probability) && tail_probability < Scalar(1), "model.tail_probability", "must be in [0, 1)");
+    r.require(is_finite(tail_factor) && !(tail_factor < Scalar(1)), "model.tail_factor", "must be finite and >= 1");
+    r.require(pos(block_time) && block_time < Scalar(1), "model.block_time", "must be in (0, 1) s");
+    r.require(step_window >= 1 && step_window <= 40, "model.step_window", "must be in 1..40");
+    r.require(pos(gate), "model.gate", "must be finite and > 0");
+    r.require(nonneg(cusum_drift), "model.cusum_drift", "must be finite and >= 0");
+    r.require(pos(cusum_threshold), "model.cusum_threshold", "must be finite and > 0");
+    r.require(pos(load_change_prior) && pos(estimate_off_prior) && load_change_prior + estimate_off_prior < Scalar(1),
+              "model.load_change_prior", "must be > 0, with estimate_off_prior > 0, summing below 1");
+    r.require(pos(initial_offset_std), "model.initial_offset_std", "must be finite and > 0");
+    r.require(pos(tare_offset_std), "model.tare_offset_std", "must be finite and > 0");
+    r.require(pos(initial_load_fraction), "model.initial_load_fraction", "must be finite and > 0");
+    r.require(pos(settle_std), "model.settle_std", "must be finite and > 0");
+    r.require(pos(max_offset), "model.max_offset", "must be finite and > 0");
+    return r;
+  }
+};
+
+/// One tick's input: the raw readings, which cells to use, which foot is in the air.
+template <typename Scalar, int Points>
+struct ContactSensingInput {
+  Eigen::Matrix<Scalar, Points, 1> forces = Eigen::Matrix<Scalar, Points, 1>::Zero();  ///< [N] raw readings
+  std::uint32_t valid_mask = ~0u;  ///< bit i clear: cell i failed (SensorMonitor) or is masked; not used
+  std::uint32_t air_mask = 0u;     ///< bit i set: cell i's foot is in the air (carries nothing)
+  bool single_support = false;     ///< one foot carries the robot (the larger dynamic term)
+};
+
+/// One tick's estimate. Every value finite for any input.
+template <typename Scalar, int Points>
+struct ContactSensingEstimate {
+  using Vec = Eigen::Matrix<Scalar, Points, 1>;
+  Vec forces = Vec::Zero();         ///< [N] r - b (a failed or non-finite cell: 0)
+  Vec offsets = Vec::Zero();        ///< [N] b
+  Vec offset_std = Vec::Zero();     ///< [N] std of b
+  Vec noise_std = Vec::Zero();      ///< [N] sigma_i
+  Scalar load = Scalar(0);          ///< [N] N = W cos(alpha), the normal load
+  Scalar load_std = Scalar(0);      ///< [N]
+  Scalar cop = Scalar(0);           ///< [m] CoP of the corrected forces of the valid cells
+  Scalar cop_std = Scalar(0);       ///< [m] its standard deviation (a large value when unloaded)
+  Scalar total = Scalar(0);         ///< [N] sum of the corrected forces of the valid cells
+  bool loaded = false;              ///< total above a tenth of N (else cop is the cells' mean position)
+  bool settled = false;             ///< no change under test, every offset known within settle_std
+  bool testing = false;             ///< a change under test: a CUSUM above half its threshold
+  bool load_known = false;          ///< N has been initialised from the readings
+  int changes = 0;                  ///< jumps taken so far (saturates)
+};
+
+/// The estimator. Geometry: a contact geometry (contact/concepts.hpp) giving each cell's
+/// position; its foot_of is not needed (the caller's air_mask says which cells are in the air).
+template <typename Scalar, template <typename> class Geometry>
+class ContactSensing {
+ public:
+  using GeometryType = Geometry<Scalar>;
+  static_assert(ContactGeometryCheck<GeometryType>::value, "");
+  static constexpr int points = GeometryType::points;
+  static_assert(points >= 1 && points <= 31, "poise::ContactSensing: 1 to 31 cells");
+  static constexpr int states = points + 1;
+  static constexpr int ring = 256;  ///< [ticks] raw readings kept for locating a jump
+  using Config = ContactSensingConfig<Scalar>;
+  using Input = ContactSensingInput<Scalar, points>;
+  using Estimate = ContactSensingEstimate<Scalar, points>;
+  using Vec = Eigen::Matrix<Scalar, points, 1>;
+  using StateVec = Eigen::Matrix<Scalar, states, 1>;
+  using StateMat = Eigen::Matrix<Scalar, states, states>;
+
+  explicit ContactSensing(const GeometryType& geometry = GeometryType(), const Config& config = Config()) noexcept
+      : geometry_(geometry) {
+    set_config(config);
+  }
+  void set_config(const Config& c) noexcept {
+    config_ = c;
+    config_ok_ = c.validate().ok() && all_finite(geometry_.position);
+    reset();
+  }
+  const Config& config() const noexcept { return config_; }
+  bool valid() const noexcept { return config_ok_; }
+  const GeometryType& geometry() const noexcept { return geometry_; }
+
+  /// Back to the prior (the tare kept).
+  void reset() noexcept {
+    x_.setZero();
+    x_.template head<points>() = tare_;
+    P_.setZero();
+    const Scalar s = tared_ ? config_.tare_offset_std : config_.initial_offset_std;
+    for (int i = 0; i < points; ++i) P_(i, i) = s * s;
+    load_known_ = false;
+    var_.setConstant(config_.cell_noise_floor * config_.cell_noise_floor);
+    prev_.setZero();
+    prev2_.setZero();
+    history_ = 0;
+    head_ = 0;
+    filled_ = 0;
+    clear_block();
+    contact_mask_ = air_now_ = 0u;
+    sum_test_ = Cusum{};
+    for (Cusum& c : cell_test_) c = Cusum{};
+    changes_ = 0;
+    ticks_ = 0;
+  }
+
+  /// Tare: readings of the robot held in the air (mean of the finite ones); the prior of
+  /// every offset becomes it, with std tare_offset_std. Call before the first update().
+  void tare(const Vec& raw) noexcept {
+    for (int i = 0; i < points; ++i)
+      if (is_finite(raw(i))) {
+        ++tare_count_[i];
+        tare_(i) += (raw(i) - tare_(i)) / Scalar(tare_count_[i]);
+        tared_ = true;
+      }
+    reset();
+  }
+
+  /// One tick (dt [s] > 0). Writes `out`. A non-finite dt or an invalid configuration leaves
+  /// the state alone and passes the readings through, with offsets and std as they are.
+  void update(const Input& in, const Scalar& dt, Estimate& out) noexcept {
+    const bool dt_ok = is_finite(dt) && dt > Scalar(0) && dt < Scalar(1);
+    if (config_ok_ && dt_ok) learn(in, dt);
+    write(in, out);
+  }
+
+  const StateVec& state() const noexcept { return x_; }
+  const StateMat& covariance() const noexcept { return P_; }
+
+ private:
+  struct Cusum {
+    Scalar up = Scalar(0), down = Scalar(0);  // the two statistics [sigma]
+    Scalar sum_up = Scalar(0), sum_down = Scalar(0);  // innovation sums since each left zero [N]
+    int n_up = 0, n_down = 0;                         // blocks since then
+    std::int64_t start_up = 0, start_down = 0;        // ticks_ at the start of the first such block
+    Scalar s = Scalar(1);                             // the last innovation variance [N^2]
+    Scalar nu_last = Scalar(0), nu_prev = Scalar(0);  // the last two innovations [N]
+    Scalar aux_up = Scalar(0), aux_down = Scalar(0);  // another innovation over the same blocks [N]
+    int aux_n_up = 0, aux_n_down = 0;
+    Scalar level = Scalar(0), prev_level = Scalar(0);  // a level (the support load): last block's,
+    Scalar base_up = Scalar(0), base_down = Scalar(0); // before each test left zero,
+    Scalar level_up = Scalar(0), level_down = Scalar(0);  // its sum since then [N]
+  };
+
+  void clear_block() noexcept {
+    block_sum_ = Scalar(0);
+    block_sum_n_ = 0;
+    block_cells_.setZero();
+    for (int& n : block_cell_n_) n = 0;
+    block_ticks_ = 0;
+    block_lift_ = false;
+    block_support_ = Scalar(0);
+    block_support_n_ = 0;
+    block_dt_ = Scalar(0);
+    block_start_ = ticks_;
+  }
+
+  static bool bit(std::uint32_t m, int i) noexcept { return ((m >> i) & 1u) != 0u; }
+
+  void learn(const Input& in, const Scalar& dt) noexcept {
+    using std::sqrt;
+    const std::uint32_t all = (std::uint32_t{1} << points) - 1u;
+    std::uint32_t good = 0;
+    for (int i = 0; i < points; ++i)
+      if (bit(in.valid_mask, i) && is_finite(in.forces(i)) && abs_value(in.forces(i)) < max_reading())
+        good |= std::uint32_t{1} << i;
+    // Each cell's noise from its second difference: var(r(k) - 2 r(k-1) + r(k-2)) = 6 sigma^2
+    // for a force smooth over three ticks; an outlier (a transient) is clipped at 4 sigma.
+    const Scalar a = dt / (config_.noise_time + dt);
+    for (int i = 0; i < points; ++i) {
+      if (!bit(good, i)) continue;
+      if (history_ >= 2 && bit(prev_ok_, i) && bit(prev2_ok_, i)) {
+        const Scalar d2 = in.forces(i) - Scalar(2) * prev_(i) + prev2_(i);
+        Scalar e = d2 * d2 / Scalar(6);
+        const Scalar cap = Scalar(16) * var_(i);
+        if (e > cap) e = cap;
+        var_(i) += a * (e - var_(i));
+        const Scalar floor = config_.cell_noise_floor * config_.cell_noise_floor;
+        if (var_(i) < floor) var_(i) = floor;
+      }
+    }
+    prev2_ = prev_;
+    prev_ = in.forces;
+    prev2_ok_ = prev_ok_;
+    prev_ok_ = good;
+    if (history_ < 2) ++history_;
+    for (int i = 0; i < points; ++i) ring_[head_][i] = bit(good, i) ? in.forces(i) : Scalar(0);
+    ring_ok_[head_] = good;
+    head_ = (head_ + 1) % ring;
+    if (filled_ < ring) ++filled_;
+    ++ticks_;
+
+    if (good == all) {
+      block_sum_ += in.forces.sum();
+      ++block_sum_n_;
+    }
+    if (!in.single_support) contact_mask_ = 0u;
+    air_now_ = in.air_mask & ~contact_mask_;
+    for (int i = 0; i < points; ++i)
+      if (bit(good, i) && bit(air_now_, i)) {
+        block_cells_(i) += in.forces(i);
+        ++block_cell_n_[i];
+      }
+    if (air_now_ != 0u && (good | air_now_) == all) {
+      Scalar support = Scalar(0);
+      for (int i = 0; i < points; ++i)
+        if (!bit(air_now_, i)) support += in.forces(i);
+      block_support_ += support;
+      ++block_support_n_;
+    }
+    // The lift-off's dynamic term: from the first tick of a single support, for lift_time.
+    if (!in.single_support) {
+      lift_ticks_ = 0;
+    } else if (Scalar(lift_ticks_) * dt < config_.lift_time) {
+      ++lift_ticks_;
+      block_lift_ = true;
+    }
+    block_dt_ += dt;  // at most one block of ticks: reset at every block's end
+    ++block_ticks_;
+    if (block_dt_ + Scalar(0.5) * dt < config_.block_time) return;  // the tick nearest block_time ends it
+    last_block_ = block_ticks_;
+    fuse_block();
+    clear_block();
+  }
+
+  void fuse_block() noexcept {
+    using std::sqrt;
+    // Predict: offsets and N random walks over the block.
+    for (int i = 0; i < points; ++i) P_(i, i) += config_.drift_std * config_.drift_std * block_dt_;
+    const Scalar n_level = load_known_ ? abs_value(x_(points)) : Scalar(0);
+    const Scalar walk = config_.weight_walk_fraction * n_level;
+    P_(points, points) += walk * walk * block_dt_;
+    const bool have_sum = block_sum_n_ * 2 >= block_ticks_ && block_sum_n_ > 0;
+    const Scalar y = have_sum ? Scalar(block_sum_ / Scalar(block_sum_n_)) : Scalar(0);
+    if (have_sum && !load_known_) {  // N from the first block, with a wide prior
+      x_(points) = y - x_.template head<points>().sum();
+      const Scalar s0 = config_.initial_load_fraction * abs_value(y);
+      P_.row(points).setZero();
+      P_.col(points).setZero();
+      P_(points, points) = s0 * s0 + Scalar(1e-6);
+      load_known_ = true;
+    }
+    const StateVec ones = StateVec::Ones();
+    // The sum's innovation before this block's fusions: what an air cell's jump must share;
+    // the support foot's load (the cells not in the air): what a contact takes load from.
+    const Scalar sum_nu = have_sum ? Scalar(y - x_.sum()) : Scalar(0);
+    const Scalar support_load = block_support_n_ > 0 ? Scalar(block_support_ / Scalar(block_support_n_)) : Scalar(0);
+    // Air cells first: a jump in the air is located there, and then explains the sum's.
+    for (int i = 0; i < points; ++i) {
+      if (block_cell_n_[i] * 2 < block_ticks_ || block_cell_n_[i] == 0) continue;
+      const Scalar yi = block_cells_(i) / Scalar(block_cell_n_[i]);
+      const Scalar r = config_.air_std * config_.air_std + var_(i) / Scalar(block_cell_n_[i]);
+      StateVec h = StateVec::Zero();
+      h(i) = Scalar(1);
+      const Scalar nu = yi - x_(i);
+      const Scalar s = P_(i, i) + r;
+      fuse(h, nu, r, s);
+      if (!test(cell_test_[i], nu, s, have_sum, sum_nu, support_load)) continue;
+      // Three hypotheses. A contact (the foot touching down early, a scuff) raises the cell
+      // and takes its load from the support foot; a new offset jump moves the force sum with
+      // it; else the estimate was off (a jump earlier taken for another component), and the
+      // innovation is fused through the covariance, correlations and all.
+      Scalar delta = Scalar(0), var = Scalar(0), shared = Scalar(0), support = Scalar(0);
+      const bool corroborated = take_change(cell_test_[i], delta, var, &shared, &support);
+      const bool contact = delta > Scalar(0) && Scalar(2) * support > delta;
+      const bool plausible = abs_value(Scalar(x_(i) + delta)) < config_.max_offset;
+      if (contact || !plausible) {
+        contact_mask_ |= air_now_;  // that foot is not in the air: no more air fusion this support
+        continue;
+      }
+      StateVec w = StateVec::Zero();
+      const bool jump = corroborated && abs_value(Scalar(shared - delta)) < abs_value(shared);
+      if (jump) w(i) = Scalar(1);
+      apply_mixture(w, jump ? Scalar(0) : Scalar(1), h, delta, var);
+      sum_test_ = Cusum{};
+    }
+    if (!have_sum) return;
+    Scalar noise = Scalar(0);
+    for (int i = 0; i < points; ++i) noise += var_(i);
+    const Scalar frac = block_lift_ ? config_.lift_dynamic_fraction : config_.sum_dynamic_fraction;
+    const Scalar dyn = frac * abs_value(x_(points));
+    const Scalar r = dyn * dyn + noise / Scalar(block_sum_n_) + Scalar(1e-9);
+    const Scalar nu = y - x_.sum();
+    const Scalar s = ones.dot(P_ * ones) + r;
+    fuse(ones, nu, r, s);
+    if (test(sum_test_, nu, s, false, Scalar(0), Scalar(0))) locate_and_apply();
+  }
+
+  /// Scalar Kalman update in Joseph form, when the innovation passes the gate.
+  bool fuse(const StateVec& h, const Scalar& nu, const Scalar& r, const Scalar& s) noexcept {
+    if (!(s > Scalar(0)) || !is_finite(nu)) return false;
+    if (nu * nu > config_.gate * config_.gate * s) return false;  // chi-square, one dof
+    const StateVec k = P_ * h / s;
+    x_ += k * nu;
+    const StateMat a = StateMat::Identity() - k * h.transpose();
+    P_ = a * P_ * a.transpose() + (k * r) * k.transpose();
+    P_ = Scalar(0.5) * (P_ + P_.transpose());
+    const Scalar tiny = Scalar(1e-8);
+    for (int i = 0; i < states; ++i)
+      if (P_(i, i) < tiny) P_(i, i) = tiny;
+    return true;
+  }
+
+  /// CUSUM on z = nu / sqrt(s); true at an alarm. Gated innovations count too: a jump
+  /// coinciding with a transient is not lost.
+  bool test(Cusum& c, const Scalar& nu, const Scalar& s, bool have_aux, const Scalar& aux,
+            const Scalar& level) noexcept {
+    using std::sqrt;
+    if (!(s > Scalar(0)) || !is_finite(nu)) return false;
+    const Scalar z = nu / sqrt(s);
+    const Scalar k = config_.cusum_drift;
+    if (c.up <= Scalar(0)) {
+      c.sum_up = c.aux_up = c.level_up = Scalar(0);
+      c.n_up = c.aux_n_up = 0;
+      c.start_up = block_start_;
+      c.base_up = c.prev_level;
+    }
+    if (c.down <= Scalar(0)) {
+      c.sum_down = c.aux_down = c.level_down = Scalar(0);
+      c.n_down = c.aux_n_down = 0;
+      c.start_down = block_start_;
+      c.base_down = c.prev_level;
+    }
+    c.prev_level = level;
+    c.s = s;
+    c.nu_prev = c.nu_last;
+    c.nu_last = nu;
+    c.up += z - k;
+    c.down += -z - k;
+    if (c.up < Scalar(0)) c.up = Scalar(0);
+    if (c.down < Scalar(0)) c.down = Scalar(0);
+    if (c.up > Scalar(0)) {
+      c.sum_up += nu;
+      c.level_up += level;
+      ++c.n_up;
+      if (have_aux) {
+        c.aux_up += aux;
+        ++c.aux_n_up;
+      }
+    }
+    if (c.down > Scalar(0)) {
+      c.sum_down += nu;
+      c.level_down += level;
+      ++c.n_down;
+      if (have_aux) {
+        c.aux_down += aux;
+        ++c.aux_n_down;
+      }
+    }
+    return c.up > config_.cusum_threshold || c.down > config_.cusum_threshold;
+  }
+
+  /// `aux`: the mean of the other innovation over the same blocks; `drop`: how much the level
+  /// fell from the block before the test left zero to its mean since. Returns whether `aux`
+  /// had any block.
+  bool take_change(Cusum& c, Scalar& delta, Scalar& var, Scalar* aux = nullptr, Scalar* drop = nullptr) noexcept {
+    // The size: the mean of the last two blocks' innovations (the test's first blocks may
+    // precede the step), of variance s / 2.
+    const bool up = c.up > c.down;
+    const int n = up ? c.n_up : c.n_down;
+    delta = n >= 2 ? Scalar(Scalar(0.5) * (c.nu_last + c.nu_prev)) : c.nu_last;
+    onset_ = up ? c.start_up : c.start_down;
+    var = n >= 2 ? Scalar(Scalar(0.5) * c.s) : c.s;
+    const int na = up ? c.aux_n_up : c.aux_n_down;
+    if (aux != nullptr) *aux = na > 0 ? (up ? c.aux_up : c.aux_down) / Scalar(na) : Scalar(0);
+    if (drop != nullptr)
+      *drop = n > 0 ? Scalar((up ? c.base_up : c.base_down) - (up ? c.level_up : c.level_down) / Scalar(n)) : Scalar(0);
+    c = Cusum{};
+    return na > 0;
+  }
+
+  /// The sum's alarm: which component jumped, by the GLR over the cells' step signatures.
+  void locate_and_apply() noexcept {
+    using std::exp;
+    using std::sqrt;
+    Scalar delta = Scalar(0), var = Scalar(0);
+    take_change(sum_test_, delta, var);
+    const int m = config_.step_window;
+    // Hypotheses: "cell j stepped at the tick `age` ticks ago", for every tick from a block
+    // before the test left zero until now (a uniform prior over them), "the normal load
+    // changed" and "the estimate was off".
+    // The evidence of a tick is the step signature of the force sum and of its moment,
+    // y = (sum_i s_i, sum_i x_i s_i): a load moving between cells while the CoG stays (the
+    // closed chain's internal force, a foot's roll) keeps both and is no evidence; what moves
+    // them without a step is the dynamics (std sum_flow_fraction N and cop_flow_std N, with a
+    // heavy tail) and the cells' noise. A step of cell j gives y = Delta (1, x_j); relative to
+    // "no step here" its log-likelihood ratio is log p(y - Delta h_j) - log p(y). Each cell's
+    // posterior sums over the ticks (log-sum-exp).
+    const Scalar level = abs_value(x_(points));
+    const Scalar sum_flow = config_.sum_flow_fraction * level + Scalar(1e-6);
+    const Scalar mom_flow = config_.cop_flow_std * level + Scalar(1e-9);
+    Eigen::Matrix<Scalar, 2, 2> noise = Eigen::Matrix<Scalar, 2, 2>::Zero();  // H diag(6 sigma^2 / m) H^T
+    for (int i = 0; i < points; ++i) {
+      const Scalar v = Scalar(6) * var_(i) / Scalar(m);
+      const Scalar xi = geometry_.position(i);
+      noise(0, 0) += v;
+      noise(0, 1) += v * xi;
+      noise(1, 1) += v * xi * xi;
+    }
+    noise(1, 0) = noise(0, 1);
+    Eigen::Matrix<Scalar, 2, 2> core = noise, wide = noise;
+    const Scalar t2 = config_.tail_factor * config_.tail_factor;
+    core(0, 0) += sum_flow * sum_flow;
+    core(1, 1) += mom_flow * mom_flow;
+    wide(0, 0) += t2 * sum_flow * sum_flow;
+    wide(1, 1) += t2 * mom_flow * mom_flow;
+    const Gauss2 g_core(core), g_wide(wide);
+    const std::int64_t age_start = ticks_ - onset_;  // ticks ago the onset block began
+    Scalar log_w[states + 1];  // the cells, the load, "the estimate was off"
+    for (int j = 0; j < states; ++j) log_w[j] = Scalar(-1e30);
+    log_w[points] = log_of(config_.load_change_prior);
+    log_w[states] = log_of(config_.estimate_off_prior);
+    const Scalar cell_prior =
+        log_of((Scalar(1) - config_.load_change_prior - config_.estimate_off_prior) / Scalar(points));
+    int candidates = 0;
+    if (age_start < ring) {
+      const int a0 = int(age_start);
+      for (int age = a0 + last_block_; age >= m; --age)
+        if (age + 2 * m <= filled_) ++candidates;
+      for (int age = a0 + last_block_; age >= m; --age) {
+        if (age + 2 * m > filled_) continue;
+        Eigen::Matrix<Scalar, 2, 1> y = Eigen::Matrix<Scalar, 2, 1>::Zero();
+        std::uint32_t ok_all = 1u;
+        for (int j = 0; j < points; ++j) {
+          std::uint32_t ok = 0;
+          const Scalar sj = signature(age, m, j, ok);
+          ok_all &= ok;
+          y(0) += sj;
+          y(1) += sj * geometry_.position(j);
+        }
+        if (!ok_all) continue;
+        const Scalar base = mixture_log(g_core, g_wide, y);
+        for (int j = 0; j < points; ++j) {
+          Eigen::Matrix<Scalar, 2, 1> d = y;
+          d(0) -= delta;
+          d(1) -= delta * geometry_.position(j);
+          const Scalar l = cell_prior - log_of(Scalar(candidates)) + mixture_log(g_core, g_wide, d) - base;
+          log_w[j] = log_add(log_w[j], l);
+        }
+      }
+    }
+    if (candidates == 0)  // the onset is out of the ring: nothing locates the step
+      for (int j = 0; j < points; ++j) log_w[j] = cell_prior;
+    for (int j = 0; j < points; ++j)  // an offset beyond max_offset is a fault, not this
+      if (!(abs_value(Scalar(x_(j) + delta)) < config_.max_offset)) log_w[j] = Scalar(-1e30);
+    StateVec w = StateVec::Zero();
+    Scalar top = log_w[states];
+    for (int j = 0; j < states; ++j)
+      if (log_w[j] > top) top = log_w[j];
+    Scalar total = exp(log_w[states] - top);
+    for (int j = 0; j < states; ++j) {
+      w(j) = exp(log_w[j] - top);
+      total += w(j);
+    }
+    w /= total;
+    const Scalar w_e = exp(log_w[states] - top) / total;
+#ifdef POISE_CS_DEBUG
+    std::printf("ALARM tick %lld delta %.3f var %.3f age_start %lld cand %d w=[%.3f %.3f %.3f %.3f %.3f] e %.3f\n", (long long)ticks_, double(delta), double(var), (long long)age_start, candidates, double(w(0)), double(w(1)), double(w(2)), double(w(3)), double(w(4)), double(w_e));
+#endif
+    apply_mixture(w, w_e, StateVec::Ones(), delta, var);
+    for (Cusum& c : cell_test_) c = Cusum{};
+  }
+
+  /// Mixture update, collapsed to its mean and covariance: with probability w_j component j
+  /// (a cell, or the load at index `points`) jumped by delta (+- sqrt(var)); with probability
+  /// w_e the estimate was off instead, and delta is an innovation of the observation h with
+  /// variance var, which the filter spreads by its covariance (a Kalman update, ungated).
+  void apply_mixture(const StateVec& w, const Scalar& w_e, const StateVec& h, const Scalar& delta,
+                     const Scalar& var) noexcept {
+    if (!is_finite(delta) || !all_finite(w) || !is_finite(w_e)) return;
+    const Scalar s = h.dot(P_ * h) + var;
+    const bool have_e = w_e > Scalar(0) && s > Scalar(0);
+    const StateVec k = have_e ? StateVec(P_ * h / s) : StateVec(StateVec::Zero());
+    const StateVec m_e = x_ + k * delta;
+    StateVec mean = (have_e ? w_e : Scalar(0)) * m_e;
+    for (int j = 0; j < states; ++j) {
+      mean += w(j) * x_;
+      mean(j) += w(j) * delta;
+    }
+    StateMat out = StateMat::Zero();
+    for (int j = 0; j < states; ++j) {
+      if (!(w(j) > Scalar(0))) continue;
+      StateVec d = x_ - mean;
+      d(j) += delta;
+      StateMat pj = P_;
+      pj(j, j) += var;
+      out += w(j) * (pj + d * d.transpose());
+    }
+    if (have_e) {
+      const StateMat a = StateMat::Identity() - k * h.transpose();
+      const StateVec d = m_e - mean;
+      out += w_e * (a * P_ * a.transpose() + (k * var) * k.transpose() + d * d.transpose());
+    }
+    x_ = mean;
+    P_ = Scalar(0.5) * (out + out.transpose());
+    if (changes_ < 1000000) ++changes_;
+  }
+
+  /// Cell j's step signature at the tick `age` ticks ago: mean of the m ticks from it on,
+  /// less twice the mean of the m before, plus the mean of the m before those (a ramp
+  /// cancels; a step there gives its size).
+  Scalar signature(int age, int m, int j, std::uint32_t& ok) const noexcept {
+    Scalar after = Scalar(0), before = Scalar(0), earlier = Scalar(0);
+    bool all_ok = true;
+    for (int t = 0; t < m; ++t) {
+      const int ia = index_of(age - t);
+      const int ib = index_of(age + 1 + t);
+      const int ie = index_of(age + 1 + m + t);
+      all_ok = all_ok && bit(ring_ok_[ia], j) && bit(ring_ok_[ib], j) && bit(ring_ok_[ie], j);
+      after += ring_[ia][j];
+      before += ring_[ib][j];
+      earlier += ring_[ie][j];
+    }
+    ok = all_ok ? 1u : 0u;
+    return (after - Scalar(2) * before + earlier) / Scalar(m);
+  }
+  /// The ring index of the reading `age` ticks ago (age 1: the newest).
+  int index_of(int age) const noexcept {
+    int i = head_ - age;
+    while (i < 0) i += ring;
+    return i % ring;
+  }
+  static Scalar sign(const Scalar& v) noexcept { return v < Scalar(0) ? Scalar(-1) : Scalar(1); }
+  /// A zero-mean normal density in two dimensions: its inverse and log-determinant.
+  struct Gauss2 {
+    Eigen::Matrix<Scalar, 2, 2> inv;
+    Scalar log_det = Scalar(0);
+    explicit Gauss2(const Eigen::Matrix<Scalar, 2, 2>& c) noexcept {
+      using std::log;
+      const Scalar det = c(0, 0) * c(1, 1) - c(0, 1) * c(1, 0);
+      const Scalar safe = det > Scalar(1e-30) ? det : Scalar(1e-30);
+      inv << c(1, 1) / safe, -c(0, 1) / safe, -c(1, 0) / safe, c(0, 0) / safe;
+      log_det = log(safe);
+    }
+    Scalar log_density(const Eigen::Matrix<Scalar, 2, 1>& y) const noexcept {
+      return Scalar(-0.5) * (y.dot(inv * y) + log_det);  // less the common log(2 pi)
+    }
+  };
+  /// log of (1 - tail_probability) N(y; core) + tail_probability N(y; wide).
+  Scalar mixture_log(const Gauss2& core, const Gauss2& wide, const Eigen::Matrix<Scalar, 2, 1>& y) const noexcept {
+    const Scalar e = config_.tail_probability;
+    const Scalar a = log_of(Scalar(1) - e) + core.log_density(y);
+    if (!(e > Scalar(0))) return a;
+    return log_add(a, log_of(e) + wide.log_density(y));
+  }
+  /// log(exp(a) + exp(b)) without overflow.
+  static Scalar log_add(const Scalar& a, const Scalar& b) noexcept {
+    using std::exp;
+    using std::log;
+    const Scalar hi = a > b ? a : b;
+    const Scalar lo = a > b ? b : a;
+    if (lo < hi - Scalar(60)) return hi;
+    return hi + Scalar(log(Scalar(1) + exp(lo - hi)));
+  }
+  static Scalar log_of(const Scalar& v) noexcept {
+    using std::log;
+    return log(v);
+  }
+
+  void write(const Input& in, Estimate& out) const noexcept {
+    using std::sqrt;
+    Scalar total = Scalar(0), moment = Scalar(0);
+    for (int i = 0; i < points; ++i) {
+      const bool ok = bit(in.valid_mask, i) && is_finite(in.forces(i)) && abs_value(in.forces(i)) < max_reading();
+      out.forces(i) = ok ? Scalar(in.forces(i) - x_(i)) : Scalar(0);
+      out.offsets(i) = x_(i);
+      out.offset_std(i) = sqrt(P_(i, i));
+      out.noise_std(i) = sqrt(var_(i));
+      if (ok) {
+        total += out.forces(i);
+        moment += out.forces(i) * geometry_.position(i);
+      }
+    }
+    out.load = x_(points);
+    out.load_std = sqrt(P_(points, points));
+    out.load_known = load_known_;
+    out.total = total;
+    const Scalar min_total = load_known_ ? Scalar(0.1) * abs_value(x_(points)) : Scalar(1);
+    out.loaded = total > min_total && total > Scalar(0);
+    if (!out.loaded) {
+      out.cop = geometry_.position.mean();
+      out.cop_std = geometry_.position.maxCoeff() - geometry_.position.minCoeff();
+    } else {
+      out.cop = moment / total;
+      Vec g = Vec::Zero();
+      Scalar noise = Scalar(0);
+      for (int i = 0; i < points; ++i)
+        if (bit(in.valid_mask, i) && is_finite(in.forces(i))) {
+          g(i) = (geometry_.position(i) - out.cop) / total;
+          noise += g(i) * g(i) * var_(i);
+        }
+      const Scalar v = g.dot(P_.template topLeftCorner<points, points>() * g) + noise;
+      out.cop_std = v > Scalar(0) ? Scalar(sqrt(v)) : Scalar(0);
+    }
+    const Scalar half = Scalar(0.5) * config_.cusum_threshold;
+    bool testing = sum_test_.up > half || sum_test_.down > half;
+    bool known = load_known_;
+    for (int i = 0; i < points; ++i) {
+      testing = testing || cell_test_[i].up > half || cell_test_[i].down > half;
+      known = known && P_(i, i) < config_.settle_std * config_.settle_std;
+    }
+    out.testing = testing;
+    out.settled = known && !testing;
+    out.changes = changes_;
+  }
+
+  static Scalar max_reading() noexcept { return Scalar(1e6); }  ///< [N] a reading beyond is no force
+
+  GeometryType geometry_;
+  Config config_{};
+  bool config_ok_ = false;
+  StateVec x_ = StateVec::Zero();
+  StateMat P_ = StateMat::Zero();
+  bool load_known_ = false;
+  Vec tare_ = Vec::Zero();
+  int tare_count_[points] = {};
+  bool tared_ = false;
+  Vec var_ = Vec::Zero();
+  Vec prev_ = Vec::Zero(), prev2_ = Vec::Zero();
+  std::uint32_t prev_ok_ = 0, prev2_ok_ = 0;
+  int history_ = 0;
+  Scalar ring_[ring][points] = {};
+  std::uint32_t ring_ok_[ring] = {};
+  int head_ = 0, filled_ = 0;
+  Scalar block_sum_ = Scalar(0);
+  int block_sum_n_ = 0;
+  Vec block_cells_ = Vec::Zero();
+  int block_cell_n_[points] = {};
+  int block_ticks_ = 0;
+  bool block_lift_ = false;
+  int lift_ticks_ = 0;
+  Scalar block_support_ = Scalar(0);
+  int block_support_n_ = 0;
+  std::uint32_t contact_mask_ = 0u;  // cells of a foot found in contact during this single support
+  std::uint32_t air_now_ = 0u;       // this tick's air cells less those
+  Scalar block_dt_ = Scalar(0);
+  std::int64_t block_start_ = 0;
+  int last_block_ = 0;
+  std::int64_t onset_ = 0;
+  Cusum sum_test_{};
+  Cusum cell_test_[points] = {};
+  int changes_ = 0;
+  std::int64_t ticks_ = 0;
+};
+
+}  // namespace poise

@@ -1,0 +1,403 @@
+// SPDX-License-Identifier: MIT
+// ContactSensing (estimation/contact_sensing.hpp) against independent derivations: a batch
+// least-squares solution of the same equations, seeded random offset faults checked against
+// the injected truth, the CoP's standard deviation against the spread of its error, bad
+// input, and float over 10^7 ticks.
+#include <doctest/doctest.h>
+#include <poise/contact/double_support.hpp>
+#include <poise/contact/edge_pair.hpp>
+#include <poise/contact/load_cells.hpp>
+#include <poise/estimation/contact_sensing.hpp>
+
+#include <Eigen/Dense>
+
+#include <cmath>
+#include <limits>
+#include <random>
+#include <vector>
+
+namespace {
+
+template <typename S>
+using Layout = poise::TwoFeet<S, poise::EdgePair>;
+template <typename S>
+using CellLayout = poise::TwoFeet<S, poise::LoadCells3>;
+
+/// A synthetic robot stepping in place on 4 (EdgePair) or 6 (LoadCells) cells: a 4 s cycle
+/// of a 1 s shift to the right, 1 s on the right foot (the left in the air from 0.25 s to
+/// 0.9 s), a 1 s shift to the left, 1 s on the left foot. The force sum is W plus a slow
+/// 0.2 N swing; each foot's CoP rolls by +-5 mm about its ankle; the readings carry an
+/// offset per cell and Gaussian noise.
+template <typename S, template <typename> class L>
+struct SyntheticWalk {
+  using Geo = L<S>;
+  static constexpr int P = Geo::points;
+  Geo geo;
+  double weight = 50.0;
+  double x_f = 0.07, l_f = 0.02;
+  explicit SyntheticWalk(const Geo& g) : geo(g) {}
+
+  struct Tick {
+    Eigen::Matrix<double, P, 1> force;  // true
+    bool single = false;
+    std::uint32_t air = 0;
+    bool double_support = true;
+  };
+  static std::uint32_t foot_bits(int foot) {
+    std::uint32_t m = 0;
+    for (int i = 0; i < P; ++i)
+      if (Geo::foot_of(i) == foot) m |= 1u << i;
+    return m;
+  }
+  Tick at(long long k) const {
+    const double t = 1e-3 * double(k);
+    const double c = std::fmod(t, 4.0);
+    const double pi = 3.141592653589793;
+    Tick out;
+    double right_share = 0.5;  // of the load
+    if (c < 1.0) {
+      right_share = 0.0 + 0.5 * (1.0 - std::cos(pi * c));  // from the left foot to the right
+    } else if (c < 2.0) {
+      right_share = 1.0;
+      out.single = true;
+      out.double_support = false;
+      if (c - 1.0 >= 0.25 && c - 1.0 < 0.9) out.air = foot_bits(1);
+    } else if (c < 3.0) {
+      right_share = 1.0 - 0.5 * (1.0 - std::cos(pi * (c - 2.0)));
+    } else {
+      right_share = 0.0;
+      out.single = true;
+      out.double_support = false;
+      if (c - 3.0 >= 0.25 && c - 3.0 < 0.9) out.air = foot_bits(0);
+    }
+    const double total = weight + 0.2 * std::sin(2.0 * pi * 0.7 * t);
+    for (int foot = 0; foot < 2; ++foot) {
+      const double load = total * (foot == 0 ? right_share : 1.0 - right_share);
+      const double roll = 0.005 * std::sin(2.0 * pi * 0.5 * t + foot);  // foot CoP about its ankle [m]
+      // Distribute the load over the foot's cells: the least-norm split with the foot's CoP
+      // (sum f = load, sum f (x - ankle) = load roll).
+      const double ankle = double(geo.ankle(foot));
+      Eigen::Matrix<double, 2, P> A = Eigen::Matrix<double, 2, P>::Zero();
+      for (int i = 0; i < P; ++i)
+        if (Geo::foot_of(i) == foot) {
+          A(0, i) = 1.0;
+          A(1, i) = double(geo.position(i)) - ankle;
+        }
+      const Eigen::Vector2d b(load, load * roll);
+      const Eigen::Matrix<double, P, 1> f = A.transpose() * (A * A.transpose()).inverse() * b;
+      for (int i = 0; i < P; ++i)
+        if (Geo::foot_of(i) == foot) out.force(i) = f(i);
+    }
+    return out;
+  }
+};
+
+template <typename S, template <typename> class L>
+struct Run {
+  using Sensing = poise::ContactSensing<S, L>;
+  using Input = typename Sensing::Input;
+  using Estimate = typename Sensing::Estimate;
+};
+
+double true_cop(const Eigen::VectorXd& f, const Eigen::VectorXd& x) { return f.dot(x) / f.sum(); }
+
+}  // namespace
+
+TEST_CASE("contact sensing: equals the batch least-squares solution of its equations") {
+  // No process noise, gates and change tests out of reach, the cells' noise known (its
+  // estimate held at the floor): the filter is recursive least squares, so its state must
+  // equal the weighted least-squares solution over every block's equations, with the same
+  // prior, solved in one piece here.
+  using S = double;
+  const Layout<S> geo(S(0.07), poise::EdgePair<S>(S(0.02)));
+  SyntheticWalk<S, Layout> walk(geo);
+  poise::ContactSensingConfig<S> c;
+  c.enabled = true;
+  const double sigma = 0.3;
+  c.cell_noise_floor = sigma;
+  c.noise_time = 1e9;  // var stays at the floor
+  c.drift_std = 0;
+  c.weight_walk_fraction = 0;
+  c.sum_dynamic_fraction = 1e-6;
+  c.lift_dynamic_fraction = 1e-6;
+  c.gate = 1e6;
+  c.cusum_threshold = 1e9;
+  Run<S, Layout>::Sensing est(geo, c);
+  Run<S, Layout>::Input in;
+  Run<S, Layout>::Estimate out;
+  const Eigen::Vector4d offsets(0.8, -1.2, 0.5, 2.0);
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> noise(0.0, sigma);
+  // The batch: information matrix and vector of the prior, then one row per block equation.
+  Eigen::Matrix<double, 5, 5> info = Eigen::Matrix<double, 5, 5>::Zero();
+  Eigen::Matrix<double, 5, 1> vec = Eigen::Matrix<double, 5, 1>::Zero();
+  for (int i = 0; i < 4; ++i) info(i, i) = 1.0 / (c.initial_offset_std * c.initial_offset_std);
+  bool load_prior = false;
+  double sum_acc = 0;
+  int sum_n = 0, ticks = 0;
+  Eigen::Vector4d air_acc = Eigen::Vector4d::Zero();
+  int air_n[4] = {0, 0, 0, 0};
+  const int block = 25;
+  for (long long k = 0; k < 20000; ++k) {
+    const auto tk = walk.at(k);
+    for (int i = 0; i < 4; ++i) in.forces(i) = tk.force(i) + offsets(i) + noise(rng);
+    in.air_mask = tk.air;
+    in.single_support = tk.single;
+    est.update(in, S(0.001), out);
+    sum_acc += in.forces.sum();
+    ++sum_n;
+    for (int i = 0; i < 4; ++i)
+      if ((tk.air >> i) & 1u) {
+        air_acc(i) += in.forces(i);
+        ++air_n[i];
+      }
+    if (++ticks < block) continue;
+    for (int i = 0; i < 4; ++i)  // air rows first, as the filter fuses them
+      if (air_n[i] * 2 >= ticks && air_n[i] > 0) {
+        const double r = c.air_std * c.air_std + sigma * sigma / air_n[i];
+        info(i, i) += 1.0 / r;
+        vec(i) += (air_acc(i) / air_n[i]) / r;
+      }
+    const double y = sum_acc / sum_n;
+    if (!load_prior) {  // the load's prior: the first block's sum less the offsets' prior mean (0)
+      const double s0 = c.initial_load_fraction * y;
+      info(4, 4) += 1.0 / (s0 * s0 + 1e-6);
+      vec(4) += y / (s0 * s0 + 1e-6);
+      load_prior = true;
+    }
+    const double r = sigma * sigma * 4 / sum_n + 1e-9 + std::pow(1e-6 * 50.0, 2);
+    const Eigen::Matrix<double, 5, 1> h = Eigen::Matrix<double, 5, 1>::Ones();
+    info += h * h.transpose() / r;
+    vec += h * y / r;
+    sum_acc = 0;
+    sum_n = ticks = 0;
+    air_acc.setZero();
+    for (int& n : air_n) n = 0;
+  }
+  const Eigen::Matrix<double, 5, 1> batch = info.ldlt().solve(vec);
+  const Eigen::Matrix<double, 5, 5> cov = info.inverse();
+  // Relative agreement to 1e-6 of the state and of the whole covariance (doctest's Approx
+  // would add an absolute 1e-6 scale, larger than these variances).
+  const Eigen::Matrix<double, 5, 1> dx = est.state() - batch;
+  CHECK(dx.cwiseAbs().maxCoeff() < 1e-6 * batch.cwiseAbs().maxCoeff());
+  const Eigen::Matrix<double, 5, 5> dp = est.covariance() - cov;
+  for (int i = 0; i < 5; ++i)
+    for (int j = 0; j < 5; ++j) {
+      CAPTURE(i);
+      CAPTURE(j);
+      CHECK(std::abs(dp(i, j)) < 1e-6 * std::sqrt(cov(i, i) * cov(j, j)));
+    }
+  // And both near the truth (20 s: five cycles of swings).
+  for (int i = 0; i < 4; ++i) CHECK(std::abs(batch(i) - offsets(i)) < 0.05);
+  CHECK(std::abs(batch(4) - 50.0) < 0.1);
+}
+
+namespace {
+struct FaultResult {
+  double max_offset_error = 0;  // [N] at the end
+  double load_error = 0;        // [-] relative
+  long long ds_ticks = 0, covered = 0;
+  bool finite = true;
+};
+
+/// One seeded fault: `size` N on `cell` from `onset` s, noise `sigma`; runs until two
+/// cycles (two single supports of each foot) after the onset.
+template <typename S, template <typename> class L>
+FaultResult run_fault(const L<S>& geo, int cell, double size, double onset, double sigma, std::uint64_t seed,
+                      double end = -1) {
+  SyntheticWalk<S, L> walk(geo);
+  constexpr int P = L<S>::points;
+  poise::ContactSensingConfig<S> c;
+  c.enabled = true;
+  typename Run<S, L>::Sensing est(geo, c);
+  typename Run<S, L>::Input in;
+  typename Run<S, L>::Estimate out;
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  Eigen::VectorXd x(P);
+  for (int i = 0; i < P; ++i) x(i) = double(geo.position(i));
+  const long long ticks = (long long)(1000.0 * (end > 0 ? end : onset + 8.5));
+  FaultResult r;
+  for (long long k = 0; k < ticks; ++k) {
+    const auto tk = walk.at(k);
+    const double t = 1e-3 * double(k);
+    for (int i = 0; i < P; ++i)
+      in.forces(i) = S(tk.force(i) + sigma * noise(rng) + ((i == cell && t >= onset) ? size : 0.0));
+    in.air_mask = tk.air;
+    in.single_support = tk.single;
+    est.update(in, S(0.001), out);
+    r.finite = r.finite && std::isfinite(double(out.cop)) && std::isfinite(double(out.cop_std)) &&
+               std::isfinite(double(out.load));
+    if (tk.double_support && t > 1.0 && t >= onset) {
+      const Eigen::VectorXd f = tk.force;
+      ++r.ds_ticks;
+      if (std::abs(true_cop(f, x) - double(out.cop)) <= 2.0 * double(out.cop_std)) ++r.covered;
+    }
+  }
+  for (int i = 0; i < P; ++i)
+    r.max_offset_error = std::max(r.max_offset_error, std::abs(double(out.offsets(i)) - (i == cell ? size : 0.0)));
+  r.load_error = std::abs(double(out.load) - walk.weight) / walk.weight;
+  return r;
+}
+}  // namespace
+
+TEST_CASE_TEMPLATE("contact sensing: seeded random offsets are found within two cycles", S, float, double) {
+  // Seeded draws: cell, sign and size (1-4 N), onset (6-14 s: any phase), noise 0-2 N. The
+  // offset must be known within 0.3 N (0.5 N at 2 N of noise) and the load within 1 % two
+  // cycles after the onset, whatever the phase it came in.
+  const Layout<S> geo(S(0.07), poise::EdgePair<S>(S(0.02)));
+  std::mt19937_64 draw(20261225);
+  std::uniform_int_distribution<int> cell(0, 3);
+  std::uniform_real_distribution<double> size(1.0, 4.0), onset(6.0, 14.0);
+  const double sigmas[] = {0.0, 0.5, 1.0, 2.0};
+  long long ds = 0, covered = 0;
+  for (int n = 0; n < 24; ++n) {
+    const int j = cell(draw);
+    const double b = (draw() % 2 ? 1.0 : -1.0) * size(draw);
+    const double t0 = onset(draw);
+    const double sigma = sigmas[n % 4];
+    const auto r = run_fault<S, Layout>(geo, j, b, t0, sigma, 100 + n);
+    CAPTURE(n);
+    CAPTURE(j);
+    CAPTURE(b);
+    CAPTURE(t0);
+    CAPTURE(sigma);
+    CHECK(r.finite);
+    CHECK(r.max_offset_error < (sigma > 1.5 ? 0.5 : 0.3));
+    CHECK(r.load_error < 0.01);
+    if (sigma > 0) {
+      ds += r.ds_ticks;
+      covered += r.covered;
+    }
+  }
+  // The CoP's 2-sigma band holds the true CoP on 90-99 % of the double-support ticks after
+  // the onsets (noisy runs: the noise-free ones have almost no error to cover).
+  const double coverage = double(covered) / double(ds);
+  CAPTURE(coverage);
+  CHECK(coverage > 0.90);
+  CHECK(coverage < 0.995);
+}
+
+TEST_CASE("contact sensing: the three-cell sole (LoadCells) too") {
+  using S = double;
+  const CellLayout<S> geo(S(0.07), poise::LoadCells3<S>());
+  for (int j = 0; j < 6; ++j) {
+    const auto r = run_fault<S, CellLayout>(geo, j, j % 2 ? 2.5 : -2.5, 7.3 + 0.6 * j, 0.5, 300 + j);
+    CAPTURE(j);
+    CHECK(r.finite);
+    CHECK(r.max_offset_error < 0.3);
+    CHECK(r.load_error < 0.01);
+  }
+}
+
+TEST_CASE("contact sensing: fault-free, noise-free: no change, sigma under 1 mm, the load within 0.2 %") {
+  using S = double;
+  const Layout<S> geo(S(0.07), poise::EdgePair<S>(S(0.02)));
+  SyntheticWalk<S, Layout> walk(geo);
+  poise::ContactSensingConfig<S> c;
+  c.enabled = true;
+  Run<S, Layout>::Sensing est(geo, c);
+  Run<S, Layout>::Input in;
+  Run<S, Layout>::Estimate out;
+  std::vector<double> sig;
+  for (long long k = 0; k < 40000; ++k) {
+    const auto tk = walk.at(k);
+    in.forces = tk.force;
+    in.air_mask = tk.air;
+    in.single_support = tk.single;
+    est.update(in, S(0.001), out);
+    if (tk.double_support && k > 8000) sig.push_back(out.cop_std);
+  }
+  std::sort(sig.begin(), sig.end());
+  CHECK(out.changes == 0);
+  CHECK(out.settled);
+  CHECK(sig[sig.size() / 2] < 1e-3);
+  CHECK(std::abs(out.load - walk.weight) / walk.weight < 0.002);
+}
+
+TEST_CASE_TEMPLATE("contact sensing: bad input gives a finite, bounded estimate", S, float, double) {
+  const Layout<S> geo(S(0.07), poise::EdgePair<S>(S(0.02)));
+  SyntheticWalk<S, Layout> walk(geo);
+  poise::ContactSensingConfig<S> c;
+  c.enabled = true;
+  typename Run<S, Layout>::Sensing est(geo, c);
+  typename Run<S, Layout>::Input in;
+  typename Run<S, Layout>::Estimate out;
+  const S nan = std::numeric_limits<S>::quiet_NaN(), inf = std::numeric_limits<S>::infinity();
+  std::mt19937_64 rng(3);
+  for (long long k = 0; k < 30000; ++k) {
+    const auto tk = walk.at(k);
+    for (int i = 0; i < 4; ++i) in.forces(i) = S(tk.force(i));
+    in.valid_mask = ~0u;
+    in.air_mask = tk.air;
+    in.single_support = tk.single;
+    S dt = S(0.001);
+    switch (rng() % 40) {
+      case 0: in.forces(rng() % 4) = nan; break;
+      case 1: in.forces(rng() % 4) = inf; break;
+      case 2: in.forces(rng() % 4) = S(-1e9); break;
+      case 3: in.forces.setZero(); break;  // the robot lifted
+      case 4: in.valid_mask = 0u; break;   // every cell failed
+      case 5: dt = nan; break;
+      case 6: dt = S(-1); break;
+      case 7: in.forces(rng() % 4) = S(1e30); break;
+      default: break;
+    }
+    est.update(in, dt, out);
+    REQUIRE(std::isfinite(double(out.cop)));
+    REQUIRE(std::isfinite(double(out.cop_std)));
+    REQUIRE(std::isfinite(double(out.load)));
+    REQUIRE(std::abs(double(out.cop)) < 1.0);
+    for (int i = 0; i < 4; ++i) {
+      REQUIRE(std::isfinite(double(out.forces(i))));
+      REQUIRE(std::isfinite(double(out.offsets(i))));
+    }
+  }
+  // An invalid configuration: the readings pass through, nothing is learned.
+  poise::ContactSensingConfig<S> bad = c;
+  bad.gate = S(-1);
+  CHECK_FALSE(bad.validate().ok());
+  typename Run<S, Layout>::Sensing off(geo, bad);
+  CHECK_FALSE(off.valid());
+  in.forces << S(10), S(12), S(14), S(16);
+  in.valid_mask = ~0u;
+  off.update(in, S(0.001), out);
+  CHECK(double(out.forces(3)) == doctest::Approx(16.0));
+  CHECK(std::isfinite(double(out.cop_std)));
+}
+
+TEST_CASE("contact sensing: float over 10^7 ticks keeps a symmetric positive definite covariance") {
+  // About 2.8 h at 1 kHz in float with 1 N of noise and a 2 N offset jump every 1000 s on a
+  // rotating cell: the covariance stays symmetric with positive eigenvalues (Joseph form),
+  // the offsets and the load stay right.
+  using S = float;
+  const Layout<S> geo(S(0.07), poise::EdgePair<S>(S(0.02)));
+  SyntheticWalk<S, Layout> walk(geo);
+  poise::ContactSensingConfig<S> c;
+  c.enabled = true;
+  Run<S, Layout>::Sensing est(geo, c);
+  Run<S, Layout>::Input in;
+  Run<S, Layout>::Estimate out;
+  std::mt19937 rng(11);
+  std::normal_distribution<float> noise(0.f, 1.f);
+  Eigen::Vector4d truth = Eigen::Vector4d::Zero();
+  const long long ticks = 10000000;
+  double worst_asym = 0, min_eig = 1e9;
+  for (long long k = 0; k < ticks; ++k) {
+    if (k > 0 && k % 1000000 == 0) truth((k / 1000000) % 4) += ((k / 1000000) % 2 ? 2.0 : -2.0);
+    const auto tk = walk.at(k % 4000000);  // the synthetic cycle's time kept short (its own doubles)
+    for (int i = 0; i < 4; ++i) in.forces(i) = float(tk.force(i) + truth(i)) + noise(rng);
+    in.air_mask = tk.air;
+    in.single_support = tk.single;
+    est.update(in, 0.001f, out);
+    if (k % 100000 == 99999) {
+      const Eigen::Matrix<double, 5, 5> P = est.covariance().cast<double>();
+      worst_asym = std::max(worst_asym, (P - P.transpose()).cwiseAbs().maxCoeff());
+      min_eig = std::min(min_eig, Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 5, 5>>(P).eigenvalues().minCoeff());
+    }
+  }
+  CHECK(worst_asym < 1e-6);
+  CHECK(min_eig > 0.0);
+  for (int i = 0; i < 4; ++i) CHECK(std::abs(double(out.offsets(i)) - truth(i)) < 0.3);
+  CHECK(std::abs(double(out.load) - walk.weight) / walk.weight < 0.01);
+}
