@@ -15,7 +15,8 @@
 ///          experiment + joint-space swing, fast stepping); bits 5-7 start state (fresh,
 ///          balance, shift, single support, touchdown hold, second shift, second single
 ///          support, safe), used only when no field is perturbed.
-/// byte 1   bits 0-1 number n of perturbed fields; bit 2 feedforward off.
+/// byte 1   bits 0-1 number n of perturbed fields; bit 2 feedforward off; bit 3 the
+///          model-based contact sensing (sensing.model) instead of the rule-based offsets.
 /// 2n bytes (field selector, value class) per perturbed field, see perturb().
 /// frames   frame_bytes each, see FrameDecoder::decode().
 /// ```
@@ -725,7 +726,7 @@ void run_input(const std::uint8_t* data, std::size_t size, Sink& sink, Prototype
   const unsigned n = extra & 3u;
   std::vector<std::uint8_t> key;
   key.push_back(std::uint8_t(header & 0xF9u));  // the target bits do not change the configuration
-  key.push_back(std::uint8_t(extra & 7u));
+  key.push_back(std::uint8_t(extra & 15u));
   poise::LateralSteppingConfig<T> config = base_config<T>((header >> 3) & 3u);
   for (unsigned i = 0; i < n; ++i) {
     const std::uint8_t field = in.byte(), value = in.byte();
@@ -736,6 +737,10 @@ void run_input(const std::uint8_t* data, std::size_t size, Sink& sink, Prototype
   // Tabulating the static map is the costly part of a construction: with several perturbed
   // fields (a large key space) the feedforward is switched off.
   if ((extra & 4u) != 0u || n >= 2u) config.double_support.feedforward = false;
+  if ((extra & 8u) != 0u) {
+    config.sensing.model.enabled = true;
+    config.sensing.offsets.enabled = false;
+  }
   const unsigned start = n == 0u ? (header >> 5) & 7u : 0u;
 
   // Every scalar field set to a non-finite value is named by validate().

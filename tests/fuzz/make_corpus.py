@@ -50,8 +50,8 @@ def frame(flags=0, phi=0.0, offsets=(0, 0, 0, 0), theta_dot=(0, 0, 0, 0), forces
     return bytes(b)
 
 
-def seed(header, frames, perturbations=(), feedforward_off=False):
-    extra = len(perturbations) | (4 if feedforward_off else 0)
+def seed(header, frames, perturbations=(), feedforward_off=False, sensing_model=False):
+    extra = len(perturbations) | (4 if feedforward_off else 0) | (8 if sensing_model else 0)
     data = bytes([header, extra])
     for field, value in perturbations:
         data += bytes([field, value])
@@ -106,6 +106,13 @@ def corpus():
     # A valid perturbation: the double-support law's kp x 10 (field 13, value class 26:
     # factor 10), feedforward on.
     out["perturbed_valid"] = seed(ds, [frame(cop=0.02), frame(cop=0.03), frame()], perturbations=((13, 16 + 10),))
+    # The model-based contact sensing: special forces, stuck and masked cells, in single support.
+    out["sensing_model_special_forces"] = seed(ds | (START["single"] << 5), [
+        frame(F_CORNERS, forces=(NAN, 0, 0, 0)), frame(F_CORNERS, forces=(INF, NINF, 0, 0)),
+        frame(TH_STUCK | F_STUCK | MASK, mask=0x05), frame(F_CORNERS, forces=(HUGE, NHUGE, 0, 0))],
+        sensing_model=True)
+    out["sensing_model_float_fast"] = seed(FLOAT | BASE_FAST, [frame(DT_20MS, cop=c) for c in (0.0, 0.04, 0.075, 0.085)],
+                                           sensing_model=True)
     # Safe state, then more input.
     out["safe_state"] = seed(ds | (START["safe"] << 5), [frame(), frame(TH_RAW, offsets=(NAN, 0, 0, 0))])
     # The components directly, both scalars.

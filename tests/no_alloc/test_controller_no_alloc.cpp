@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: MIT
-// The full stepping controller does not allocate after construction: 10^5 ticks through every
+// The full stepping controller does not allocate after construction (with the rule-based
+// load-cell offsets and with the model-based contact sensing): 10^5 ticks through every
 // phase switch and the bad-input branches (NaN, negative forces, dead sensors, invalid dt,
 // stale frames, an out-of-range posture, stuck / spiking / lost load cells, the safe state),
 // for float and double, with
@@ -91,8 +92,12 @@ void check(bool ok, const char* what) {
 }
 
 template <typename T>
-void run(const char* name) {
+void run(const char* name, bool sensing_model) {
   poise::LateralSteppingConfig<T> cfg;
+  if (sensing_model) {  // the model-based contact sensing instead of the rule-based offsets
+    cfg.sensing.model.enabled = true;
+    cfg.sensing.offsets.enabled = false;
+  }
   // The force low-pass off (20 Hz by default): it spreads the one-tick +300 N spikes below
   // into tails of about 40 ticks, and the scripted plant's support cells read exactly
   // constant, so the monitor took them as stuck and the safe state came at 4.3 s, before
@@ -171,6 +176,7 @@ void run(const char* name) {
     if (cmd.phase != before) ++switches;
     saw[static_cast<int>(cmd.phase)] = true;
     for (int i = 0; i < 4; ++i) finite = finite && std::isfinite(double(cmd.tau(i)));
+    finite = finite && std::isfinite(double(cmd.cop_std)) && std::isfinite(double(cmd.cop_model));
   }
   g_counting = false;
   Eigen::internal::set_is_malloc_allowed(true);
@@ -193,8 +199,10 @@ void run(const char* name) {
 }  // namespace
 
 int main() {
-  run<double>("double");
-  run<float>("float");
+  run<double>("double", false);
+  run<float>("float", false);
+  run<double>("double, sensing model", true);
+  run<float>("float, sensing model", true);
   if (failures == 0) std::printf("controller no-alloc: all checks passed\n");
   return failures == 0 ? 0 : 1;
 }

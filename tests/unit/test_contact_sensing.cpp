@@ -9,6 +9,8 @@
 #include <poise/contact/load_cells.hpp>
 #include <poise/estimation/contact_sensing.hpp>
 
+#include "contact_sensing_support.hpp"
+
 #include <Eigen/Dense>
 
 #include <cmath>
@@ -107,89 +109,30 @@ TEST_CASE("contact sensing: equals the batch least-squares solution of its equat
   // No process noise, gates and change tests out of reach, the cells' noise known (its
   // estimate held at the floor): the filter is recursive least squares, so its state must
   // equal the weighted least-squares solution over every block's equations, with the same
-  // prior, solved in one piece here.
+  // prior, solved in one piece (contact_sensing_support.hpp).
   using S = double;
   const Layout<S> geo(S(0.07), poise::EdgePair<S>(S(0.02)));
   SyntheticWalk<S, Layout> walk(geo);
-  poise::ContactSensingConfig<S> c;
-  c.enabled = true;
   const double sigma = 0.3;
-  c.cell_noise_floor = sigma;
-  c.noise_time = 1e9;  // var stays at the floor
-  c.drift_std = 0;
-  c.weight_walk_fraction = 0;
-  c.sum_dynamic_fraction = 1e-6;
-  c.lift_dynamic_fraction = 1e-6;
-  c.gate = 1e6;
-  c.cusum_threshold = 1e9;
-  Run<S, Layout>::Sensing est(geo, c);
-  Run<S, Layout>::Input in;
-  Run<S, Layout>::Estimate out;
+  const auto c = poise_test::least_squares_config<S>(sigma);
   const Eigen::Vector4d offsets(0.8, -1.2, 0.5, 2.0);
   std::mt19937_64 rng(7);
   std::normal_distribution<double> noise(0.0, sigma);
-  // The batch: information matrix and vector of the prior, then one row per block equation.
-  Eigen::Matrix<double, 5, 5> info = Eigen::Matrix<double, 5, 5>::Zero();
-  Eigen::Matrix<double, 5, 1> vec = Eigen::Matrix<double, 5, 1>::Zero();
-  for (int i = 0; i < 4; ++i) info(i, i) = 1.0 / (c.initial_offset_std * c.initial_offset_std);
-  bool load_prior = false;
-  double sum_acc = 0;
-  int sum_n = 0, ticks = 0;
-  Eigen::Vector4d air_acc = Eigen::Vector4d::Zero();
-  int air_n[4] = {0, 0, 0, 0};
-  const int block = 25;
+  std::vector<poise_test::SensingTick<4>> ticks;
   for (long long k = 0; k < 20000; ++k) {
     const auto tk = walk.at(k);
-    for (int i = 0; i < 4; ++i) in.forces(i) = tk.force(i) + offsets(i) + noise(rng);
-    in.air_mask = tk.air;
-    in.single_support = tk.single;
-    est.update(in, S(0.001), out);
-    sum_acc += in.forces.sum();
-    ++sum_n;
-    for (int i = 0; i < 4; ++i)
-      if ((tk.air >> i) & 1u) {
-        air_acc(i) += in.forces(i);
-        ++air_n[i];
-      }
-    if (++ticks < block) continue;
-    for (int i = 0; i < 4; ++i)  // air rows first, as the filter fuses them
-      if (air_n[i] * 2 >= ticks && air_n[i] > 0) {
-        const double r = c.air_std * c.air_std + sigma * sigma / air_n[i];
-        info(i, i) += 1.0 / r;
-        vec(i) += (air_acc(i) / air_n[i]) / r;
-      }
-    const double y = sum_acc / sum_n;
-    if (!load_prior) {  // the load's prior: the first block's sum less the offsets' prior mean (0)
-      const double s0 = c.initial_load_fraction * y;
-      info(4, 4) += 1.0 / (s0 * s0 + 1e-6);
-      vec(4) += y / (s0 * s0 + 1e-6);
-      load_prior = true;
-    }
-    const double r = sigma * sigma * 4 / sum_n + 1e-9 + std::pow(1e-6 * 50.0, 2);
-    const Eigen::Matrix<double, 5, 1> h = Eigen::Matrix<double, 5, 1>::Ones();
-    info += h * h.transpose() / r;
-    vec += h * y / r;
-    sum_acc = 0;
-    sum_n = ticks = 0;
-    air_acc.setZero();
-    for (int& n : air_n) n = 0;
+    poise_test::SensingTick<4> t;
+    for (int i = 0; i < 4; ++i) t.forces(i) = tk.force(i) + offsets(i) + noise(rng);
+    t.air = tk.air;
+    t.single = tk.single;
+    ticks.push_back(t);
   }
-  const Eigen::Matrix<double, 5, 1> batch = info.ldlt().solve(vec);
-  const Eigen::Matrix<double, 5, 5> cov = info.inverse();
-  // Relative agreement to 1e-6 of the state and of the whole covariance (doctest's Approx
-  // would add an absolute 1e-6 scale, larger than these variances).
-  const Eigen::Matrix<double, 5, 1> dx = est.state() - batch;
-  CHECK(dx.cwiseAbs().maxCoeff() < 1e-6 * batch.cwiseAbs().maxCoeff());
-  const Eigen::Matrix<double, 5, 5> dp = est.covariance() - cov;
-  for (int i = 0; i < 5; ++i)
-    for (int j = 0; j < 5; ++j) {
-      CAPTURE(i);
-      CAPTURE(j);
-      CHECK(std::abs(dp(i, j)) < 1e-6 * std::sqrt(cov(i, i) * cov(j, j)));
-    }
+  const auto cmp = poise_test::compare_with_batch<Layout>(geo, c, sigma, ticks);
+  CHECK(cmp.state_error < 1e-6);
+  CHECK(cmp.covariance_error < 1e-6);
   // And both near the truth (20 s: five cycles of swings).
-  for (int i = 0; i < 4; ++i) CHECK(std::abs(batch(i) - offsets(i)) < 0.05);
-  CHECK(std::abs(batch(4) - 50.0) < 0.1);
+  for (int i = 0; i < 4; ++i) CHECK(std::abs(cmp.batch(i) - offsets(i)) < 0.05);
+  CHECK(std::abs(cmp.batch(4) - 50.0) < 0.1);
 }
 
 namespace {
@@ -385,7 +328,7 @@ TEST_CASE("contact sensing: float over 10^7 ticks keeps a symmetric positive def
   double worst_asym = 0, min_eig = 1e9;
   for (long long k = 0; k < ticks; ++k) {
     if (k > 0 && k % 1000000 == 0) truth((k / 1000000) % 4) += ((k / 1000000) % 2 ? 2.0 : -2.0);
-    const auto tk = walk.at(k % 4000000);  // the synthetic cycle's time kept short (its own doubles)
+    const auto tk = walk.at(k);
     for (int i = 0; i < 4; ++i) in.forces(i) = float(tk.force(i) + truth(i)) + noise(rng);
     in.air_mask = tk.air;
     in.single_support = tk.single;

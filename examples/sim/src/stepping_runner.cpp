@@ -277,7 +277,7 @@ class CsvWriter {
     std::fprintf(file_,
                  "%.4f,%s,%.6g,%.6g,%.6g,%.6g,%.6g,%.5g,%.5g,%.5g,%.5g,%.5g,%.5g,%.5g,%.5g,%.6g,"
                  "%d,%d,%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d,%d,%.6g,%.6g,"
-                 "%.5g,%.5g,%.5g,%.5g,%d,%u,%.6g,%.6g,%.7g,%.7g,%.8g,%.8g,%.8g,%.8g,%.6g,%.6g,%.6g,%.6g\n",
+                 "%.5g,%.5g,%.5g,%.5g,%d,%u,%.6g,%.6g,%.7g,%.7g,%.8g,%.8g,%.8g,%.8g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n",
                  t.time, poise::phase_name(t.phase), t.cop_ref, t.cop, t.phi, g.com_x, g.com_y,
                  t.tau[0], t.tau[1], t.tau[2], t.tau[3], s.force[0], s.force[1], s.force[2],
                  s.force[3], t.slope, static_cast<int>(t.phase), t.steps_completed,
@@ -288,7 +288,8 @@ class CsvWriter {
                  m.forces(2), m.forces(3), stale ? 1 : 0, status, g.foot_lateral_force[0],
                  g.foot_lateral_force[1], t.command ? t.command->swing_target(0) : 0.0,
                  t.command ? t.command->swing_position(0) : 0.0, m.theta(0), m.theta(1), m.theta(2), m.theta(3),
-                 m.theta_dot(0), m.theta_dot(1), m.theta_dot(2), m.theta_dot(3));
+                 m.theta_dot(0), m.theta_dot(1), m.theta_dot(2), m.theta_dot(3), t.command ? t.command->cop_model : 0.0,
+                 t.command ? t.command->cop_std : 0.0);
   }
   bool close() {
     if (file_ == nullptr) return true;
@@ -1177,7 +1178,7 @@ const char* csv_header() noexcept {
          "foot_L_angle,hip_R_x,hip_R_y,hip_L_x,hip_L_y,body_tilt,contact_R,contact_L,"
          "half_foot_width,foot_height,meas_RO,meas_RI,meas_LI,meas_LO,stale,status,H_R,H_L,swing_target_x,swing_x,"
          "meas_theta_RA,meas_theta_RH,meas_theta_LH,meas_theta_LA,meas_thetadot_RA,meas_thetadot_RH,"
-         "meas_thetadot_LH,meas_thetadot_LA";
+         "meas_thetadot_LH,meas_thetadot_LA,cop_model,cop_std";
 }
 
 PhaseIntervals first_phase_intervals(SteppingScenario scenario) {

@@ -162,6 +162,7 @@ class LateralSteppingController {
     offsets_.reset();
     sensing_.reset();
     sensing_est_ = SensingEstimate();
+    applied_ = sensing_.state().template head<points>();  // the tare, if any
     model_wait_ = 0;
     filtered_.setZero();
     unfiltered_.setZero();
@@ -300,7 +301,7 @@ class LateralSteppingController {
       cmd.sensing_settled = sensing_est_.settled;
     }
     if (model_corrects()) {
-      for (int i = 0; i < points; ++i) forces_(i) = is_finite(m.forces(i)) ? Scalar(m.forces(i) - sensing_est_.offsets(i)) : m.forces(i);
+      for (int i = 0; i < points; ++i) forces_(i) = is_finite(m.forces(i)) ? Scalar(m.forces(i) - applied_(i)) : m.forces(i);
     } else if (offsets_.active()) {
       if (!m.stale && dt_ok) {
         const Phase ph = machine_.phase();
@@ -365,7 +366,7 @@ class LateralSteppingController {
   bool model_on() const noexcept { return cfg().sensing.model.enabled; }
   bool model_corrects() const noexcept { return model_on() && cfg().sensing.model_offsets; }
   /// The offsets the controller subtracts (the model's or LoadCellOffsets').
-  Scalar offset_of(int i) const noexcept { return model_corrects() ? sensing_est_.offsets(i) : offsets_.offsets()(i); }
+  Scalar offset_of(int i) const noexcept { return model_corrects() ? applied_(i) : offsets_.offsets()(i); }
   Scalar noise_of(int i) const noexcept { return model_corrects() ? sensing_est_.noise_std(i) : offsets_.noise_std(i); }
 
   /// The model's tick: the raw readings of the cells the monitor passed (last tick's verdict)
@@ -380,10 +381,18 @@ class LateralSteppingController {
     const Duration t = machine_.phase_time();
     if (in.single_support && !(t < Duration::from_seconds(cfg().sensing.air_settle)) && t < model_.air_end())
       in.air_mask = foot_mask(foot_index(other(machine_.support())));
-    const Forces before = sensing_est_.offsets;
     sensing_.update(in, (m.stale || !dt_ok) ? Scalar(0) : m.dt, sensing_est_);
-    // A changed offset moves the low-pass's state by its change at once (as for LoadCellOffsets).
-    if (model_corrects() && have_filter_) filtered_ -= sensing_est_.offsets - before;
+    // The offsets subtracted follow the model's in steps of at least sensing.model_quantum,
+    // so that a stuck cell's corrected reading stays constant (the monitor's stuck test); a
+    // changed offset moves the low-pass's state by its change at once (as for LoadCellOffsets).
+    if (!model_corrects()) return;
+    for (int i = 0; i < points; ++i) {
+      const Scalar change = sensing_est_.offsets(i) - applied_(i);
+      if (!(abs_value(change) < cfg().sensing.model_quantum)) {
+        applied_(i) = sensing_est_.offsets(i);
+        if (have_filter_) filtered_(i) -= change;
+      }
+    }
   }
 
   // ---- stage 2: phase --------------------------------------------------------------------
@@ -647,14 +656,15 @@ class LateralSteppingController {
   static constexpr double fault_settle_time = 0.01;
 
   /// The load the touchdown guard sees in single support: the swing foot's load, but (with
-  /// sensing.offsets.enabled) no more than the support foot has lost since the swing foot was in the air (the weight does not
+  /// sensing.offsets or the model's offsets) no more than the support foot has lost since the swing foot was in the air (the weight does not
   /// change: a real contact moves load from one foot to the other, a cell offset on the swing
   /// foot does not). Before that reference exists, the swing foot's load alone.
   Scalar touchdown_load() noexcept {
     const int swing = foot_index(other(machine_.support()));
     const Scalar own = swing_load(swing);
     auto* s = std::get_if<StepState<Scalar>>(&state_);
-    if (!cfg().sensing.offsets.enabled || s == nullptr || !is_single_support(machine_.phase())) return own;
+    if (!(cfg().sensing.offsets.enabled || model_corrects()) || s == nullptr || !is_single_support(machine_.phase()))
+      return own;
     const int support = 1 - swing;
     const Duration t = machine_.phase_time();
     const bool in_air = !(t < Duration::from_seconds(cfg().sensing.offsets.swing_settle)) && t < model_.air_end();
@@ -1265,6 +1275,7 @@ class LateralSteppingController {
   Offsets offsets_;
   Sensing sensing_;
   SensingEstimate sensing_est_{};
+  Forces applied_ = Forces::Zero();  // the model's offsets as subtracted (sensing.model_quantum)
   int model_wait_ = 0;
   Forces forces_ = Forces::Zero();  // this tick's readings less the offsets
   Forces filtered_ = Forces::Zero();  // the low-pass state (sensing.force_filter_hz)

@@ -115,6 +115,10 @@ struct SensingSettings {
   Scalar air_settle = Scalar(0.25);
   /// [s] longest wait of a lift-off on a change under test of the model (per shift)
   Scalar model_max_wait = Scalar(0.2);
+  /// [N] the model's offsets are subtracted in steps of at least this (its filter moves them
+  /// a little every block; a stuck cell's corrected reading must stay constant for the
+  /// monitor's stuck test). Robot-independent: the cells' resolution
+  Scalar model_quantum = Scalar(0.05);
   /// [Hz] first-order low-pass of the corrected forces before the monitor and the CoP
   /// (0: off). 20 Hz by default: it delays the CoP by 1 / (2 pi f) (8 ms at 20 Hz); with it
   /// 2 N noise made 4 of 25 runs fall instead of most (docs/robustness.md). Relative:
@@ -138,6 +142,7 @@ struct SensingSettings {
     r.merge(model.validate(), "sensing.");
     r.require(detail::non_negative(air_settle), "sensing.air_settle", "must be finite and >= 0");
     r.require(detail::non_negative(model_max_wait), "sensing.model_max_wait", "must be finite and >= 0");
+    r.require(detail::non_negative(model_quantum), "sensing.model_quantum", "must be finite and >= 0");
     r.require(detail::non_negative(force_filter_hz), "sensing.force_filter_hz", "must be finite and >= 0");
     r.require(detail::positive(max_dt), "sensing.max_dt", "must be finite and > 0");
     r.require(detail::positive(max_joint_angle), "sensing.max_joint_angle", "must be finite and > 0");

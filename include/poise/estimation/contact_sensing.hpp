@@ -3,57 +3,62 @@
 
 /// @file contact_sensing.hpp
 /// ContactSensing: a Kalman filter over the load cells' offsets and the robot's normal load,
-/// with a gate on every fusion and a change test for offset jumps, returning the corrected
-/// forces and the CoP with its standard deviation. Allocation-free, fixed-size, noexcept.
+/// every fusion gated, with a change test for offset jumps; it returns the corrected forces
+/// and the CoP with its standard deviation. Allocation-free, fixed-size, noexcept. The model,
+/// its observability, the measured parameters and where it fails: docs/robustness.md, "A
+/// stated model of the load cells".
 ///
-/// **Model** (docs/robustness.md, "A stated model of the load cells"). Per cell i of P:
-///   r_i(k) = f_i(k) + b_i(k) + v_i(k),    v_i white, std sigma_i (estimated, at least
-///                                         `cell_noise_floor`)
-///   b_i(k+1) = b_i(k) + w_i,              w_i white, std drift_std sqrt(dt); plus rare jumps
-///   sum_i f_i(k) = N + d(k),              N = W cos(alpha), the normal load (unknown, constant
-///                                         but for a random walk of weight_walk_std); d the
-///                                         dynamic term: std sum_dynamic_fraction N in double
-///                                         support, sum_dynamic_single_fraction N in single
-///   f_i(k) = 0 for the cells of a foot in the air (`air_mask`: the caller's contact state)
-/// State x = [b_1 .. b_P, N], covariance Pxx (P+1 square). The moment balance
-/// (sum x_i f_i = N x_G) is not used: 1 mm of CoG model error is worth ~0.3 N of offset on
-/// the reference robot, more than what the swing observations below give.
+/// **Model.** Per cell i of P, at tick k:
+///   r_i = f_i + b_i + v_i      reading = true force + offset + white noise of std sigma_i
+///                              (estimated from the second differences, >= cell_noise_floor)
+///   b_i(k+1) = b_i(k) + w_i    offsets: a random walk (drift_std) and rare jumps
+///   sum_i f_i = N + d          N = W cos(alpha), the normal load (unknown: the mass may be
+///                              wrong, the slope is unknown; a random walk of
+///                              weight_walk_fraction N); d the dynamic term, std
+///                              sum_dynamic_fraction N, lift_dynamic_fraction N for lift_time
+///                              after a lift-off
+///   f_i = 0                    for the cells of a foot in the air (the caller's `air_mask`)
+/// State x = [b_1 .. b_P, N]. The moment balance (sum x_i f_i = N x_G) is not an observation
+/// (1 mm of CoG model error is worth ~0.3 N of offset), but locates jumps (below).
 ///
-/// **Observations**, fused once per block of `block_time` (the dynamic term is correlated over
-/// tens of ms; its block mean is about as uncertain as one sample, the cell noise averages
-/// down), each a scalar Kalman update in Joseph form, so Pxx stays symmetric and positive
-/// definite in float:
-///   sum:       mean over the block of sum_i r_i = N + sum_i b_i,  R = d^2 + sum sigma_i^2 / n
-///   air cell:  mean over the block of r_i = b_i,                  R = air_std^2 + sigma_i^2 / n
-/// Observability: the sum gives N + sum b; a foot in the air gives its cells' offsets one by
-/// one; so over the two single supports of a cycle (offsets constant across it) every offset
-/// and N are known; in double support an offset jump is seen in the sum but not where.
+/// **Observations**, once per block of block_time (d is correlated over tens of ms: its block
+/// mean is as uncertain as a sample, the noise averages down), each a scalar Kalman update in
+/// Joseph form (P stays symmetric positive definite in float):
+///   air cell i:  mean of r_i = b_i            R = air_std^2 + sigma_i^2 / n
+///   force sum:   mean of sum r = N + sum b    R = d^2 + sum sigma_i^2 / n
+/// Observable: a foot in the air gives its cells' offsets, the sum gives N + sum b; over the
+/// two single supports of a cycle every offset and N. In double support a jump shows in the
+/// sum, and where it is only through its step signature.
 ///
-/// **Gate.** An innovation nu with nu^2 / S > gate^2 (chi-square, one degree of freedom) is
-/// not fused: a contact transient, an impact, a scuff of the swing foot.
+/// **Gate**: an innovation nu with nu^2 > gate^2 S (chi-square, one degree of freedom) is not
+/// fused (a transient, an impact, a scuff). **Change test**: every observation's z = nu /
+/// sqrt(S), gated or not, drives a two-sided CUSUM (cusum_drift, cusum_threshold); the block
+/// that raises an alarm is the change's, not fused. The sum's test does not run in a
+/// lift-off's window (d is a transient of one sign there, not white).
 ///
-/// **Change test.** Each observation's normalised innovation z = nu / sqrt(S), fused or gated,
-/// drives a two-sided CUSUM (drift `cusum_drift`, threshold `cusum_threshold`, in sigmas). At
-/// an alarm of the sum's test the jump Delta (the mean innovation since the test left zero)
-/// is located by a generalized likelihood ratio over the hypotheses "cell j jumped" (its
-/// one-tick step signature in the raw readings, the second difference of the block means of
-/// `step_window` ticks around the onset, std sqrt(6 sigma_j^2 / m + (flow_fraction N)^2), and the force sum's
-/// signature there) and "the
-/// normal load changed" (no cell step, prior `load_change_prior`). The state moves by the
-/// posterior mean of the jump and its covariance by the mixture's spread: a jump that cannot
-/// be located raises the uncertainty of every candidate until the next swings resolve it. An
-/// air cell's own test alarms on that cell alone (located by construction).
+/// **A sum alarm** is a jump Delta (that block's innovation) of one of: cell j (prior
+/// (1 - load_change_prior - estimate_off_prior) / P each), N (load_change_prior), or no jump
+/// at all, the estimate having been off (estimate_off_prior; Delta then has the innovation's
+/// variance, a jump has jump_std^2 more). A cell's evidence is its step signature at every
+/// tick since the sum was last quiet (the ring of raw readings; a uniform prior over the
+/// ticks): the second difference s_i of the block means of step_window ticks before and
+/// after the tick, through y = (sum_i s_i, sum_i x_i s_i), the step of the force sum and of
+/// its moment. A load moving between cells while the CoG stays keeps both (no evidence); the
+/// dynamics moves them by sum_flow_fraction N and cop_flow_std N (with a tail: tail_factor
+/// times, with probability tail_probability); a step of cell j moves them by Delta (1, x_j).
+/// The state takes the posterior mixture's mean and covariance: a jump that cannot be
+/// located raises every candidate's uncertainty until the next swings resolve it.
+/// **An air cell's alarm** is a contact if the reading rose and the support foot lost at least
+/// half of it (that foot is then not in the air until the next single support), else a jump
+/// of that cell if the force sum moved with it, else an error of the estimate (fused through
+/// the covariance, ungated). A jump to more than max_offset is a fault, not an offset.
 ///
-/// **Output** per tick: corrected forces r - b, the CoP of eqs. (16), (18), (19) over the
-/// valid cells, and its standard deviation from sigma_CoP^2 = g^T (Pbb + diag sigma^2) g,
-/// g_i = (x_i - CoP) / F (the first-order error of the CoP in the corrected forces), the
-/// offsets and their standard deviations, N and its standard deviation, `settled` (no test
-/// above half its threshold and every offset's std below settle_std).
-///
-/// Where it fails: a dead or stuck cell is not a jump of its offset (the SensorMonitor tests
-/// those and passes a valid_mask); a jump while every cell of the foot that carries it stays
-/// loaded and the noise hides its step signature is located only at that foot's next swing.
-/// Units: N, m, s. Cell order and frames: docs/conventions.md.
+/// **Output** per tick: the corrected forces r - b, the CoP of eqs. (16), (18), (19) over the
+/// valid cells and its standard deviation, sigma_CoP^2 = g^T (P_bb + diag sigma^2) g with
+/// g_i = (x_i - CoP) / F; the offsets, N, their standard deviations; `testing` (a test above
+/// half its threshold) and `settled` (not testing, every offset's std below settle_std).
+/// A dead or stuck cell is not an offset jump: the SensorMonitor tests those, the caller
+/// passes its verdict in `valid_mask`. Units: N, m, s. Cell order, frames: docs/conventions.md.
 
 #include <poise/contact/concepts.hpp>
 #include <poise/core/scalar.hpp>
@@ -92,8 +97,9 @@ struct ContactSensingConfig {
   Scalar gate = Scalar(3.5);                   ///< [sigma] innovations beyond are not fused
   Scalar cusum_drift = Scalar(0.5);            ///< [sigma] kappa of the CUSUM
   Scalar cusum_threshold = Scalar(6.0);        ///< [sigma] h of the CUSUM
-  Scalar load_change_prior = Scalar(0.1);      ///< prior probability that a change is a jump of the normal load
+  Scalar load_change_prior = Scalar(0.05);     ///< prior probability that a change is a jump of the normal load
   Scalar estimate_off_prior = Scalar(0.3);     ///< ... that it is an error of the estimate (not a new jump)
+  Scalar jump_std = Scalar(2.0);               ///< [N] prior std of an offset jump (the cells' zero shift)
   Scalar initial_offset_std = Scalar(2.0);     ///< [N] prior std of each offset (no tare)
   Scalar tare_offset_std = Scalar(0.2);        ///< [N] prior std of each offset after a tare
   Scalar initial_load_fraction = Scalar(0.5);  ///< [-] prior std of N, fraction of the first sum
@@ -128,6 +134,7 @@ struct ContactSensingConfig {
     r.require(pos(initial_load_fraction), "model.initial_load_fraction", "must be finite and > 0");
     r.require(pos(settle_std), "model.settle_std", "must be finite and > 0");
     r.require(pos(max_offset), "model.max_offset", "must be finite and > 0");
+    r.require(pos(jump_std), "model.jump_std", "must be finite and > 0");
     return r;
   }
 };
@@ -171,7 +178,7 @@ class ContactSensing {
   static constexpr int points = GeometryType::points;
   static_assert(points >= 1 && points <= 31, "poise::ContactSensing: 1 to 31 cells");
   static constexpr int states = points + 1;
-  static constexpr int ring = 256;  ///< [ticks] raw readings kept for locating a jump
+  static constexpr int ring = 768;  ///< [ticks] raw readings kept for locating a jump (more than lift_time)
   using Config = ContactSensingConfig<Scalar>;
   using Input = ContactSensingInput<Scalar, points>;
   using Estimate = ContactSensingEstimate<Scalar, points>;
@@ -208,6 +215,7 @@ class ContactSensing {
     filled_ = 0;
     clear_block();
     contact_mask_ = air_now_ = 0u;
+    quiet_ = onset_ = 0;
     sum_test_ = Cusum{};
     for (Cusum& c : cell_test_) c = Cusum{};
     changes_ = 0;
@@ -364,8 +372,11 @@ class ContactSensing {
       h(i) = Scalar(1);
       const Scalar nu = yi - x_(i);
       const Scalar s = P_(i, i) + r;
-      fuse(h, nu, r, s);
-      if (!test(cell_test_[i], nu, s, have_sum, sum_nu, support_load)) continue;
+      // The change test first: a block that raises an alarm is the change's, not fused.
+      if (!test(cell_test_[i], nu, s, have_sum, sum_nu, support_load)) {
+        fuse(h, nu, r, s);
+        continue;
+      }
       // Three hypotheses. A contact (the foot touching down early, a scuff) raises the cell
       // and takes its load from the support foot; a new offset jump moves the force sum with
       // it; else the estimate was off (a jump earlier taken for another component), and the
@@ -390,10 +401,17 @@ class ContactSensing {
     const Scalar frac = block_lift_ ? config_.lift_dynamic_fraction : config_.sum_dynamic_fraction;
     const Scalar dyn = frac * abs_value(x_(points));
     const Scalar r = dyn * dyn + noise / Scalar(block_sum_n_) + Scalar(1e-9);
-    const Scalar nu = y - x_.sum();
+    const Scalar nu = y - x_.sum();  // after this block's air fusions: what they left unexplained
     const Scalar s = ones.dot(P_ * ones) + r;
-    fuse(ones, nu, r, s);
-    if (test(sum_test_, nu, s, false, Scalar(0), Scalar(0))) locate_and_apply();
+    // In a lift-off's window the force sum's dynamic term is a transient of one sign (the body
+    // accelerating up), not white: no change test on the sum there (the air cells' run), and a
+    // jump in it is located once the window has passed, from the ring.
+    if (!block_lift_ && test(sum_test_, nu, s, false, Scalar(0), Scalar(0))) {
+      locate_and_apply(nu, s);
+    } else {
+      fuse(ones, nu, r, s);
+    }
+    if (!block_lift_ && !(sum_test_.up > Scalar(0)) && !(sum_test_.down > Scalar(0))) quiet_ = ticks_;
   }
 
   /// Scalar Kalman update in Joseph form, when the innovation passes the gate.
@@ -480,11 +498,15 @@ class ContactSensing {
   }
 
   /// The sum's alarm: which component jumped, by the GLR over the cells' step signatures.
-  void locate_and_apply() noexcept {
+  /// `nu`, `s`: this block's innovation of the sum and its variance, the jump's size.
+  void locate_and_apply(const Scalar& nu, const Scalar& s) noexcept {
     using std::exp;
     using std::sqrt;
     Scalar delta = Scalar(0), var = Scalar(0);
     take_change(sum_test_, delta, var);
+    delta = nu;  // the size: what is still unexplained now (an air cell may have explained part)
+    var = s;
+    if (delta * delta < var) return;  // explained within one sigma: no jump
     const int m = config_.step_window;
     // Hypotheses: "cell j stepped at the tick `age` ticks ago", for every tick from a block
     // before the test left zero until now (a uniform prior over them), "the normal load
@@ -515,11 +537,30 @@ class ContactSensing {
     wide(0, 0) += t2 * sum_flow * sum_flow;
     wide(1, 1) += t2 * mom_flow * mom_flow;
     const Gauss2 g_core(core), g_wide(wide);
-    const std::int64_t age_start = ticks_ - onset_;  // ticks ago the onset block began
+    // With the step's size uncertain (var), a step of cell j adds var h_j h_j^T to both.
+    Gauss2 j_core[points], j_wide[points];
+    for (int j = 0; j < points; ++j) {
+      Eigen::Matrix<Scalar, 2, 1> hj;
+      hj << Scalar(1), geometry_.position(j);
+      j_core[j] = Gauss2(core + var * hj * hj.transpose());
+      j_wide[j] = Gauss2(wide + var * hj * hj.transpose());
+    }
+    // From a block before the test left zero, or before the sum was last quiet (the test does
+    // not run in a lift-off's window), whichever is earlier.
+    const std::int64_t since = onset_ < quiet_ ? onset_ : quiet_;
+    const std::int64_t age_start = ticks_ - since;
     Scalar log_w[states + 1];  // the cells, the load, "the estimate was off"
     for (int j = 0; j < states; ++j) log_w[j] = Scalar(-1e30);
     log_w[points] = log_of(config_.load_change_prior);
-    log_w[states] = log_of(config_.estimate_off_prior);
+    // "The estimate was off" explains delta as an innovation of variance 1^T P 1 + var; a jump
+    // (of any component) as one of jump_std^2 more: the ratio of the two densities of delta.
+    {
+      const StateVec ones = StateVec::Ones();
+      const Scalar v_off = ones.dot(P_ * ones) + var;
+      const Scalar v_jump = v_off + config_.jump_std * config_.jump_std;
+      log_w[states] = log_of(config_.estimate_off_prior) + Scalar(0.5) * (log_of(v_jump) - log_of(v_off)) -
+                      Scalar(0.5) * delta * delta * (Scalar(1) / v_off - Scalar(1) / v_jump);
+    }
     const Scalar cell_prior =
         log_of((Scalar(1) - config_.load_change_prior - config_.estimate_off_prior) / Scalar(points));
     int candidates = 0;
@@ -544,7 +585,7 @@ class ContactSensing {
           Eigen::Matrix<Scalar, 2, 1> d = y;
           d(0) -= delta;
           d(1) -= delta * geometry_.position(j);
-          const Scalar l = cell_prior - log_of(Scalar(candidates)) + mixture_log(g_core, g_wide, d) - base;
+          const Scalar l = cell_prior - log_of(Scalar(candidates)) + mixture_log(j_core[j], j_wide[j], d) - base;
           log_w[j] = log_add(log_w[j], l);
         }
       }
@@ -564,9 +605,6 @@ class ContactSensing {
     }
     w /= total;
     const Scalar w_e = exp(log_w[states] - top) / total;
-#ifdef POISE_CS_DEBUG
-    std::printf("ALARM tick %lld delta %.3f var %.3f age_start %lld cand %d w=[%.3f %.3f %.3f %.3f %.3f] e %.3f\n", (long long)ticks_, double(delta), double(var), (long long)age_start, candidates, double(w(0)), double(w(1)), double(w(2)), double(w(3)), double(w(4)), double(w_e));
-#endif
     apply_mixture(w, w_e, StateVec::Ones(), delta, var);
     for (Cusum& c : cell_test_) c = Cusum{};
   }
@@ -635,6 +673,7 @@ class ContactSensing {
   struct Gauss2 {
     Eigen::Matrix<Scalar, 2, 2> inv;
     Scalar log_det = Scalar(0);
+    Gauss2() noexcept : inv(Eigen::Matrix<Scalar, 2, 2>::Identity()) {}
     explicit Gauss2(const Eigen::Matrix<Scalar, 2, 2>& c) noexcept {
       using std::log;
       const Scalar det = c(0, 0) * c(1, 1) - c(0, 1) * c(1, 0);
@@ -747,6 +786,7 @@ class ContactSensing {
   std::int64_t block_start_ = 0;
   int last_block_ = 0;
   std::int64_t onset_ = 0;
+  std::int64_t quiet_ = 0;  // ticks_ at the end of the last block the sum's test ran and was at zero
   Cusum sum_test_{};
   Cusum cell_test_[points] = {};
   int changes_ = 0;

@@ -1,0 +1,158 @@
+// SPDX-License-Identifier: MIT
+#pragma once
+// Test support for ContactSensing: the batch weighted least-squares solution of the
+// estimator's block equations (an independent derivation of what its Kalman filter must
+// compute when it has no process noise, no gate and no change test), and a corpus reader.
+#include <poise/estimation/contact_sensing.hpp>
+
+#include <Eigen/Dense>
+
+#include <cmath>
+#include <cstdint>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace poise_test {
+
+template <int P>
+struct SensingTick {
+  Eigen::Matrix<double, P, 1> forces = Eigen::Matrix<double, P, 1>::Zero();  // raw readings [N]
+  std::uint32_t air = 0;
+  bool single = false;
+};
+
+/// A configuration under which the filter is recursive least squares with a known R.
+template <typename S>
+poise::ContactSensingConfig<S> least_squares_config(double sigma) {
+  poise::ContactSensingConfig<S> c;
+  c.enabled = true;
+  c.cell_noise_floor = S(sigma);
+  c.noise_time = S(1e9);  // the noise estimate stays at the floor
+  c.drift_std = S(0);
+  c.weight_walk_fraction = S(0);
+  c.sum_dynamic_fraction = S(1e-6);
+  c.lift_dynamic_fraction = S(1e-6);
+  c.gate = S(1e6);
+  c.cusum_threshold = S(1e9);
+  return c;
+}
+
+template <int P>
+struct BatchComparison {
+  Eigen::Matrix<double, P + 1, 1> batch;
+  double state_error = 0;       // max |filter - batch| / max |batch|
+  double covariance_error = 0;  // max |dP_ij| / sqrt(P_ii P_jj)
+};
+
+/// Runs the filter over `ticks` (1 ms each) and solves the same equations in one piece:
+/// blocks of 25 ticks; per block the air cells' means (rows e_i, R = air_std^2 + sigma^2 / n)
+/// and then the force sum's mean (row of ones, R = sigma^2 P / n + 1e-9 + (1e-6 N)^2); the
+/// prior of the offsets N(0, initial_offset_std^2), of the load N(y1, (initial_load_fraction
+/// y1)^2 + 1e-6) from the first block's sum y1 (the ticks must start in double support).
+template <template <typename> class L>
+BatchComparison<L<double>::points> compare_with_batch(const L<double>& geo, const poise::ContactSensingConfig<double>& c,
+                                                      double sigma, const std::vector<SensingTick<L<double>::points>>& ticks) {
+  constexpr int P = L<double>::points;
+  constexpr int N = P + 1;
+  poise::ContactSensing<double, L> est(geo, c);
+  typename poise::ContactSensing<double, L>::Input in;
+  typename poise::ContactSensing<double, L>::Estimate out;
+  Eigen::Matrix<double, N, N> info = Eigen::Matrix<double, N, N>::Zero();
+  Eigen::Matrix<double, N, 1> vec = Eigen::Matrix<double, N, 1>::Zero();
+  for (int i = 0; i < P; ++i) info(i, i) = 1.0 / (c.initial_offset_std * c.initial_offset_std);
+  bool load_prior = false;
+  double sum_acc = 0;
+  int sum_n = 0, n = 0;
+  Eigen::Matrix<double, P, 1> air_acc = Eigen::Matrix<double, P, 1>::Zero();
+  int air_n[P] = {};
+  for (const auto& t : ticks) {
+    in.forces = t.forces;
+    in.air_mask = t.air;
+    in.single_support = t.single;
+    est.update(in, 0.001, out);
+    sum_acc += t.forces.sum();
+    ++sum_n;
+    for (int i = 0; i < P; ++i)
+      if ((t.air >> i) & 1u) {
+        air_acc(i) += t.forces(i);
+        ++air_n[i];
+      }
+    if (++n < 25) continue;
+    for (int i = 0; i < P; ++i)
+      if (air_n[i] * 2 >= n && air_n[i] > 0) {
+        const double r = c.air_std * c.air_std + sigma * sigma / air_n[i];
+        info(i, i) += 1.0 / r;
+        vec(i) += (air_acc(i) / air_n[i]) / r;
+      }
+    const double y = sum_acc / sum_n;
+    if (!load_prior) {
+      const double s0 = c.initial_load_fraction * std::abs(y);
+      info(P, P) += 1.0 / (s0 * s0 + 1e-6);
+      vec(P) += y / (s0 * s0 + 1e-6);
+      load_prior = true;
+    }
+    const double load = std::abs(vec(P) / info(P, P));  // only the scale of a negligible term
+    const double r = sigma * sigma * P / sum_n + 1e-9 + std::pow(1e-6 * load, 2);
+    const Eigen::Matrix<double, N, 1> h = Eigen::Matrix<double, N, 1>::Ones();
+    info += h * h.transpose() / r;
+    vec += h * y / r;
+    sum_acc = 0;
+    sum_n = n = 0;
+    air_acc.setZero();
+    for (int& k : air_n) k = 0;
+  }
+  BatchComparison<P> cmp;
+  cmp.batch = info.ldlt().solve(vec);
+  const Eigen::Matrix<double, N, N> cov = info.inverse();
+  cmp.state_error = (est.state() - cmp.batch).cwiseAbs().maxCoeff() / cmp.batch.cwiseAbs().maxCoeff();
+  for (int i = 0; i < N; ++i)
+    for (int j = 0; j < N; ++j)
+      cmp.covariance_error =
+          std::max(cmp.covariance_error, std::abs(est.covariance()(i, j) - cov(i, j)) / std::sqrt(cov(i, i) * cov(j, j)));
+  return cmp;
+}
+
+/// One case of tests/data/contact_sensing (scripts/make_sensing_corpus.py).
+struct CorpusCase {
+  std::string name, engine, flags;
+  int cell = 0;
+  double size = 0, onset = 0, noise = 0, load = 0;
+  std::vector<long long> t_ms;
+  std::vector<int> phase;
+  std::vector<Eigen::Vector4d> forces;
+  std::vector<double> true_cop;  // [m]
+};
+
+inline bool read_corpus_case(const std::string& path, CorpusCase& c) {
+  std::ifstream f(path);
+  if (!f) return false;
+  std::string line;
+  while (std::getline(f, line)) {
+    if (line.empty()) continue;
+    std::istringstream s(line);
+    if (line[0] == '#') {
+      std::string hash, key;
+      s >> hash >> key;
+      if (key == "engine") s >> c.engine;
+      if (key == "flags") std::getline(s, c.flags);
+      if (key == "fault") s >> c.cell >> c.size >> c.onset;
+      if (key == "noise") s >> c.noise;
+      if (key == "load") s >> c.load;
+      continue;
+    }
+    long long t = 0;
+    int ph = 0;
+    Eigen::Vector4d v;
+    double cop = 0;
+    if (!(s >> t >> ph >> v(0) >> v(1) >> v(2) >> v(3) >> cop)) return false;
+    c.t_ms.push_back(t);
+    c.phase.push_back(ph);
+    c.forces.push_back(v);
+    c.true_cop.push_back(1e-3 * cop);
+  }
+  return !c.t_ms.empty() && c.load > 0;
+}
+
+}  // namespace poise_test
