@@ -122,12 +122,14 @@ def main():
     L.append("offset estimation and the 20 Hz force low-pass, docs/robustness.md), which the baselines do")
     L.append("not implement: it is what a user running the defaults pays.")
     L.append("`FullTick_Stepping` is the default stepping controller on a recorded 60 s stepping")
-    L.append("trace (every phase and switch).")
+    L.append("trace (every phase and switch); `FullTick_Stepping_SensingModel` the same with the")
+    L.append("model-based contact sensing (`sensing.model`) in place of the rule-based offsets.")
     L.append("")
     L.append("| benchmark | median [ns] | CPU median [ns] | ticks per 1 ms budget |")
     L.append("|---|---:|---:|---:|")
     for n in ["FullTick/double", "FullTick/float", "FullTick_RealRobot/double", "FullTick_Stepping/double",
-              "FullTick_Stepping/float", "FullTick_HandWritten/double", "FullTick_Naive/double"]:
+              "FullTick_Stepping/float", "FullTick_Stepping_SensingModel/double",
+              "FullTick_Stepping_SensingModel/float", "FullTick_HandWritten/double", "FullTick_Naive/double"]:
         r = row(n)
         if r:
             L.append(r)

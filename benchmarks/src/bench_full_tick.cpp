@@ -5,7 +5,9 @@
 // - FullTick_RealRobot/double: the same with the library's default estimators on (the
 //   load-cell offset estimation and the 20 Hz force low-pass, which the baselines lack);
 // - FullTick_Stepping/<S>: the default (stepping) configuration on the recorded stepping
-//   trace, every phase and switch included.
+//   trace, every phase and switch included;
+// - FullTick_Stepping_SensingModel/<S>: the same with the model-based contact sensing
+//   (sensing.model) in place of the rule-based offsets.
 // Each iteration is one update on the next sample; at the end of a trace the controller is
 // reset, so the replay reproduces the closed-loop run.
 #include "bench_inputs.hpp"
@@ -20,13 +22,17 @@
 namespace {
 
 template <typename S>
-void bm_full_tick(benchmark::State& state, bool stepping, bool real_robot = false) {
+void bm_full_tick(benchmark::State& state, bool stepping, bool real_robot = false, bool sensing_model = false) {
   const auto trace = poise_bench::cast_trace<S>(stepping ? poise_bench::stepping_trace()
                                                          : poise_bench::balance_trace());
   // Stepping: the defaults; balance: poise_bench::balance_config, with the library's default
   // estimators for FullTick_RealRobot (docs/robustness.md).
-  const poise::LateralSteppingConfig<S> config =
+  poise::LateralSteppingConfig<S> config =
       stepping ? poise::LateralSteppingConfig<S>() : poise_bench::balance_config<S>(real_robot);
+  if (sensing_model) {
+    config.sensing.model.enabled = true;
+    config.sensing.offsets.enabled = false;
+  }
   poise::LateralSteppingController<S> controller(config);
   if (!controller.valid()) {
     state.SkipWithError("invalid configuration");
@@ -57,6 +63,10 @@ template <typename S>
 void bm_stepping(benchmark::State& state) {
   bm_full_tick<S>(state, true);
 }
+template <typename S>
+void bm_stepping_model(benchmark::State& state) {
+  bm_full_tick<S>(state, true, false, true);
+}
 
 }  // namespace
 
@@ -67,5 +77,7 @@ void register_full_tick_benchmarks() {
   benchmark::RegisterBenchmark("FullTick_RealRobot/double", bm_balance_real_robot<double>);
   benchmark::RegisterBenchmark("FullTick_Stepping/double", bm_stepping<double>);
   benchmark::RegisterBenchmark("FullTick_Stepping/float", bm_stepping<float>);
+  benchmark::RegisterBenchmark("FullTick_Stepping_SensingModel/double", bm_stepping_model<double>);
+  benchmark::RegisterBenchmark("FullTick_Stepping_SensingModel/float", bm_stepping_model<float>);
 }
 }  // namespace poise_bench

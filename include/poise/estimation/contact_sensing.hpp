@@ -14,9 +14,10 @@
 ///   b_i(k+1) = b_i(k) + w_i    offsets: a random walk (drift_std) and rare jumps
 ///   sum_i f_i = N + d          N = W cos(alpha), the normal load (unknown: the mass may be
 ///                              wrong, the slope is unknown; a random walk of
-///                              weight_walk_fraction N); d the dynamic term, std
-///                              sum_dynamic_fraction N, lift_dynamic_fraction N for lift_time
-///                              after a lift-off
+///                              weight_walk_fraction N); d the dynamic term: its variance
+///                              learned from the sum's innovations (dynamic_time), at least
+///                              (sum_dynamic_fraction N)^2; lift_dynamic_fraction N for
+///                              lift_time after a lift-off
 ///   f_i = 0                    for the cells of a foot in the air (the caller's `air_mask`)
 /// State x = [b_1 .. b_P, N]. The moment balance (sum x_i f_i = N x_G) is not an observation
 /// (1 mm of CoG model error is worth ~0.3 N of offset), but locates jumps (below).
@@ -80,7 +81,8 @@ struct ContactSensingConfig {
   Scalar noise_time = Scalar(2.0);             ///< [s] time constant of each cell's noise estimate
   Scalar drift_std = Scalar(0.05);             ///< [N/sqrt(s)] random walk of an offset
   Scalar weight_walk_fraction = Scalar(1e-3);  ///< [1/sqrt(s)] random walk of N, fraction of N
-  Scalar sum_dynamic_fraction = Scalar(0.01);  ///< [-] std of the force sum's block mean about N, fraction of N
+  Scalar sum_dynamic_fraction = Scalar(0.01);  ///< [-] least std of the force sum's block mean about N, fraction of N
+  Scalar dynamic_time = Scalar(10);            ///< [s] time constant of the learned dynamic term's variance
   Scalar lift_dynamic_fraction = Scalar(0.05); ///< [-] the same in the first lift_time of a single support
   Scalar lift_time = Scalar(0.5);              ///< [s] how long a lift-off's dynamic term lasts
   Scalar air_std = Scalar(0.05);               ///< [N] a cell of a foot in the air: reading beyond offset and noise
@@ -116,6 +118,7 @@ struct ContactSensingConfig {
     r.require(nonneg(weight_walk_fraction), "model.weight_walk_fraction", "must be finite and >= 0");
     r.require(pos(sum_dynamic_fraction), "model.sum_dynamic_fraction", "must be finite and > 0");
     r.require(pos(lift_dynamic_fraction), "model.lift_dynamic_fraction", "must be finite and > 0");
+    r.require(pos(dynamic_time), "model.dynamic_time", "must be finite and > 0");
     r.require(nonneg(lift_time), "model.lift_time", "must be finite and >= 0");
     r.require(pos(air_std), "model.air_std", "must be finite and > 0");
     r.require(nonneg(sum_flow_fraction), "model.sum_flow_fraction", "must be finite and >= 0");
@@ -216,6 +219,7 @@ class ContactSensing {
     clear_block();
     contact_mask_ = air_now_ = 0u;
     quiet_ = onset_ = 0;
+    dyn_var_ = Scalar(0);
     sum_test_ = Cusum{};
     for (Cusum& c : cell_test_) c = Cusum{};
     changes_ = 0;
@@ -302,8 +306,17 @@ class ContactSensing {
     prev2_ok_ = prev_ok_;
     prev_ok_ = good;
     if (history_ < 2) ++history_;
-    for (int i = 0; i < points; ++i) ring_[head_][i] = bit(good, i) ? in.forces(i) : Scalar(0);
-    ring_ok_[head_] = good;
+    {  // the ring keeps the force sum and its moment (all the step evidence needs)
+      Scalar sum = Scalar(0), moment = Scalar(0);
+      for (int i = 0; i < points; ++i)
+        if (bit(good, i)) {
+          sum += in.forces(i);
+          moment += in.forces(i) * geometry_.position(i);
+        }
+      ring_sum_[head_] = sum;
+      ring_moment_[head_] = moment;
+      ring_ok_[head_] = good == all;
+    }
     head_ = (head_ + 1) % ring;
     if (filled_ < ring) ++filled_;
     ++ticks_;
@@ -398,11 +411,24 @@ class ContactSensing {
     if (!have_sum) return;
     Scalar noise = Scalar(0);
     for (int i = 0; i < points; ++i) noise += var_(i);
-    const Scalar frac = block_lift_ ? config_.lift_dynamic_fraction : config_.sum_dynamic_fraction;
-    const Scalar dyn = frac * abs_value(x_(points));
-    const Scalar r = dyn * dyn + noise / Scalar(block_sum_n_) + Scalar(1e-9);
+    // The dynamic term's variance: at least (sum_dynamic_fraction N)^2, learned from the
+    // sum's innovations outside the lift-off windows (a robot whose force sum swings more than
+    // the reference's gets its own); in a lift-off window, (lift_dynamic_fraction N)^2.
+    const Scalar level = abs_value(x_(points));
+    const Scalar floor_var = config_.sum_dynamic_fraction * level * config_.sum_dynamic_fraction * level;
+    if (dyn_var_ < floor_var) dyn_var_ = floor_var;
+    const Scalar lift = config_.lift_dynamic_fraction * level;
+    const Scalar r = (block_lift_ ? Scalar(lift * lift) : dyn_var_) + noise / Scalar(block_sum_n_) + Scalar(1e-9);
     const Scalar nu = y - x_.sum();  // after this block's air fusions: what they left unexplained
     const Scalar s = ones.dot(P_ * ones) + r;
+    if (!block_lift_) {
+      Scalar e = nu * nu - (s - dyn_var_);  // the part of the innovation's square the dynamics owns
+      const Scalar cap = Scalar(16) * dyn_var_;
+      if (e > cap) e = cap;
+      const Scalar a = block_dt_ / (config_.dynamic_time + block_dt_);
+      dyn_var_ += a * (e - dyn_var_);
+      if (dyn_var_ < floor_var) dyn_var_ = floor_var;
+    }
     // In a lift-off's window the force sum's dynamic term is a transient of one sign (the body
     // accelerating up), not white: no change test on the sum there (the air cells' run), and a
     // jump in it is located once the window has passed, from the ring.
@@ -564,30 +590,46 @@ class ContactSensing {
     const Scalar cell_prior =
         log_of((Scalar(1) - config_.load_change_prior - config_.estimate_off_prior) / Scalar(points));
     int candidates = 0;
-    if (age_start < ring) {
-      const int a0 = int(age_start);
-      for (int age = a0 + last_block_; age >= m; --age)
-        if (age + 2 * m <= filled_) ++candidates;
-      for (int age = a0 + last_block_; age >= m; --age) {
-        if (age + 2 * m > filled_) continue;
-        Eigen::Matrix<Scalar, 2, 1> y = Eigen::Matrix<Scalar, 2, 1>::Zero();
-        std::uint32_t ok_all = 1u;
-        for (int j = 0; j < points; ++j) {
-          std::uint32_t ok = 0;
-          const Scalar sj = signature(age, m, j, ok);
-          ok_all &= ok;
-          y(0) += sj;
-          y(1) += sj * geometry_.position(j);
+    const int oldest = int(age_start < ring ? age_start : ring) + last_block_;  // the first tick searched
+    int first = oldest < filled_ - 2 * m ? oldest : filled_ - 2 * m;
+    if (first >= m) candidates = first - m + 1;
+    if (candidates > 0) {
+      // The three windows of m ticks slide by one tick per age (O(1) each).
+      Scalar a_s = Scalar(0), b_s = Scalar(0), e_s = Scalar(0), a_m = Scalar(0), b_m = Scalar(0), e_m = Scalar(0);
+      int bad = 0;  // ticks with a cell not valid in the three windows
+      for (int t = 0; t < m; ++t) {
+        const int ia = index_of(first - t), ib = index_of(first + 1 + t), ie = index_of(first + 1 + m + t);
+        a_s += ring_sum_[ia];
+        b_s += ring_sum_[ib];
+        e_s += ring_sum_[ie];
+        a_m += ring_moment_[ia];
+        b_m += ring_moment_[ib];
+        e_m += ring_moment_[ie];
+        bad += (ring_ok_[ia] ? 0 : 1) + (ring_ok_[ib] ? 0 : 1) + (ring_ok_[ie] ? 0 : 1);
+      }
+      const Scalar prior = cell_prior - log_of(Scalar(candidates));
+      for (int age = first;; --age) {
+        if (bad == 0) {
+          Eigen::Matrix<Scalar, 2, 1> y;
+          y << (a_s - Scalar(2) * b_s + e_s) / Scalar(m), (a_m - Scalar(2) * b_m + e_m) / Scalar(m);
+          const Scalar base = mixture_log(g_core, g_wide, y);
+          for (int j = 0; j < points; ++j) {
+            Eigen::Matrix<Scalar, 2, 1> d = y;
+            d(0) -= delta;
+            d(1) -= delta * geometry_.position(j);
+            log_w[j] = log_add(log_w[j], prior + mixture_log(j_core[j], j_wide[j], d) - base);
+          }
         }
-        if (!ok_all) continue;
-        const Scalar base = mixture_log(g_core, g_wide, y);
-        for (int j = 0; j < points; ++j) {
-          Eigen::Matrix<Scalar, 2, 1> d = y;
-          d(0) -= delta;
-          d(1) -= delta * geometry_.position(j);
-          const Scalar l = cell_prior - log_of(Scalar(candidates)) + mixture_log(j_core[j], j_wide[j], d) - base;
-          log_w[j] = log_add(log_w[j], l);
-        }
+        if (age == m) break;
+        // age -> age - 1: A gains age - m, loses age; B gains age, loses age + m; E gains age + m, loses age + 2m.
+        const int i_new = index_of(age - m), i_a = index_of(age), i_b = index_of(age + m), i_e = index_of(age + 2 * m);
+        a_s += ring_sum_[i_new] - ring_sum_[i_a];
+        b_s += ring_sum_[i_a] - ring_sum_[i_b];
+        e_s += ring_sum_[i_b] - ring_sum_[i_e];
+        a_m += ring_moment_[i_new] - ring_moment_[i_a];
+        b_m += ring_moment_[i_a] - ring_moment_[i_b];
+        e_m += ring_moment_[i_b] - ring_moment_[i_e];
+        bad += (ring_ok_[i_new] ? 0 : 1) - (ring_ok_[i_e] ? 0 : 1);
       }
     }
     if (candidates == 0)  // the onset is out of the ring: nothing locates the step
@@ -644,24 +686,6 @@ class ContactSensing {
     if (changes_ < 1000000) ++changes_;
   }
 
-  /// Cell j's step signature at the tick `age` ticks ago: mean of the m ticks from it on,
-  /// less twice the mean of the m before, plus the mean of the m before those (a ramp
-  /// cancels; a step there gives its size).
-  Scalar signature(int age, int m, int j, std::uint32_t& ok) const noexcept {
-    Scalar after = Scalar(0), before = Scalar(0), earlier = Scalar(0);
-    bool all_ok = true;
-    for (int t = 0; t < m; ++t) {
-      const int ia = index_of(age - t);
-      const int ib = index_of(age + 1 + t);
-      const int ie = index_of(age + 1 + m + t);
-      all_ok = all_ok && bit(ring_ok_[ia], j) && bit(ring_ok_[ib], j) && bit(ring_ok_[ie], j);
-      after += ring_[ia][j];
-      before += ring_[ib][j];
-      earlier += ring_[ie][j];
-    }
-    ok = all_ok ? 1u : 0u;
-    return (after - Scalar(2) * before + earlier) / Scalar(m);
-  }
   /// The ring index of the reading `age` ticks ago (age 1: the newest).
   int index_of(int age) const noexcept {
     int i = head_ - age;
@@ -768,8 +792,9 @@ class ContactSensing {
   Vec prev_ = Vec::Zero(), prev2_ = Vec::Zero();
   std::uint32_t prev_ok_ = 0, prev2_ok_ = 0;
   int history_ = 0;
-  Scalar ring_[ring][points] = {};
-  std::uint32_t ring_ok_[ring] = {};
+  Scalar ring_sum_[ring] = {};     // the force sum of each tick (its valid cells) [N]
+  Scalar ring_moment_[ring] = {};  // its moment about the origin [N m]
+  bool ring_ok_[ring] = {};        // every cell valid
   int head_ = 0, filled_ = 0;
   Scalar block_sum_ = Scalar(0);
   int block_sum_n_ = 0;
@@ -778,6 +803,7 @@ class ContactSensing {
   int block_ticks_ = 0;
   bool block_lift_ = false;
   int lift_ticks_ = 0;
+  Scalar dyn_var_ = Scalar(0);  // the learned variance of the force sum's dynamic term [N^2]
   Scalar block_support_ = Scalar(0);
   int block_support_n_ = 0;
   std::uint32_t contact_mask_ = 0u;  // cells of a foot found in contact during this single support
