@@ -34,7 +34,6 @@ poise::ContactSensingConfig<S> least_squares_config(double sigma) {
   c.weight_walk_fraction = S(0);
   c.sum_dynamic_fraction = S(1e-6);
   c.lift_dynamic_fraction = S(1e-6);
-  c.dynamic_time = S(1e9);  // the dynamic term not learned
   c.gate = S(1e6);
   c.cusum_threshold = S(1e9);
   return c;

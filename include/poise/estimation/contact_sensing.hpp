@@ -14,10 +14,9 @@
 ///   b_i(k+1) = b_i(k) + w_i    offsets: a random walk (drift_std) and rare jumps
 ///   sum_i f_i = N + d          N = W cos(alpha), the normal load (unknown: the mass may be
 ///                              wrong, the slope is unknown; a random walk of
-///                              weight_walk_fraction N); d the dynamic term: its variance
-///                              learned from the sum's innovations (dynamic_time), at least
-///                              (sum_dynamic_fraction N)^2; lift_dynamic_fraction N for
-///                              lift_time after a lift-off
+///                              weight_walk_fraction N); d the dynamic term, std
+///                              sum_dynamic_fraction N, lift_dynamic_fraction N for lift_time
+///                              after a lift-off
 ///   f_i = 0                    for the cells of a foot in the air (the caller's `air_mask`)
 /// State x = [b_1 .. b_P, N]. The moment balance (sum x_i f_i = N x_G) is not an observation
 /// (1 mm of CoG model error is worth ~0.3 N of offset), but locates jumps (below).
@@ -81,8 +80,7 @@ struct ContactSensingConfig {
   Scalar noise_time = Scalar(2.0);             ///< [s] time constant of each cell's noise estimate
   Scalar drift_std = Scalar(0.05);             ///< [N/sqrt(s)] random walk of an offset
   Scalar weight_walk_fraction = Scalar(1e-3);  ///< [1/sqrt(s)] random walk of N, fraction of N
-  Scalar sum_dynamic_fraction = Scalar(0.01);  ///< [-] least std of the force sum's block mean about N, fraction of N
-  Scalar dynamic_time = Scalar(10);            ///< [s] time constant of the learned dynamic term's variance
+  Scalar sum_dynamic_fraction = Scalar(0.01);  ///< [-] std of the force sum's block mean about N, fraction of N
   Scalar lift_dynamic_fraction = Scalar(0.05); ///< [-] the same in the first lift_time of a single support
   Scalar lift_time = Scalar(0.5);              ///< [s] how long a lift-off's dynamic term lasts
   Scalar air_std = Scalar(0.05);               ///< [N] a cell of a foot in the air: reading beyond offset and noise
@@ -118,7 +116,6 @@ struct ContactSensingConfig {
     r.require(nonneg(weight_walk_fraction), "model.weight_walk_fraction", "must be finite and >= 0");
     r.require(pos(sum_dynamic_fraction), "model.sum_dynamic_fraction", "must be finite and > 0");
     r.require(pos(lift_dynamic_fraction), "model.lift_dynamic_fraction", "must be finite and > 0");
-    r.require(pos(dynamic_time), "model.dynamic_time", "must be finite and > 0");
     r.require(nonneg(lift_time), "model.lift_time", "must be finite and >= 0");
     r.require(pos(air_std), "model.air_std", "must be finite and > 0");
     r.require(nonneg(sum_flow_fraction), "model.sum_flow_fraction", "must be finite and >= 0");
@@ -219,7 +216,6 @@ class ContactSensing {
     clear_block();
     contact_mask_ = air_now_ = 0u;
     quiet_ = onset_ = 0;
-    dyn_var_ = Scalar(0);
     sum_test_ = Cusum{};
     for (Cusum& c : cell_test_) c = Cusum{};
     changes_ = 0;
@@ -411,24 +407,11 @@ class ContactSensing {
     if (!have_sum) return;
     Scalar noise = Scalar(0);
     for (int i = 0; i < points; ++i) noise += var_(i);
-    // The dynamic term's variance: at least (sum_dynamic_fraction N)^2, learned from the
-    // sum's innovations outside the lift-off windows (a robot whose force sum swings more than
-    // the reference's gets its own); in a lift-off window, (lift_dynamic_fraction N)^2.
     const Scalar level = abs_value(x_(points));
-    const Scalar floor_var = config_.sum_dynamic_fraction * level * config_.sum_dynamic_fraction * level;
-    if (dyn_var_ < floor_var) dyn_var_ = floor_var;
-    const Scalar lift = config_.lift_dynamic_fraction * level;
-    const Scalar r = (block_lift_ ? Scalar(lift * lift) : dyn_var_) + noise / Scalar(block_sum_n_) + Scalar(1e-9);
+    const Scalar dyn = (block_lift_ ? config_.lift_dynamic_fraction : config_.sum_dynamic_fraction) * level;
+    const Scalar r = dyn * dyn + noise / Scalar(block_sum_n_) + Scalar(1e-9);
     const Scalar nu = y - x_.sum();  // after this block's air fusions: what they left unexplained
     const Scalar s = ones.dot(P_ * ones) + r;
-    if (!block_lift_) {
-      Scalar e = nu * nu - (s - dyn_var_);  // the part of the innovation's square the dynamics owns
-      const Scalar cap = Scalar(16) * dyn_var_;
-      if (e > cap) e = cap;
-      const Scalar a = block_dt_ / (config_.dynamic_time + block_dt_);
-      dyn_var_ += a * (e - dyn_var_);
-      if (dyn_var_ < floor_var) dyn_var_ = floor_var;
-    }
     // In a lift-off's window the force sum's dynamic term is a transient of one sign (the body
     // accelerating up), not white: no change test on the sum there (the air cells' run), and a
     // jump in it is located once the window has passed, from the ring.
@@ -803,7 +786,6 @@ class ContactSensing {
   int block_ticks_ = 0;
   bool block_lift_ = false;
   int lift_ticks_ = 0;
-  Scalar dyn_var_ = Scalar(0);  // the learned variance of the force sum's dynamic term [N^2]
   Scalar block_support_ = Scalar(0);
   int block_support_n_ = 0;
   std::uint32_t contact_mask_ = 0u;  // cells of a foot found in contact during this single support
