@@ -77,9 +77,9 @@ foreach(part baselines mcu)
 endforeach()
 
 # Exact time for days of ticks (tests/timing): float and double phase schedules over 10^8
-# ticks. Optimised in every configuration (2 x 10^8 machine updates; unoptimised they take
+# ticks; ContactSensing's covariance in float over 10^7 ticks. Optimised in every configuration (2 x 10^8 machine updates; unoptimised they take
 # minutes), like the Box2D runner.
-poise_add_doctest_runner(poise_float_time_tests 17 timing/test_float_time.cpp)
+poise_add_doctest_runner(poise_float_time_tests 17 timing/test_float_time.cpp timing/test_contact_sensing_float.cpp)
 target_include_directories(poise_float_time_tests PRIVATE ${PROJECT_SOURCE_DIR}/examples)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(poise_float_time_tests PRIVATE $<$<CONFIG:Debug>:-O2>)

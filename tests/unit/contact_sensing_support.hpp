@@ -1,8 +1,10 @@
 // SPDX-License-Identifier: MIT
 #pragma once
-// Test support for ContactSensing: the batch weighted least-squares solution of the
-// estimator's block equations (an independent derivation of what its Kalman filter must
-// compute when it has no process noise, no gate and no change test), and a corpus reader.
+// Test support for ContactSensing: a synthetic stepping robot, the batch weighted
+// least-squares solution of the estimator's block equations (an independent derivation of
+// what its Kalman filter must compute when it has no process noise, no gate and no change
+// test), and a corpus reader.
+#include <poise/contact/double_support.hpp>
 #include <poise/estimation/contact_sensing.hpp>
 
 #include <Eigen/Dense>
@@ -15,6 +17,76 @@
 #include <vector>
 
 namespace poise_test {
+
+/// A synthetic robot stepping in place on 4 (EdgePair) or 6 (LoadCells) cells: a 4 s cycle
+/// of a 1 s shift to the right, 1 s on the right foot (the left in the air from 0.25 s to
+/// 0.9 s), a 1 s shift to the left, 1 s on the left foot. The force sum is W plus a slow
+/// 0.2 N swing; each foot's CoP rolls by +-5 mm about its ankle; the readings carry an
+/// offset per cell and Gaussian noise.
+template <typename S, template <typename> class L>
+struct SyntheticWalk {
+  using Geo = L<S>;
+  static constexpr int P = Geo::points;
+  Geo geo;
+  double weight = 50.0;
+  double x_f = 0.07, l_f = 0.02;
+  explicit SyntheticWalk(const Geo& g) : geo(g) {}
+
+  struct Tick {
+    Eigen::Matrix<double, P, 1> force;  // true
+    bool single = false;
+    std::uint32_t air = 0;
+    bool double_support = true;
+  };
+  static std::uint32_t foot_bits(int foot) {
+    std::uint32_t m = 0;
+    for (int i = 0; i < P; ++i)
+      if (Geo::foot_of(i) == foot) m |= 1u << i;
+    return m;
+  }
+  Tick at(long long k) const {
+    const double t = 1e-3 * double(k);
+    const double c = std::fmod(t, 4.0);
+    const double pi = 3.141592653589793;
+    Tick out;
+    double right_share = 0.5;  // of the load
+    if (c < 1.0) {
+      right_share = 0.0 + 0.5 * (1.0 - std::cos(pi * c));  // from the left foot to the right
+    } else if (c < 2.0) {
+      right_share = 1.0;
+      out.single = true;
+      out.double_support = false;
+      if (c - 1.0 >= 0.25 && c - 1.0 < 0.9) out.air = foot_bits(1);
+    } else if (c < 3.0) {
+      right_share = 1.0 - 0.5 * (1.0 - std::cos(pi * (c - 2.0)));
+    } else {
+      right_share = 0.0;
+      out.single = true;
+      out.double_support = false;
+      if (c - 3.0 >= 0.25 && c - 3.0 < 0.9) out.air = foot_bits(0);
+    }
+    const double total = weight + 0.2 * std::sin(2.0 * pi * 0.7 * t);
+    for (int foot = 0; foot < 2; ++foot) {
+      const double load = total * (foot == 0 ? right_share : 1.0 - right_share);
+      const double roll = 0.005 * std::sin(2.0 * pi * 0.5 * t + foot);  // foot CoP about its ankle [m]
+      // Distribute the load over the foot's cells: the least-norm split with the foot's CoP
+      // (sum f = load, sum f (x - ankle) = load roll).
+      const double ankle = double(geo.ankle(foot));
+      Eigen::Matrix<double, 2, P> A = Eigen::Matrix<double, 2, P>::Zero();
+      for (int i = 0; i < P; ++i)
+        if (Geo::foot_of(i) == foot) {
+          A(0, i) = 1.0;
+          A(1, i) = double(geo.position(i)) - ankle;
+        }
+      const Eigen::Vector2d b(load, load * roll);
+      const Eigen::Matrix<double, P, 1> f = A.transpose() * (A * A.transpose()).inverse() * b;
+      for (int i = 0; i < P; ++i)
+        if (Geo::foot_of(i) == foot) out.force(i) = f(i);
+    }
+    return out;
+  }
+};
+
 
 template <int P>
 struct SensingTick {

@@ -25,75 +25,6 @@ using Layout = poise::TwoFeet<S, poise::EdgePair>;
 template <typename S>
 using CellLayout = poise::TwoFeet<S, poise::LoadCells3>;
 
-/// A synthetic robot stepping in place on 4 (EdgePair) or 6 (LoadCells) cells: a 4 s cycle
-/// of a 1 s shift to the right, 1 s on the right foot (the left in the air from 0.25 s to
-/// 0.9 s), a 1 s shift to the left, 1 s on the left foot. The force sum is W plus a slow
-/// 0.2 N swing; each foot's CoP rolls by +-5 mm about its ankle; the readings carry an
-/// offset per cell and Gaussian noise.
-template <typename S, template <typename> class L>
-struct SyntheticWalk {
-  using Geo = L<S>;
-  static constexpr int P = Geo::points;
-  Geo geo;
-  double weight = 50.0;
-  double x_f = 0.07, l_f = 0.02;
-  explicit SyntheticWalk(const Geo& g) : geo(g) {}
-
-  struct Tick {
-    Eigen::Matrix<double, P, 1> force;  // true
-    bool single = false;
-    std::uint32_t air = 0;
-    bool double_support = true;
-  };
-  static std::uint32_t foot_bits(int foot) {
-    std::uint32_t m = 0;
-    for (int i = 0; i < P; ++i)
-      if (Geo::foot_of(i) == foot) m |= 1u << i;
-    return m;
-  }
-  Tick at(long long k) const {
-    const double t = 1e-3 * double(k);
-    const double c = std::fmod(t, 4.0);
-    const double pi = 3.141592653589793;
-    Tick out;
-    double right_share = 0.5;  // of the load
-    if (c < 1.0) {
-      right_share = 0.0 + 0.5 * (1.0 - std::cos(pi * c));  // from the left foot to the right
-    } else if (c < 2.0) {
-      right_share = 1.0;
-      out.single = true;
-      out.double_support = false;
-      if (c - 1.0 >= 0.25 && c - 1.0 < 0.9) out.air = foot_bits(1);
-    } else if (c < 3.0) {
-      right_share = 1.0 - 0.5 * (1.0 - std::cos(pi * (c - 2.0)));
-    } else {
-      right_share = 0.0;
-      out.single = true;
-      out.double_support = false;
-      if (c - 3.0 >= 0.25 && c - 3.0 < 0.9) out.air = foot_bits(0);
-    }
-    const double total = weight + 0.2 * std::sin(2.0 * pi * 0.7 * t);
-    for (int foot = 0; foot < 2; ++foot) {
-      const double load = total * (foot == 0 ? right_share : 1.0 - right_share);
-      const double roll = 0.005 * std::sin(2.0 * pi * 0.5 * t + foot);  // foot CoP about its ankle [m]
-      // Distribute the load over the foot's cells: the least-norm split with the foot's CoP
-      // (sum f = load, sum f (x - ankle) = load roll).
-      const double ankle = double(geo.ankle(foot));
-      Eigen::Matrix<double, 2, P> A = Eigen::Matrix<double, 2, P>::Zero();
-      for (int i = 0; i < P; ++i)
-        if (Geo::foot_of(i) == foot) {
-          A(0, i) = 1.0;
-          A(1, i) = double(geo.position(i)) - ankle;
-        }
-      const Eigen::Vector2d b(load, load * roll);
-      const Eigen::Matrix<double, P, 1> f = A.transpose() * (A * A.transpose()).inverse() * b;
-      for (int i = 0; i < P; ++i)
-        if (Geo::foot_of(i) == foot) out.force(i) = f(i);
-    }
-    return out;
-  }
-};
-
 template <typename S, template <typename> class L>
 struct Run {
   using Sensing = poise::ContactSensing<S, L>;
@@ -112,7 +43,7 @@ TEST_CASE("contact sensing: equals the batch least-squares solution of its equat
   // prior, solved in one piece (contact_sensing_support.hpp).
   using S = double;
   const Layout<S> geo(S(0.07), poise::EdgePair<S>(S(0.02)));
-  SyntheticWalk<S, Layout> walk(geo);
+  poise_test::SyntheticWalk<S, Layout> walk(geo);
   const double sigma = 0.3;
   const auto c = poise_test::least_squares_config<S>(sigma);
   const Eigen::Vector4d offsets(0.8, -1.2, 0.5, 2.0);
@@ -148,7 +79,7 @@ struct FaultResult {
 template <typename S, template <typename> class L>
 FaultResult run_fault(const L<S>& geo, int cell, double size, double onset, double sigma, std::uint64_t seed,
                       double end = -1) {
-  SyntheticWalk<S, L> walk(geo);
+  poise_test::SyntheticWalk<S, L> walk(geo);
   constexpr int P = L<S>::points;
   poise::ContactSensingConfig<S> c;
   c.enabled = true;
@@ -236,7 +167,7 @@ TEST_CASE("contact sensing: the three-cell sole (LoadCells) too") {
 TEST_CASE("contact sensing: fault-free, noise-free: no change, sigma under 1 mm, the load within 0.2 %") {
   using S = double;
   const Layout<S> geo(S(0.07), poise::EdgePair<S>(S(0.02)));
-  SyntheticWalk<S, Layout> walk(geo);
+  poise_test::SyntheticWalk<S, Layout> walk(geo);
   poise::ContactSensingConfig<S> c;
   c.enabled = true;
   Run<S, Layout>::Sensing est(geo, c);
@@ -260,7 +191,7 @@ TEST_CASE("contact sensing: fault-free, noise-free: no change, sigma under 1 mm,
 
 TEST_CASE_TEMPLATE("contact sensing: bad input gives a finite, bounded estimate", S, float, double) {
   const Layout<S> geo(S(0.07), poise::EdgePair<S>(S(0.02)));
-  SyntheticWalk<S, Layout> walk(geo);
+  poise_test::SyntheticWalk<S, Layout> walk(geo);
   poise::ContactSensingConfig<S> c;
   c.enabled = true;
   typename Run<S, Layout>::Sensing est(geo, c);
@@ -307,40 +238,4 @@ TEST_CASE_TEMPLATE("contact sensing: bad input gives a finite, bounded estimate"
   off.update(in, S(0.001), out);
   CHECK(double(out.forces(3)) == doctest::Approx(16.0));
   CHECK(std::isfinite(double(out.cop_std)));
-}
-
-TEST_CASE("contact sensing: float over 10^7 ticks keeps a symmetric positive definite covariance") {
-  // About 2.8 h at 1 kHz in float with 1 N of noise and a 2 N offset jump every 1000 s on a
-  // rotating cell: the covariance stays symmetric with positive eigenvalues (Joseph form),
-  // the offsets and the load stay right.
-  using S = float;
-  const Layout<S> geo(S(0.07), poise::EdgePair<S>(S(0.02)));
-  SyntheticWalk<S, Layout> walk(geo);
-  poise::ContactSensingConfig<S> c;
-  c.enabled = true;
-  Run<S, Layout>::Sensing est(geo, c);
-  Run<S, Layout>::Input in;
-  Run<S, Layout>::Estimate out;
-  std::mt19937 rng(11);
-  std::normal_distribution<float> noise(0.f, 1.f);
-  Eigen::Vector4d truth = Eigen::Vector4d::Zero();
-  const long long ticks = 10000000;
-  double worst_asym = 0, min_eig = 1e9;
-  for (long long k = 0; k < ticks; ++k) {
-    if (k > 0 && k % 1000000 == 0) truth((k / 1000000) % 4) += ((k / 1000000) % 2 ? 2.0 : -2.0);
-    const auto tk = walk.at(k);
-    for (int i = 0; i < 4; ++i) in.forces(i) = float(tk.force(i) + truth(i)) + noise(rng);
-    in.air_mask = tk.air;
-    in.single_support = tk.single;
-    est.update(in, 0.001f, out);
-    if (k % 100000 == 99999) {
-      const Eigen::Matrix<double, 5, 5> P = est.covariance().cast<double>();
-      worst_asym = std::max(worst_asym, (P - P.transpose()).cwiseAbs().maxCoeff());
-      min_eig = std::min(min_eig, Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 5, 5>>(P).eigenvalues().minCoeff());
-    }
-  }
-  CHECK(worst_asym < 1e-6);
-  CHECK(min_eig > 0.0);
-  for (int i = 0; i < 4; ++i) CHECK(std::abs(double(out.offsets(i)) - truth(i)) < 0.3);
-  CHECK(std::abs(double(out.load) - walk.weight) / walk.weight < 0.01);
 }
