@@ -75,7 +75,7 @@ namespace poise {
 /// plants, docs/robustness.md); the test thresholds are in standard deviations.
 template <typename Scalar>
 struct ContactSensingConfig {
-  bool enabled = false;                        ///< run the estimator
+  bool enabled = false;  ///< the stepping controller runs it (sensing.model); ContactSensing itself runs whenever updated
   Scalar cell_noise_floor = Scalar(0.05);      ///< [N] smallest noise std of a cell (its resolution)
   Scalar noise_time = Scalar(2.0);             ///< [s] time constant of each cell's noise estimate
   Scalar drift_std = Scalar(0.05);             ///< [N/sqrt(s)] random walk of an offset
