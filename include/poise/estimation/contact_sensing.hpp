@@ -248,14 +248,13 @@ class ContactSensing {
  private:
   struct Cusum {
     Scalar up = Scalar(0), down = Scalar(0);  // the two statistics [sigma]
-    Scalar sum_up = Scalar(0), sum_down = Scalar(0);  // innovation sums since each left zero [N]
-    int n_up = 0, n_down = 0;                         // blocks since then
+    int n_up = 0, n_down = 0;                         // blocks since each left zero
     std::int64_t start_up = 0, start_down = 0;        // ticks_ at the start of the first such block
     Scalar s = Scalar(1);                             // the last innovation variance [N^2]
     Scalar nu_last = Scalar(0), nu_prev = Scalar(0);  // the last two innovations [N]
     Scalar aux_up = Scalar(0), aux_down = Scalar(0);  // another innovation over the same blocks [N]
     int aux_n_up = 0, aux_n_down = 0;
-    Scalar level = Scalar(0), prev_level = Scalar(0);  // a level (the support load): last block's,
+    Scalar prev_level = Scalar(0);                     // a level (the support load): last block's,
     Scalar base_up = Scalar(0), base_down = Scalar(0); // before each test left zero,
     Scalar level_up = Scalar(0), level_down = Scalar(0);  // its sum since then [N]
   };
@@ -447,13 +446,13 @@ class ContactSensing {
     const Scalar z = nu / sqrt(s);
     const Scalar k = config_.cusum_drift;
     if (c.up <= Scalar(0)) {
-      c.sum_up = c.aux_up = c.level_up = Scalar(0);
+      c.aux_up = c.level_up = Scalar(0);
       c.n_up = c.aux_n_up = 0;
       c.start_up = block_start_;
       c.base_up = c.prev_level;
     }
     if (c.down <= Scalar(0)) {
-      c.sum_down = c.aux_down = c.level_down = Scalar(0);
+      c.aux_down = c.level_down = Scalar(0);
       c.n_down = c.aux_n_down = 0;
       c.start_down = block_start_;
       c.base_down = c.prev_level;
@@ -467,7 +466,6 @@ class ContactSensing {
     if (c.up < Scalar(0)) c.up = Scalar(0);
     if (c.down < Scalar(0)) c.down = Scalar(0);
     if (c.up > Scalar(0)) {
-      c.sum_up += nu;
       c.level_up += level;
       ++c.n_up;
       if (have_aux) {
@@ -476,7 +474,6 @@ class ContactSensing {
       }
     }
     if (c.down > Scalar(0)) {
-      c.sum_down += nu;
       c.level_down += level;
       ++c.n_down;
       if (have_aux) {
