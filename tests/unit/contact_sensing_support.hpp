@@ -22,7 +22,9 @@ namespace poise_test {
 /// of a 1 s shift to the right, 1 s on the right foot (the left in the air from 0.25 s to
 /// 0.9 s), a 1 s shift to the left, 1 s on the left foot. The force sum is W plus a slow
 /// 0.2 N swing; each foot's CoP rolls by +-5 mm about its ankle; the readings carry an
-/// offset per cell and Gaussian noise.
+/// offset per cell and Gaussian noise. With `bump` > 0 the CoG rises by `bump` [m] and
+/// back in 0.2 s (1 - cos) at every lift-off and in the middle of every shift, and the force
+/// sum carries its dynamic term, W (1 + y_G'' / g): 1 mm is 5 % of W at the peak.
 template <typename S, template <typename> class L>
 struct SyntheticWalk {
   using Geo = L<S>;
@@ -30,6 +32,8 @@ struct SyntheticWalk {
   Geo geo;
   double weight = 50.0;
   double x_f = 0.07, l_f = 0.02;
+  double bump = 0.0;  // [m]
+  static constexpr double g = 9.81;
   explicit SyntheticWalk(const Geo& g) : geo(g) {}
 
   struct Tick {
@@ -37,6 +41,7 @@ struct SyntheticWalk {
     bool single = false;
     std::uint32_t air = 0;
     bool double_support = true;
+    double cog_velocity = 0;  // [m/s] along the normal
   };
   static std::uint32_t foot_bits(int foot) {
     std::uint32_t m = 0;
@@ -65,7 +70,15 @@ struct SyntheticWalk {
       out.double_support = false;
       if (c - 3.0 >= 0.25 && c - 3.0 < 0.9) out.air = foot_bits(0);
     }
-    const double total = weight + 0.2 * std::sin(2.0 * pi * 0.7 * t);
+    double accel = 0;  // the CoG's bumps: at c = 0.5, 1, 2.5, 3 s of the cycle
+    for (double start : {0.5, 1.0, 2.5, 3.0}) {
+      const double tau = c - start, w = 2.0 * pi / 0.2;
+      if (tau >= 0.0 && tau < 0.2) {
+        out.cog_velocity = 0.5 * bump * w * std::sin(w * tau);
+        accel = 0.5 * bump * w * w * std::cos(w * tau);
+      }
+    }
+    const double total = weight * (1.0 + accel / g) + 0.2 * std::sin(2.0 * pi * 0.7 * t);
     for (int foot = 0; foot < 2; ++foot) {
       const double load = total * (foot == 0 ? right_share : 1.0 - right_share);
       const double roll = 0.005 * std::sin(2.0 * pi * 0.5 * t + foot);  // foot CoP about its ankle [m]
@@ -101,7 +114,7 @@ poise::ContactSensingConfig<S> least_squares_config(double sigma) {
   poise::ContactSensingConfig<S> c;
   c.enabled = true;
   c.cell_noise_floor = S(sigma);
-  c.noise_time = S(1e9);  // the noise estimate stays at the floor
+  c.noise_adapt = false;  // the noise held at the floor
   c.drift_std = S(0);
   c.weight_walk_fraction = S(0);
   c.sum_dynamic_fraction = S(1e-6);
@@ -120,7 +133,8 @@ struct BatchComparison {
 
 /// Runs the filter over `ticks` (1 ms each) and solves the same equations in one piece:
 /// blocks of 25 ticks; per block the air cells' means (rows e_i, R = air_std^2 + sigma^2 / n)
-/// and then the force sum's mean (row of ones, R = sigma^2 P / n + 1e-9 + (1e-6 N)^2); the
+/// and then the force sum's mean over the block shifted one tick back (row of ones,
+/// R = sigma^2 P / n + 1e-9 + (1e-6 N)^2); the
 /// prior of the offsets N(0, initial_offset_std^2), of the load N(y1, (initial_load_fraction
 /// y1)^2 + 1e-6) from the first block's sum y1 (the ticks must start in double support).
 template <template <typename> class L>
@@ -139,13 +153,19 @@ BatchComparison<L<double>::points> compare_with_batch(const L<double>& geo, cons
   int sum_n = 0, n = 0;
   Eigen::Matrix<double, P, 1> air_acc = Eigen::Matrix<double, P, 1>::Zero();
   int air_n[P] = {};
+  double prev_sum = 0;  // the force sum's block takes each tick before's sum (the filter
+  bool have_prev = false;  // aligns it with the CoG velocity's median of three)
   for (const auto& t : ticks) {
     in.forces = t.forces;
     in.air_mask = t.air;
     in.single_support = t.single;
     est.update(in, 0.001, out);
-    sum_acc += t.forces.sum();
-    ++sum_n;
+    if (have_prev) {
+      sum_acc += prev_sum;
+      ++sum_n;
+    }
+    prev_sum = t.forces.sum();
+    have_prev = true;
     for (int i = 0; i < P; ++i)
       if ((t.air >> i) & 1u) {
         air_acc(i) += t.forces(i);

@@ -72,14 +72,24 @@ struct FaultResult {
   double load_error = 0;        // [-] relative
   long long ds_ticks = 0, covered = 0;
   bool finite = true;
+  int changes = 0;
+};
+
+/// The CoG's motion: bumps of `bump` m in the walk (SyntheticWalk::bump), its velocity given
+/// to the estimator when `cog`, with a one-tick outlier of `spike` m/s every 0.37 s.
+struct Dynamics {
+  double bump = 0;
+  bool cog = false;
+  double spike = 0;
 };
 
 /// One seeded fault: `size` N on `cell` from `onset` s, noise `sigma`; runs until two
 /// cycles (two single supports of each foot) after the onset.
 template <typename S, template <typename> class L>
 FaultResult run_fault(const L<S>& geo, int cell, double size, double onset, double sigma, std::uint64_t seed,
-                      double end = -1) {
+                      double end = -1, const Dynamics& dyn = Dynamics()) {
   poise_test::SyntheticWalk<S, L> walk(geo);
+  walk.bump = dyn.bump;
   constexpr int P = L<S>::points;
   poise::ContactSensingConfig<S> c;
   c.enabled = true;
@@ -99,6 +109,8 @@ FaultResult run_fault(const L<S>& geo, int cell, double size, double onset, doub
       in.forces(i) = S(tk.force(i) + sigma * noise(rng) + ((i == cell && t >= onset) ? size : 0.0));
     in.air_mask = tk.air;
     in.single_support = tk.single;
+    in.cog_known = dyn.cog;
+    in.cog_velocity = S(tk.cog_velocity + (k % 370 == 200 ? dyn.spike : 0.0));
     est.update(in, S(0.001), out);
     r.finite = r.finite && std::isfinite(double(out.cop)) && std::isfinite(double(out.cop_std)) &&
                std::isfinite(double(out.load));
@@ -111,6 +123,7 @@ FaultResult run_fault(const L<S>& geo, int cell, double size, double onset, doub
   for (int i = 0; i < P; ++i)
     r.max_offset_error = std::max(r.max_offset_error, std::abs(double(out.offsets(i)) - (i == cell ? size : 0.0)));
   r.load_error = std::abs(double(out.load) - walk.weight) / walk.weight;
+  r.changes = out.changes;
   return r;
 }
 }  // namespace
@@ -150,6 +163,50 @@ TEST_CASE_TEMPLATE("contact sensing: seeded random offsets are found within two 
   CAPTURE(coverage);
   CHECK(coverage > 0.90);
   CHECK(coverage < 0.995);
+}
+
+TEST_CASE_TEMPLATE("contact sensing: the CoG's velocity predicts the force sum's dynamic term", S, float, double) {
+  // The CoG rises 1.6 mm and back in 0.2 s at every lift-off and mid-shift: the force sum
+  // swings by 8 % of W, beyond what the model allows for without the kinematics (1 % of W
+  // in double support, 5 % in a lift-off's window). Given the CoG's velocity, the estimator
+  // subtracts N a / g: no change is taken on a fault-free walk, also with one-tick outliers
+  // of the velocity (a contact impulse in the joint rates), and seeded offsets are found as
+  // without the bumps. Without the velocity the same walk raises false changes: the bumps
+  // are a real test of the term.
+  const Layout<S> geo(S(0.07), poise::EdgePair<S>(S(0.02)));
+  Dynamics with;
+  with.bump = 0.0016;
+  with.cog = true;
+  with.spike = 0.05;
+  Dynamics without = with;
+  without.cog = false;
+  for (const double sigma : {0.0, 0.5}) {
+    CAPTURE(sigma);
+    const auto clean = run_fault<S, Layout>(geo, 0, 0.0, 1e9, sigma, 41, 30.0, with);
+    CHECK(clean.finite);
+    CHECK(clean.changes == 0);
+    CHECK(clean.max_offset_error < 0.2);
+    CHECK(clean.load_error < 0.005);
+    const auto fooled = run_fault<S, Layout>(geo, 0, 0.0, 1e9, sigma, 41, 30.0, without);
+    CHECK(fooled.changes > 0);
+  }
+  std::mt19937_64 draw(20261226);
+  std::uniform_int_distribution<int> cell(0, 3);
+  std::uniform_real_distribution<double> size(1.0, 4.0), onset(6.0, 14.0);
+  for (int n = 0; n < 12; ++n) {
+    const int j = cell(draw);
+    const double b = (draw() % 2 ? 1.0 : -1.0) * size(draw);
+    const double t0 = onset(draw);
+    const double sigma = n % 2 ? 1.0 : 0.5;
+    const auto r = run_fault<S, Layout>(geo, j, b, t0, sigma, 500 + n, -1, with);
+    CAPTURE(n);
+    CAPTURE(j);
+    CAPTURE(b);
+    CAPTURE(t0);
+    CHECK(r.finite);
+    CHECK(r.max_offset_error < 0.3);
+    CHECK(r.load_error < 0.01);
+  }
 }
 
 TEST_CASE("contact sensing: the three-cell sole (LoadCells) too") {

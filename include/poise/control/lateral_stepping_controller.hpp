@@ -253,7 +253,9 @@ class LateralSteppingController {
 
   void configure() {
     offsets_.set_config(cfg().sensing.offsets);
-    sensing_ = Sensing(model_.estimator().geometry(), cfg().sensing.model);
+    ContactSensingConfig<Scalar> sc = cfg().sensing.model;
+    sc.gravity = cfg().robot.gravity;  // one g for the robot
+    sensing_ = Sensing(model_.estimator().geometry(), sc);
     monitor_.set_config(cfg().sensing.sensors);
     ds_law_.set_config(cfg().double_support.law);
     ss_law_.set_config(cfg().single_support.law);
@@ -381,6 +383,25 @@ class LateralSteppingController {
     const Duration t = machine_.phase_time();
     if (in.single_support && !(t < Duration::from_seconds(cfg().sensing.air_settle)) && t < model_.air_end())
       in.air_mask = foot_mask(foot_index(other(machine_.support())));
+    if (cfg().sensing.model_cog && all_finite(m.theta) && all_finite(m.theta_dot)) {
+      // The CoG's velocity along the ground normal, from the support foot's kinematics (in
+      // double support either foot's: both stand): a central difference along theta_dot.
+      const bool left = machine_.support() == Side::left;
+      const SupportJoints<Scalar> q = to_support(m.theta, left), qd = to_support(m.theta_dot, left);
+      const Scalar h = Scalar(0.01);  // [s] exact to O(h^2 |qd|^3); float-safe
+      SupportJoints<Scalar> qp = q, qm = q;
+      qp.support_ankle += h * qd.support_ankle;
+      qp.support_hip += h * qd.support_hip;
+      qp.swing_hip += h * qd.swing_hip;
+      qp.swing_ankle += h * qd.swing_ankle;
+      qm.support_ankle -= h * qd.support_ankle;
+      qm.support_hip -= h * qd.support_hip;
+      qm.swing_hip -= h * qd.swing_hip;
+      qm.swing_ankle -= h * qd.swing_ankle;
+      const SingleSupportKinematics<Scalar>& kin = model_.kinematics();
+      in.cog_velocity = (kin.pose(qp).com(1) - kin.pose(qm).com(1)) / (Scalar(2) * h);
+      in.cog_known = is_finite(in.cog_velocity);
+    }
     sensing_.update(in, (m.stale || !dt_ok) ? Scalar(0) : m.dt, sensing_est_);
     // The offsets subtracted follow the model's in steps of at least sensing.model_quantum,
     // so that a stuck cell's corrected reading stays constant (the monitor's stuck test); a

@@ -110,6 +110,10 @@ struct SensingSettings {
   /// those of `offsets` (which is then not run) in everything the controller corrects.
   ContactSensingConfig<Scalar> model{};
   bool model_offsets = true;
+  /// Give the model the CoG's velocity along the ground normal from the measured joints (the
+  /// kinematics), so that it predicts the force sum's dynamic term N a / g instead of only
+  /// allowing for it (ContactSensingConfig::kinematic_fraction; docs/robustness.md)
+  bool model_cog = true;
   /// [s] into single support before the swing foot's cells are taken as carrying nothing
   /// (until SteppingModel::air_end): the contact state the model is given. Robot-independent
   Scalar air_settle = Scalar(0.25);

@@ -12,9 +12,14 @@
 ///   r_i = f_i + b_i + v_i      reading = true force + offset + white noise of std sigma_i
 ///                              (estimated from the second differences, >= cell_noise_floor)
 ///   b_i(k+1) = b_i(k) + w_i    offsets: a random walk (drift_std) and rare jumps
-///   sum_i f_i = N + d          N = W cos(alpha), the normal load (unknown: the mass may be
+///   sum_i f_i = N (1 + a / g) + d
+///                              N = W cos(alpha), the normal load (unknown: the mass may be
 ///                              wrong, the slope is unknown; a random walk of
-///                              weight_walk_fraction N); d the dynamic term, std
+///                              weight_walk_fraction N); a the CoG's acceleration along the
+///                              ground normal, from the caller's CoG velocity (the
+///                              kinematics: Newton's law normal to the ground); d what that
+///                              leaves, std kinematic_fraction N. Without the CoG's velocity
+///                              a = 0 and d is the whole dynamic term, std
 ///                              sum_dynamic_fraction N, lift_dynamic_fraction N for lift_time
 ///                              after a lift-off
 ///   f_i = 0                    for the cells of a foot in the air (the caller's `air_mask`)
@@ -25,7 +30,12 @@
 /// mean is as uncertain as a sample, the noise averages down), each a scalar Kalman update in
 /// Joseph form (P stays symmetric positive definite in float):
 ///   air cell i:  mean of r_i = b_i            R = air_std^2 + sigma_i^2 / n
-///   force sum:   mean of sum r = N + sum b    R = d^2 + sum sigma_i^2 / n
+///   force sum:   mean of sum r - N^ a/g = N + sum b
+///                                            R = d^2 + (N / (g T))^2 2 cog_velocity_std^2
+///                                                + (a/g)^2 P_NN + sum sigma_i^2 / n
+///                (a: the block's mean acceleration, the CoG velocity's change over the block
+///                of length T over T, the velocity a median of three ticks; N^ the estimate:
+///                N is not learned from the accelerations, whose model error would pull it)
 /// Observable: a foot in the air gives its cells' offsets, the sum gives N + sum b; over the
 /// two single supports of a cycle every offset and N. In double support a jump shows in the
 /// sum, and where it is only through its step signature.
@@ -33,8 +43,8 @@
 /// **Gate**: an innovation nu with nu^2 > gate^2 S (chi-square, one degree of freedom) is not
 /// fused (a transient, an impact, a scuff). **Change test**: every observation's z = nu /
 /// sqrt(S), gated or not, drives a two-sided CUSUM (cusum_drift, cusum_threshold); the block
-/// that raises an alarm is the change's, not fused. The sum's test does not run in a
-/// lift-off's window (d is a transient of one sign there, not white).
+/// that raises an alarm is the change's, not fused. Without the CoG's velocity the sum's test
+/// does not run in a lift-off's window (d is a transient of one sign there, not white).
 ///
 /// **A sum alarm** is a jump Delta (that block's innovation) of one of: cell j (prior
 /// (1 - load_change_prior - estimate_off_prior) / P each), N (load_change_prior), or no jump
@@ -43,7 +53,7 @@
 /// tick since the sum was last quiet (the ring of raw readings; a uniform prior over the
 /// ticks): the second difference s_i of the block means of step_window ticks before and
 /// after the tick, through y = (sum_i s_i, sum_i x_i s_i), the step of the force sum and of
-/// its moment. A load moving between cells while the CoG stays keeps both (no evidence); the
+/// its moment, less the CoG acceleration's part (N a / g, and that times the CoP). A load moving between cells while the CoG stays keeps both (no evidence); the
 /// dynamics moves them by sum_flow_fraction N and cop_flow_std N (with a tail: tail_factor
 /// times, with probability tail_probability); a step of cell j moves them by Delta (1, x_j).
 /// The state takes the posterior mixture's mean and covariance: a jump that cannot be
@@ -78,11 +88,22 @@ struct ContactSensingConfig {
   bool enabled = false;  ///< the stepping controller runs it (sensing.model); ContactSensing itself runs whenever updated
   Scalar cell_noise_floor = Scalar(0.05);      ///< [N] smallest noise std of a cell (its resolution)
   Scalar noise_time = Scalar(2.0);             ///< [s] time constant of each cell's noise estimate
+  bool noise_adapt = true;                     ///< estimate each cell's noise (false: hold it at cell_noise_floor, a known noise)
   Scalar drift_std = Scalar(0.05);             ///< [N/sqrt(s)] random walk of an offset
   Scalar weight_walk_fraction = Scalar(1e-3);  ///< [1/sqrt(s)] random walk of N, fraction of N
   Scalar sum_dynamic_fraction = Scalar(0.01);  ///< [-] std of the force sum's block mean about N, fraction of N
   Scalar lift_dynamic_fraction = Scalar(0.05); ///< [-] the same in the first lift_time of a single support
   Scalar lift_time = Scalar(0.5);              ///< [s] how long a lift-off's dynamic term lasts
+  /// With the CoG's velocity (ContactSensingInput::cog_known): the std of the force sum's
+  /// block mean about N (1 + a/g), fraction of N, in every phase: what the kinematics leave.
+  /// A 10 % error of the model's vertical CoG motion (its mass ratios) on the largest
+  /// dynamic term, 4 % of N at a lift-off, is a bias of 0.4 % of N, and the CUSUM ignores a
+  /// bias below cusum_drift (0.5) sigma: 0.8 %. (In Box2D the kinematics leave ~1e-4 N.)
+  Scalar kinematic_fraction = Scalar(0.008);
+  /// [m/s] the noise of the caller's CoG velocity (the measured joint rates through the
+  /// kinematics); it enters the sum's R as (N / (g T))^2 2 cog_velocity_std^2
+  Scalar cog_velocity_std = Scalar(1e-4);
+  Scalar gravity = Scalar(9.81);               ///< [m/s^2] g (the stepping controller uses robot.gravity)
   Scalar air_std = Scalar(0.05);               ///< [N] a cell of a foot in the air: reading beyond offset and noise
   /// The step signature of the force sum and of its moment without a step (the dynamics):
   /// std of the sum's, fraction of N, and of the moment's over N [m] (a CoP signature).
@@ -117,6 +138,9 @@ struct ContactSensingConfig {
     r.require(pos(sum_dynamic_fraction), "model.sum_dynamic_fraction", "must be finite and > 0");
     r.require(pos(lift_dynamic_fraction), "model.lift_dynamic_fraction", "must be finite and > 0");
     r.require(nonneg(lift_time), "model.lift_time", "must be finite and >= 0");
+    r.require(pos(kinematic_fraction), "model.kinematic_fraction", "must be finite and > 0");
+    r.require(nonneg(cog_velocity_std), "model.cog_velocity_std", "must be finite and >= 0");
+    r.require(pos(gravity), "model.gravity", "must be finite and > 0");
     r.require(pos(air_std), "model.air_std", "must be finite and > 0");
     r.require(nonneg(sum_flow_fraction), "model.sum_flow_fraction", "must be finite and >= 0");
     r.require(nonneg(cop_flow_std), "model.cop_flow_std", "must be finite and >= 0");
@@ -146,6 +170,10 @@ struct ContactSensingInput {
   std::uint32_t valid_mask = ~0u;  ///< bit i clear: cell i failed (SensorMonitor) or is masked; not used
   std::uint32_t air_mask = 0u;     ///< bit i set: cell i's foot is in the air (carries nothing)
   bool single_support = false;     ///< one foot carries the robot (the larger dynamic term)
+  /// [m/s] the CoG's velocity along the ground normal (+ up), from the kinematics; used when
+  /// cog_known (the force sum's dynamic term is then predicted, not only allowed for)
+  Scalar cog_velocity = Scalar(0);
+  bool cog_known = false;
 };
 
 /// One tick's estimate. Every value finite for any input.
@@ -211,6 +239,7 @@ class ContactSensing {
     prev_.setZero();
     prev2_.setZero();
     history_ = 0;
+    for (int& n : noise_n_) n = 0;
     head_ = 0;
     filled_ = 0;
     clear_block();
@@ -220,6 +249,11 @@ class ContactSensing {
     for (Cusum& c : cell_test_) c = Cusum{};
     changes_ = 0;
     ticks_ = 0;
+    cog_prev_ = Scalar(0);
+    cog_prev_ok_ = false;
+    cog_raw_n_ = 0;
+    last_sum_ = last_moment_ = Scalar(0);
+    last_all_ = false;
   }
 
   /// Tare: readings of the robot held in the air (mean of the finite ones); the prior of
@@ -283,15 +317,19 @@ class ContactSensing {
         good |= std::uint32_t{1} << i;
     // Each cell's noise from its second difference: var(r(k) - 2 r(k-1) + r(k-2)) = 6 sigma^2
     // for a force smooth over three ticks; an outlier (a transient) is clipped at 4 sigma.
-    const Scalar a = dt / (config_.noise_time + dt);
+    // An exponential average over noise_time, a plain mean of the samples until it has as
+    // many (the prior, cell_noise_floor, would hide a noisy cell from the first tests).
+    const Scalar a_slow = dt / (config_.noise_time + dt);
     for (int i = 0; i < points; ++i) {
-      if (!bit(good, i)) continue;
+      if (!bit(good, i) || !config_.noise_adapt) continue;
       if (history_ >= 2 && bit(prev_ok_, i) && bit(prev2_ok_, i)) {
         const Scalar d2 = in.forces(i) - Scalar(2) * prev_(i) + prev2_(i);
         Scalar e = d2 * d2 / Scalar(6);
         const Scalar cap = Scalar(16) * var_(i);
         if (e > cap) e = cap;
-        var_(i) += a * (e - var_(i));
+        if (noise_n_[i] < 1000000) ++noise_n_[i];
+        const Scalar a_mean = Scalar(1) / Scalar(noise_n_[i]);
+        var_(i) += (a_mean > a_slow ? a_mean : a_slow) * (e - var_(i));
         const Scalar floor = config_.cell_noise_floor * config_.cell_noise_floor;
         if (var_(i) < floor) var_(i) = floor;
       }
@@ -301,25 +339,51 @@ class ContactSensing {
     prev2_ok_ = prev_ok_;
     prev_ok_ = good;
     if (history_ < 2) ++history_;
-    {  // the ring keeps the force sum and its moment (all the step evidence needs)
-      Scalar sum = Scalar(0), moment = Scalar(0);
-      for (int i = 0; i < points; ++i)
-        if (bit(good, i)) {
-          sum += in.forces(i);
-          moment += in.forces(i) * geometry_.position(i);
-        }
-      ring_sum_[head_] = sum;
-      ring_moment_[head_] = moment;
-      ring_ok_[head_] = good == all;
+    // The CoG's acceleration along the normal this tick, from its velocity: the block's mean
+    // is the velocity's change over the block (the sum telescopes).
+    // A one-tick outlier of the velocity (a contact impulse in the joint rates) is no
+    // acceleration of the CoG: the median of the last three velocities, the velocity of the
+    // tick before. So the force sum's block and the ring take the tick before's readings too.
+    const bool raw_kin = in.cog_known && is_finite(in.cog_velocity);
+    cog_raw_[0] = cog_raw_[1];
+    cog_raw_[1] = cog_raw_[2];
+    cog_raw_[2] = raw_kin ? in.cog_velocity : Scalar(0);
+    cog_raw_n_ = raw_kin ? (cog_raw_n_ < 3 ? cog_raw_n_ + 1 : 3) : 0;
+    const bool kin = cog_raw_n_ == 3;
+    const Scalar v_now = kin ? median3(cog_raw_[0], cog_raw_[1], cog_raw_[2]) : Scalar(0);
+    const Scalar accel = kin && cog_prev_ok_ ? Scalar((v_now - cog_prev_) / dt) : Scalar(0);
+    if (block_ticks_ == 0) {
+      block_v0_ = cog_prev_;
+      block_kin_ = cog_prev_ok_;
+    }
+    block_kin_ = block_kin_ && kin;
+    cog_prev_ = v_now;
+    cog_prev_ok_ = kin;
+    const Scalar sum = last_sum_, moment = last_moment_;  // the tick before's
+    const bool sum_ok = last_all_;
+    {  // the ring keeps the force sum and its moment (all the step evidence needs), less the
+       // CoG acceleration's part N a / g (and its moment, that times the CoP)
+      const Scalar n_level = load_known_ ? x_(points) : sum;
+      const Scalar d = n_level * accel / config_.gravity;
+      const Scalar cop = abs_value(sum) > Scalar(1e-6) ? Scalar(moment / sum) : Scalar(0);
+      ring_sum_[head_] = sum - d;
+      ring_moment_[head_] = moment - d * cop;
+      ring_ok_[head_] = sum_ok;
     }
     head_ = (head_ + 1) % ring;
     if (filled_ < ring) ++filled_;
     ++ticks_;
-
-    if (good == all) {
-      block_sum_ += in.forces.sum();
+    if (sum_ok) {
+      block_sum_ += sum;
       ++block_sum_n_;
     }
+    last_sum_ = last_moment_ = Scalar(0);
+    for (int i = 0; i < points; ++i)
+      if (bit(good, i)) {
+        last_sum_ += in.forces(i);
+        last_moment_ += in.forces(i) * geometry_.position(i);
+      }
+    last_all_ = good == all;
     if (!in.single_support) contact_mask_ = 0u;
     air_now_ = in.air_mask & ~contact_mask_;
     for (int i = 0; i < points; ++i)
@@ -343,6 +407,7 @@ class ContactSensing {
     }
     block_dt_ += dt;  // at most one block of ticks: reset at every block's end
     ++block_ticks_;
+    block_v1_ = cog_prev_;
     if (block_dt_ + Scalar(0.5) * dt < config_.block_time) return;  // the tick nearest block_time ends it
     last_block_ = block_ticks_;
     fuse_block();
@@ -357,15 +422,20 @@ class ContactSensing {
     const Scalar walk = config_.weight_walk_fraction * n_level;
     P_(points, points) += walk * walk * block_dt_;
     const bool have_sum = block_sum_n_ * 2 >= block_ticks_ && block_sum_n_ > 0;
-    const Scalar y = have_sum ? Scalar(block_sum_ / Scalar(block_sum_n_)) : Scalar(0);
+    const Scalar y_raw = have_sum ? Scalar(block_sum_ / Scalar(block_sum_n_)) : Scalar(0);
+    // The dynamic term N a / g (a: the block's mean acceleration of the CoG along the normal,
+    // when the caller gives its velocity) is subtracted with the current N, its error in R: N
+    // is not learned from the accelerations (where an error of the kinematics would pull it).
+    const Scalar a_over_g = block_kin_ ? Scalar((block_v1_ - block_v0_) / block_dt_ / config_.gravity) : Scalar(0);
     if (have_sum && !load_known_) {  // N from the first block, with a wide prior
-      x_(points) = y - x_.template head<points>().sum();
-      const Scalar s0 = config_.initial_load_fraction * abs_value(y);
+      x_(points) = (y_raw - x_.template head<points>().sum()) / (Scalar(1) + a_over_g);
+      const Scalar s0 = config_.initial_load_fraction * abs_value(y_raw);
       P_.row(points).setZero();
       P_.col(points).setZero();
       P_(points, points) = s0 * s0 + Scalar(1e-6);
       load_known_ = true;
     }
+    const Scalar y = y_raw - x_(points) * a_over_g;
     const StateVec ones = StateVec::Ones();
     // The sum's innovation before this block's fusions: what an air cell's jump must share;
     // the support foot's load (the cells not in the air): what a contact takes load from.
@@ -407,19 +477,24 @@ class ContactSensing {
     Scalar noise = Scalar(0);
     for (int i = 0; i < points; ++i) noise += var_(i);
     const Scalar level = abs_value(x_(points));
-    const Scalar dyn = (block_lift_ ? config_.lift_dynamic_fraction : config_.sum_dynamic_fraction) * level;
-    const Scalar r = dyn * dyn + noise / Scalar(block_sum_n_) + Scalar(1e-9);
+    const bool lift = block_lift_ && !block_kin_;  // a lift-off's transient not predicted
+    const Scalar dyn = (block_kin_ ? config_.kinematic_fraction
+                                   : (block_lift_ ? config_.lift_dynamic_fraction : config_.sum_dynamic_fraction)) *
+                       level;
+    const Scalar v_noise = block_kin_ ? Scalar(level / (config_.gravity * block_dt_) * config_.cog_velocity_std) : Scalar(0);
+    const Scalar r = dyn * dyn + Scalar(2) * v_noise * v_noise + a_over_g * a_over_g * P_(points, points) +
+                     noise / Scalar(block_sum_n_) + Scalar(1e-9);
     const Scalar nu = y - x_.sum();  // after this block's air fusions: what they left unexplained
     const Scalar s = ones.dot(P_ * ones) + r;
     // In a lift-off's window the force sum's dynamic term is a transient of one sign (the body
     // accelerating up), not white: no change test on the sum there (the air cells' run), and a
     // jump in it is located once the window has passed, from the ring.
-    if (!block_lift_ && test(sum_test_, nu, s, false, Scalar(0), Scalar(0))) {
+    if (!lift && test(sum_test_, nu, s, false, Scalar(0), Scalar(0))) {
       locate_and_apply(nu, s);
     } else {
       fuse(ones, nu, r, s);
     }
-    if (!block_lift_ && !(sum_test_.up > Scalar(0)) && !(sum_test_.down > Scalar(0))) quiet_ = ticks_;
+    if (!lift && !(sum_test_.up > Scalar(0)) && !(sum_test_.down > Scalar(0))) quiet_ = ticks_;
   }
 
   /// Scalar Kalman update in Joseph form, when the innovation passes the gate.
@@ -672,6 +747,10 @@ class ContactSensing {
     while (i < 0) i += ring;
     return i % ring;
   }
+  static Scalar median3(const Scalar& a, const Scalar& b, const Scalar& c) noexcept {
+    const Scalar lo = a < b ? a : b, hi = a < b ? b : a;
+    return c < lo ? lo : (c > hi ? hi : c);
+  }
   static Scalar sign(const Scalar& v) noexcept { return v < Scalar(0) ? Scalar(-1) : Scalar(1); }
   /// A zero-mean normal density in two dimensions: its inverse and log-determinant.
   struct Gauss2 {
@@ -772,6 +851,7 @@ class ContactSensing {
   Vec prev_ = Vec::Zero(), prev2_ = Vec::Zero();
   std::uint32_t prev_ok_ = 0, prev2_ok_ = 0;
   int history_ = 0;
+  int noise_n_[points] = {};  // second differences seen per cell
   Scalar ring_sum_[ring] = {};     // the force sum of each tick (its valid cells) [N]
   Scalar ring_moment_[ring] = {};  // its moment about the origin [N m]
   bool ring_ok_[ring] = {};        // every cell valid
@@ -788,6 +868,14 @@ class ContactSensing {
   std::uint32_t contact_mask_ = 0u;  // cells of a foot found in contact during this single support
   std::uint32_t air_now_ = 0u;       // this tick's air cells less those
   Scalar block_dt_ = Scalar(0);
+  Scalar last_sum_ = Scalar(0), last_moment_ = Scalar(0);  // the tick before's force sum, moment
+  bool last_all_ = false;                                  // ... with every cell valid
+  Scalar cog_raw_[3] = {};                         // the last three CoG velocities given [m/s]
+  int cog_raw_n_ = 0;
+  Scalar cog_prev_ = Scalar(0);                    // the last tick's CoG velocity (median) [m/s]
+  bool cog_prev_ok_ = false;
+  Scalar block_v0_ = Scalar(0), block_v1_ = Scalar(0);  // the velocity before the block, at its end
+  bool block_kin_ = false;                         // the velocity known over the whole block
   std::int64_t block_start_ = 0;
   int last_block_ = 0;
   std::int64_t onset_ = 0;
