@@ -10,7 +10,9 @@
 ///
 /// **Model.** Per cell i of P, at tick k:
 ///   r_i = f_i + b_i + v_i      reading = true force + offset + white noise of std sigma_i
-///                              (estimated from the second differences, >= cell_noise_floor)
+///                              (estimated from the second differences, >= cell_noise_floor:
+///                              a plain mean until noise_time's worth of ticks, then an
+///                              exponential one over noise_time)
 ///   b_i(k+1) = b_i(k) + w_i    offsets: a random walk (drift_std) and rare jumps
 ///   sum_i f_i = N (1 + a / g) + d
 ///                              N = W cos(alpha), the normal load (unknown: the mass may be
