@@ -262,6 +262,8 @@ TEST_CASE_TEMPLATE("contact sensing: bad input gives a finite, bounded estimate"
     in.valid_mask = ~0u;
     in.air_mask = tk.air;
     in.single_support = tk.single;
+    in.cog_known = true;
+    in.cog_velocity = S(tk.cog_velocity);
     S dt = S(0.001);
     switch (rng() % 40) {
       case 0: in.forces(rng() % 4) = nan; break;
@@ -272,6 +274,9 @@ TEST_CASE_TEMPLATE("contact sensing: bad input gives a finite, bounded estimate"
       case 5: dt = nan; break;
       case 6: dt = S(-1); break;
       case 7: in.forces(rng() % 4) = S(1e30); break;
+      case 8: in.cog_velocity = nan; break;
+      case 9: in.cog_velocity = S(rng() % 2 ? 1e30 : -50); break;  // the kinematics gone wrong
+      case 10: in.cog_velocity = S(rng() % 2 ? 3 : -3); break;       // an acceleration of 300 g
       default: break;
     }
     est.update(in, dt, out);

@@ -55,8 +55,8 @@
 /// tick since the sum was last quiet (the ring of raw readings; a uniform prior over the
 /// ticks): the second difference s_i of the block means of step_window ticks before and
 /// after the tick, through y = (sum_i s_i, sum_i x_i s_i), the step of the force sum and of
-/// its moment, less the CoG acceleration's part (N a / g, and that times the CoP). A load moving between cells while the CoG stays keeps both (no evidence); the
-/// dynamics moves them by sum_flow_fraction N and cop_flow_std N (with a tail: tail_factor
+/// its moment, less the CoG acceleration's part (N a / g, and that times the CoP). A load
+/// moving between cells while the CoG stays keeps both (no evidence); the dynamics moves them by sum_flow_fraction N and cop_flow_std N (with a tail: tail_factor
 /// times, with probability tail_probability); a step of cell j moves them by Delta (1, x_j).
 /// The state takes the posterior mixture's mean and covariance: a jump that cannot be
 /// located raises every candidate's uncertainty until the next swings resolve it.
@@ -346,14 +346,17 @@ class ContactSensing {
     // A one-tick outlier of the velocity (a contact impulse in the joint rates) is no
     // acceleration of the CoG: the median of the last three velocities, the velocity of the
     // tick before. So the force sum's block and the ring take the tick before's readings too.
-    const bool raw_kin = in.cog_known && is_finite(in.cog_velocity);
+    // (A speed of 100 m/s or more is no measurement; an acceleration is bounded by g.)
+    const bool raw_kin = in.cog_known && is_finite(in.cog_velocity) && abs_value(in.cog_velocity) < Scalar(100);
     cog_raw_[0] = cog_raw_[1];
     cog_raw_[1] = cog_raw_[2];
     cog_raw_[2] = raw_kin ? in.cog_velocity : Scalar(0);
     cog_raw_n_ = raw_kin ? (cog_raw_n_ < 3 ? cog_raw_n_ + 1 : 3) : 0;
     const bool kin = cog_raw_n_ == 3;
     const Scalar v_now = kin ? median3(cog_raw_[0], cog_raw_[1], cog_raw_[2]) : Scalar(0);
-    const Scalar accel = kin && cog_prev_ok_ ? Scalar((v_now - cog_prev_) / dt) : Scalar(0);
+    Scalar accel = kin && cog_prev_ok_ ? Scalar((v_now - cog_prev_) / dt) : Scalar(0);
+    if (accel > config_.gravity) accel = config_.gravity;
+    if (accel < -config_.gravity) accel = -config_.gravity;
     if (block_ticks_ == 0) {
       block_v0_ = cog_prev_;
       block_kin_ = cog_prev_ok_;
@@ -428,7 +431,11 @@ class ContactSensing {
     // The dynamic term N a / g (a: the block's mean acceleration of the CoG along the normal,
     // when the caller gives its velocity) is subtracted with the current N, its error in R: N
     // is not learned from the accelerations (where an error of the kinematics would pull it).
-    const Scalar a_over_g = block_kin_ ? Scalar((block_v1_ - block_v0_) / block_dt_ / config_.gravity) : Scalar(0);
+    Scalar a_over_g = block_kin_ ? Scalar((block_v1_ - block_v0_) / block_dt_ / config_.gravity) : Scalar(0);
+    if (!(abs_value(a_over_g) < Scalar(0.5))) {  // beyond g / 2 over a block: no kinematics for it
+      a_over_g = Scalar(0);
+      block_kin_ = false;
+    }
     if (have_sum && !load_known_) {  // N from the first block, with a wide prior
       x_(points) = (y_raw - x_.template head<points>().sum()) / (Scalar(1) + a_over_g);
       const Scalar s0 = config_.initial_load_fraction * abs_value(y_raw);
