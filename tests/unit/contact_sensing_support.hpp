@@ -33,7 +33,7 @@ struct SyntheticWalk {
   double weight = 50.0;
   double x_f = 0.07, l_f = 0.02;
   double bump = 0.0;  // [m]
-  static constexpr double g = 9.81;
+  static constexpr double gravity = 9.81;  // [m/s^2]
   explicit SyntheticWalk(const Geo& g) : geo(g) {}
 
   struct Tick {
@@ -78,7 +78,7 @@ struct SyntheticWalk {
         accel = 0.5 * bump * w * w * std::cos(w * tau);
       }
     }
-    const double total = weight * (1.0 + accel / g) + 0.2 * std::sin(2.0 * pi * 0.7 * t);
+    const double total = weight * (1.0 + accel / gravity) + 0.2 * std::sin(2.0 * pi * 0.7 * t);
     for (int foot = 0; foot < 2; ++foot) {
       const double load = total * (foot == 0 ? right_share : 1.0 - right_share);
       const double roll = 0.005 * std::sin(2.0 * pi * 0.5 * t + foot);  // foot CoP about its ankle [m]
