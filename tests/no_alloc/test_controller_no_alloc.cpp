@@ -91,12 +91,18 @@ void check(bool ok, const char* what) {
   }
 }
 
+/// `kinematics`: the model is given the CoG's velocity (sensing.model_cog). The scripted
+/// plant is not a dynamic model (its joint rates are zero), and with the kinematics on its
+/// one-tick -40 N readings (below) are taken as offset jumps and the run stalls in a shift
+/// after one step (docs/robustness.md, "A stated model of the load cells"): that run checks
+/// the allocations and the bad input, not the coverage of every phase.
 template <typename T>
-void run(const char* name, bool sensing_model) {
+void run(const char* name, bool sensing_model, bool kinematics = false) {
   poise::LateralSteppingConfig<T> cfg;
   if (sensing_model) {  // the model-based contact sensing instead of the rule-based offsets
     cfg.sensing.model.enabled = true;
     cfg.sensing.offsets.enabled = false;
+    cfg.sensing.model_cog = kinematics;
   }
   // The force low-pass off (20 Hz by default): it spreads the one-tick +300 N spikes below
   // into tails of about 40 ticks, and the scripted plant's support cells read exactly
@@ -183,16 +189,17 @@ void run(const char* name, bool sensing_model) {
   std::printf("%s: %d phase switches, %ld allocations, steps %d\n", name, switches,
               g_allocations.load(), cmd.steps_completed);
   check(g_allocations.load() == 0, "no allocation in 1e5 ticks");
-  check(switches > 40, "the run went through many phase switches");
-  for (int p = 0; p < 7; ++p) check(saw[p], "every phase was visited");
   check(cmd.phase == poise::Phase::safe, "a persistent fault latched the safe state");
   check(finite, "every torque finite");
+  check(ctl.internal_state_finite(), "internal state finite");
+  if (kinematics) return;
+  check(switches > 40, "the run went through many phase switches");
+  for (int p = 0; p < 7; ++p) check(saw[p], "every phase was visited");
   check(stuck_start >= 0 && stuck_start < 90000, "the stuck-cell window started during a weight shift");
   check(stuck_flagged, "the frozen cell got a stuck verdict and was rebuilt");
   check(has(sensor_bits, poise::Status::reconstructed), "a failed cell was rebuilt");
   check(has(sensor_bits, poise::Status::cop_held), "two failed cells were held");
   check(has(sensor_bits, poise::Status::sensor_lost), "the hold ran out (sensor_lost)");
-  check(ctl.internal_state_finite(), "internal state finite");
   check(std::isfinite(mapper_sum), "mapper outputs finite");
 }
 
@@ -203,6 +210,8 @@ int main() {
   run<float>("float", false);
   run<double>("double, sensing model", true);
   run<float>("float, sensing model", true);
+  run<double>("double, sensing model with the kinematics", true, true);
+  run<float>("float, sensing model with the kinematics", true, true);
   if (failures == 0) std::printf("controller no-alloc: all checks passed\n");
   return failures == 0 ? 0 : 1;
 }
