@@ -387,17 +387,9 @@ class LateralSteppingController {
       // The CoG's velocity along the ground normal, from the support foot's kinematics (in
       // double support either foot's: both stand): a central difference along theta_dot.
       const bool left = machine_.support() == Side::left;
-      const SupportJoints<Scalar> q = to_support(m.theta, left), qd = to_support(m.theta_dot, left);
       const Scalar h = Scalar(0.01);  // [s] exact to O(h^2 |qd|^3); float-safe
-      SupportJoints<Scalar> qp = q, qm = q;
-      qp.support_ankle += h * qd.support_ankle;
-      qp.support_hip += h * qd.support_hip;
-      qp.swing_hip += h * qd.swing_hip;
-      qp.swing_ankle += h * qd.swing_ankle;
-      qm.support_ankle -= h * qd.support_ankle;
-      qm.support_hip -= h * qd.support_hip;
-      qm.swing_hip -= h * qd.swing_hip;
-      qm.swing_ankle -= h * qd.swing_ankle;
+      const SupportJoints<Scalar> qp = to_support(Vec4(m.theta + h * m.theta_dot), left);
+      const SupportJoints<Scalar> qm = to_support(Vec4(m.theta - h * m.theta_dot), left);
       const SingleSupportKinematics<Scalar>& kin = model_.kinematics();
       in.cog_velocity = (kin.pose(qp).com(1) - kin.pose(qm).com(1)) / (Scalar(2) * h);
       in.cog_known = is_finite(in.cog_velocity);
