@@ -44,12 +44,9 @@
 ///
 /// **Gate**: an innovation nu with nu^2 > gate^2 S (chi-square, one degree of freedom) is not
 /// fused (a transient, an impact, a scuff). **Change test**: every observation's z = nu /
-/// sqrt(S), gated or not, clipped to +-gate, drives a two-sided CUSUM (cusum_drift,
-/// cusum_threshold): a jump persists, so an alarm takes floor(h / (gate - kappa)) + 1 blocks
-/// at least (3 by default), and a glitch confined to one block (a one-tick spike) cannot
-/// raise one alone; the block that raises an alarm is the change's, not fused. Without the
-/// CoG's velocity the sum's test does not run in a lift-off's window (d is a transient of one
-/// sign there, not white).
+/// sqrt(S), gated or not, drives a two-sided CUSUM (cusum_drift, cusum_threshold); the block
+/// that raises an alarm is the change's, not fused. Without the CoG's velocity the sum's test
+/// does not run in a lift-off's window (d is a transient of one sign there, not white).
 ///
 /// **A sum alarm** is a jump Delta (that block's innovation) of one of: cell j (prior
 /// (1 - load_change_prior - estimate_off_prior) / P each), N (load_change_prior), or no jump
@@ -530,9 +527,7 @@ class ContactSensing {
             const Scalar& level) noexcept {
     using std::sqrt;
     if (!(s > Scalar(0)) || !is_finite(nu)) return false;
-    Scalar z = nu / sqrt(s);
-    if (z > config_.gate) z = config_.gate;  // a glitch of one block is worth one gate at most
-    if (z < -config_.gate) z = -config_.gate;
+    const Scalar z = nu / sqrt(s);
     const Scalar k = config_.cusum_drift;
     if (c.up <= Scalar(0)) {
       c.aux_up = c.level_up = Scalar(0);
