@@ -91,11 +91,9 @@ void check(bool ok, const char* what) {
   }
 }
 
-/// `kinematics`: the model is given the CoG's velocity (sensing.model_cog). The scripted
-/// plant is not a dynamic model (its joint rates are zero), and with the kinematics on its
-/// one-tick -40 N readings (below) are taken as offset jumps and the run stalls in a shift
-/// after one step (docs/robustness.md, "A stated model of the load cells"): that run checks
-/// the allocations and the bad input, not the coverage of every phase.
+/// `kinematics`: the model is given the CoG's velocity (sensing.model_cog). With its tighter
+/// force-sum variance, the one-tick -40 N readings below stalled this run after one step
+/// until the model took the monitor's verdict on them (docs/robustness.md).
 template <typename T>
 void run(const char* name, bool sensing_model, bool kinematics = false) {
   poise::LateralSteppingConfig<T> cfg;
@@ -192,7 +190,6 @@ void run(const char* name, bool sensing_model, bool kinematics = false) {
   check(cmd.phase == poise::Phase::safe, "a persistent fault latched the safe state");
   check(finite, "every torque finite");
   check(ctl.internal_state_finite(), "internal state finite");
-  if (kinematics) return;
   check(switches > 40, "the run went through many phase switches");
   for (int p = 0; p < 7; ++p) check(saw[p], "every phase was visited");
   check(stuck_start >= 0 && stuck_start < 90000, "the stuck-cell window started during a weight shift");

@@ -133,7 +133,7 @@ struct BatchComparison {
 
 /// Runs the filter over `ticks` (1 ms each) and solves the same equations in one piece:
 /// blocks of 25 ticks; per block the air cells' means (rows e_i, R = air_std^2 + sigma^2 / n)
-/// and then the force sum's mean over the block shifted one tick back (row of ones,
+/// and then the force sum's mean, both over the block shifted one tick back (row of ones,
 /// R = sigma^2 P / n + 1e-9 + (1e-6 N)^2); the
 /// prior of the offsets N(0, initial_offset_std^2), of the load N(y1, (initial_load_fraction
 /// y1)^2 + 1e-6) from the first block's sum y1 (the ticks must start in double support).
@@ -153,8 +153,12 @@ BatchComparison<L<double>::points> compare_with_batch(const L<double>& geo, cons
   int sum_n = 0, n = 0;
   Eigen::Matrix<double, P, 1> air_acc = Eigen::Matrix<double, P, 1>::Zero();
   int air_n[P] = {};
-  double prev_sum = 0;  // the force sum's block takes each tick before's sum (the filter
-  bool have_prev = false;  // aligns it with the CoG velocity's median of three)
+  // The blocks take each tick before's readings (the filter aligns the sum with the CoG
+  // velocity's median of three, and applies the caller's verdict on a reading a tick late).
+  double prev_sum = 0;
+  Eigen::Matrix<double, P, 1> prev_forces = Eigen::Matrix<double, P, 1>::Zero();
+  std::uint32_t prev_air = 0u;
+  bool have_prev = false;
   for (const auto& t : ticks) {
     in.forces = t.forces;
     in.air_mask = t.air;
@@ -164,13 +168,15 @@ BatchComparison<L<double>::points> compare_with_batch(const L<double>& geo, cons
       sum_acc += prev_sum;
       ++sum_n;
     }
-    prev_sum = t.forces.sum();
-    have_prev = true;
     for (int i = 0; i < P; ++i)
-      if ((t.air >> i) & 1u) {
-        air_acc(i) += t.forces(i);
+      if (have_prev && ((prev_air >> i) & 1u)) {
+        air_acc(i) += prev_forces(i);
         ++air_n[i];
       }
+    prev_sum = t.forces.sum();
+    prev_forces = t.forces;
+    prev_air = t.air;
+    have_prev = true;
     if (++n < 25) continue;
     for (int i = 0; i < P; ++i)
       if (air_n[i] * 2 >= n && air_n[i] > 0) {

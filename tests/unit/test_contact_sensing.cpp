@@ -76,11 +76,15 @@ struct FaultResult {
 };
 
 /// The CoG's motion: bumps of `bump` m in the walk (SyntheticWalk::bump), its velocity given
-/// to the estimator when `cog`, with a one-tick outlier of `spike` m/s every 0.37 s.
+/// to the estimator when `cog`, with a one-tick outlier of `spike` m/s every 0.37 s; a
+/// one-tick `glitch` N on cell 2 every 1009 ticks, which the caller's valid_mask rejects on
+/// the next tick when `verdict` (as the controller passes the monitor's verdict, a tick late).
 struct Dynamics {
   double bump = 0;
   bool cog = false;
   double spike = 0;
+  double glitch = 0;
+  bool verdict = false;
 };
 
 /// One seeded fault: `size` N on `cell` from `onset` s, noise `sigma`; runs until two
@@ -107,6 +111,8 @@ FaultResult run_fault(const L<S>& geo, int cell, double size, double onset, doub
     const double t = 1e-3 * double(k);
     for (int i = 0; i < P; ++i)
       in.forces(i) = S(tk.force(i) + sigma * noise(rng) + ((i == cell && t >= onset) ? size : 0.0));
+    if (k % 1009 == 500) in.forces(2) = S(dyn.glitch == 0.0 ? double(in.forces(2)) : dyn.glitch);
+    in.valid_mask = (dyn.verdict && dyn.glitch != 0.0 && k % 1009 == 501) ? ~4u : ~0u;
     in.air_mask = tk.air;
     in.single_support = tk.single;
     in.cog_known = dyn.cog;
@@ -207,6 +213,28 @@ TEST_CASE_TEMPLATE("contact sensing: the CoG's velocity predicts the force sum's
     CHECK(r.max_offset_error < 0.3);
     CHECK(r.load_error < 0.01);
   }
+}
+
+TEST_CASE_TEMPLATE("contact sensing: a reading the caller rejects a tick late is not taken for a jump", S, float,
+                   double) {
+  // A one-tick -40 N reading of one cell every ~1 s (the no-alloc test's scripted bad input),
+  // with the CoG's velocity given (the sum's variance is then tight): the force sum's block
+  // takes the tick before's readings, so a verdict that comes a tick late (the controller's
+  // monitor) still keeps the reading out. Without the verdict the same walk raises changes.
+  const Layout<S> geo(S(0.07), poise::EdgePair<S>(S(0.02)));
+  Dynamics told;
+  told.bump = 0.0016;
+  told.cog = true;
+  told.glitch = -40.0;
+  told.verdict = true;
+  Dynamics untold = told;
+  untold.verdict = false;
+  const auto clean = run_fault<S, Layout>(geo, 0, 0.0, 1e9, 0.0, 43, 30.0, told);
+  CHECK(clean.finite);
+  CHECK(clean.changes == 0);
+  CHECK(clean.max_offset_error < 0.2);
+  const auto fooled = run_fault<S, Layout>(geo, 0, 0.0, 1e9, 0.0, 43, 30.0, untold);
+  CHECK(fooled.changes > 0);
 }
 
 TEST_CASE("contact sensing: the three-cell sole (LoadCells) too") {

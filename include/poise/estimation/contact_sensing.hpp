@@ -245,7 +245,7 @@ class ContactSensing {
     head_ = 0;
     filled_ = 0;
     clear_block();
-    contact_mask_ = air_now_ = 0u;
+    contact_mask_ = air_now_ = air_prev_ = 0u;
     quiet_ = onset_ = 0;
     sum_test_ = Cusum{};
     for (Cusum& c : cell_test_) c = Cusum{};
@@ -364,8 +364,11 @@ class ContactSensing {
     block_kin_ = block_kin_ && kin;
     cog_prev_ = v_now;
     cog_prev_ok_ = kin;
-    const Scalar sum = last_sum_, moment = last_moment_;  // the tick before's
-    const bool sum_ok = last_all_;
+    // The tick before's sum, taken only if this tick's valid_mask passes every cell too: a
+    // caller's validity verdict (SensorMonitor's) on a reading comes a tick late, and a
+    // one-tick spike would otherwise move its block's sum by its size / block ticks.
+    const Scalar sum = last_sum_, moment = last_moment_;
+    const bool sum_ok = last_all_ && good == all;
     {  // the ring keeps the force sum and its moment (all the step evidence needs), less the
        // CoG acceleration's part N a / g (and its moment, that times the CoP)
       const Scalar n_level = load_known_ ? x_(points) : sum;
@@ -391,15 +394,20 @@ class ContactSensing {
     last_all_ = good == all;
     if (!in.single_support) contact_mask_ = 0u;
     air_now_ = in.air_mask & ~contact_mask_;
+    // The air cells' and the support's blocks take the tick before's readings as well (prev2_
+    // now), with its air mask, under this tick's verdict on them.
+    const std::uint32_t air_before = air_prev_ & ~contact_mask_;
+    const std::uint32_t ok_before = prev2_ok_ & good;
+    air_prev_ = in.air_mask;
     for (int i = 0; i < points; ++i)
-      if (bit(good, i) && bit(air_now_, i)) {
-        block_cells_(i) += in.forces(i);
+      if (bit(ok_before, i) && bit(air_before, i)) {
+        block_cells_(i) += prev2_(i);
         ++block_cell_n_[i];
       }
-    if (air_now_ != 0u && (good | air_now_) == all) {
+    if (air_before != 0u && (ok_before | air_before) == all) {
       Scalar support = Scalar(0);
       for (int i = 0; i < points; ++i)
-        if (!bit(air_now_, i)) support += in.forces(i);
+        if (!bit(air_before, i)) support += prev2_(i);
       block_support_ += support;
       ++block_support_n_;
     }
@@ -875,6 +883,7 @@ class ContactSensing {
   Scalar block_support_ = Scalar(0);
   int block_support_n_ = 0;
   std::uint32_t contact_mask_ = 0u;  // cells of a foot found in contact during this single support
+  std::uint32_t air_prev_ = 0u;      // the tick before's air_mask
   std::uint32_t air_now_ = 0u;       // this tick's air cells less those
   Scalar block_dt_ = Scalar(0);
   Scalar last_sum_ = Scalar(0), last_moment_ = Scalar(0);  // the tick before's force sum, moment
