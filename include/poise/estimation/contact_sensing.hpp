@@ -70,7 +70,9 @@
 /// g_i = (x_i - CoP) / F; the offsets, N, their standard deviations; `testing` (a test above
 /// half its threshold) and `settled` (not testing, every offset's std below settle_std).
 /// A dead or stuck cell is not an offset jump: the SensorMonitor tests those, the caller
-/// passes its verdict in `valid_mask`. Units: N, m, s. Cell order, frames: docs/conventions.md.
+/// passes its verdict in `valid_mask`; the blocks take each tick before's readings, so a
+/// verdict that comes a tick late (the stepping controller's) still keeps a reading out.
+/// Units: N, m, s. Cell order, frames: docs/conventions.md.
 
 #include <poise/contact/concepts.hpp>
 #include <poise/core/scalar.hpp>
