@@ -237,6 +237,40 @@ TEST_CASE_TEMPLATE("contact sensing: a reading the caller rejects a tick late is
   CHECK(fooled.changes > 0);
 }
 
+TEST_CASE_TEMPLATE("contact sensing: a transient after a jump does not take its place", S, float, double) {
+  // +3 N on LI in a weight shift (double support, 8.4 s), and 18 ms later a load transient
+  // on RO (+8 N for 8 ticks, like a controller's reaction). The transient's signature is
+  // larger than the jump's, and at one tick it fits a step of RO better than "no step"
+  // does; the jump's own signature fits LI at the step, half a window before it and a
+  // window after it (the step's three ticks of evidence), and the transient fits RO at
+  // none of the other two. 0.8 s later, before any swing: the jump is on LI. (Taken at one
+  // tick only, as before, the evidence put 0.76 N on LI and 2.3 N on the right foot.)
+  const Layout<S> geo(S(0.07), poise::EdgePair<S>(S(0.02)));
+  poise_test::SyntheticWalk<S, Layout> walk(geo);
+  poise::ContactSensingConfig<S> c;
+  c.enabled = true;
+  typename Run<S, Layout>::Sensing est(geo, c);
+  typename Run<S, Layout>::Input in;
+  typename Run<S, Layout>::Estimate out;
+  const long long onset = 8400;
+  for (long long k = 0; k < 9200; ++k) {
+    const auto tk = walk.at(k);
+    for (int i = 0; i < 4; ++i) in.forces(i) = S(tk.force(i));
+    if (k >= onset) in.forces(2) += S(3);
+    if (k >= onset + 18 && k < onset + 26) in.forces(0) += S(8);
+    in.air_mask = tk.air;
+    in.single_support = tk.single;
+    in.cog_known = true;
+    in.cog_velocity = S(tk.cog_velocity);
+    est.update(in, S(0.001), out);
+  }
+  CHECK(std::abs(double(out.offsets(2)) - 3.0) < 0.3);
+  for (const int i : {0, 1, 3}) {
+    CAPTURE(i);
+    CHECK(std::abs(double(out.offsets(i))) < 0.3);
+  }
+}
+
 TEST_CASE("contact sensing: the three-cell sole (LoadCells) too") {
   using S = double;
   const CellLayout<S> geo(S(0.07), poise::LoadCells3<S>());

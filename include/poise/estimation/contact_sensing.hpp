@@ -56,9 +56,12 @@
 /// ticks): the second difference s_i of the block means of step_window ticks before and
 /// after the tick, through y = (sum_i s_i, sum_i x_i s_i), the step of the force sum and of
 /// its moment, less the CoG acceleration's part (N a / g, and that times the CoP). A load
-/// moving between cells while the CoG stays keeps both (no evidence); the dynamics moves them by sum_flow_fraction N and cop_flow_std N (with a tail: tail_factor
-/// times, with probability tail_probability); a step of cell j moves them by Delta (1, x_j).
-/// The state takes the posterior mixture's mean and covariance: a jump that cannot be
+/// moving between cells while the CoG stays keeps both (no evidence); the dynamics moves them
+/// by sum_flow_fraction N and cop_flow_std N (with a tail: tail_factor times, with probability
+/// tail_probability); a step of cell j at tick t moves them by Delta (1, x_j) at t, by
+/// (m - m/2) / m of that m/2 ticks before and by minus that m ticks after (m = step_window),
+/// and the evidence of "cell j stepped at t" is the likelihood ratio at those three ticks (a
+/// transient that fits a step at one tick only does not locate one). The state takes the posterior mixture's mean and covariance: a jump that cannot be
 /// located raises every candidate's uncertainty until the next swings resolve it.
 /// **An air cell's alarm** is a contact if the reading rose and the support foot lost at least
 /// half of it (that foot is then not in the air until the next single support), else a jump
@@ -637,13 +640,22 @@ class ContactSensing {
     wide(0, 0) += t2 * sum_flow * sum_flow;
     wide(1, 1) += t2 * mom_flow * mom_flow;
     const Gauss2 g_core(core), g_wide(wide);
-    // With the step's size uncertain (var), a step of cell j adds var h_j h_j^T to both.
-    Gauss2 j_core[points], j_wide[points];
+    // A step at tick s moves the signature at s by Delta h_j, at s + m/2 (older) by kappa Delta
+    // h_j with kappa = (m - m/2) / m, at s - m (more recent) by -Delta h_j, and nowhere else
+    // by other than a straight line between: the evidence of "cell j stepped at s" is taken at
+    // these three ticks (a disturbance that only one of them sees does not locate a step).
+    // With the step's size uncertain (var), each adds var kappa^2 h_j h_j^T ([0]: |kappa| = 1).
+    const int half = m / 2;
+    const Scalar kappa = Scalar(m - half) / Scalar(m);
+    Gauss2 j_core[2][points], j_wide[2][points];
     for (int j = 0; j < points; ++j) {
       Eigen::Matrix<Scalar, 2, 1> hj;
       hj << Scalar(1), geometry_.position(j);
-      j_core[j] = Gauss2(core + var * hj * hj.transpose());
-      j_wide[j] = Gauss2(wide + var * hj * hj.transpose());
+      const Eigen::Matrix<Scalar, 2, 2> add = var * hj * hj.transpose();
+      j_core[0][j] = Gauss2(core + add);
+      j_wide[0][j] = Gauss2(wide + add);
+      j_core[1][j] = Gauss2(core + kappa * kappa * add);
+      j_wide[1][j] = Gauss2(wide + kappa * kappa * add);
     }
     // From a block before the test left zero, or before the sum was last quiet (the test does
     // not run in a lift-off's window), whichever is earlier.
@@ -667,12 +679,13 @@ class ContactSensing {
     const int oldest = int(age_start < ring ? age_start : ring) + last_block_;  // the first tick searched
     int first = oldest < filled_ - 2 * m ? oldest : filled_ - 2 * m;
     if (first >= m) candidates = first - m + 1;
+    const int last = first + half < filled_ - 2 * m ? first + half : filled_ - 2 * m;  // the oldest signature
     if (candidates > 0) {
       // The three windows of m ticks slide by one tick per age (O(1) each).
       Scalar a_s = Scalar(0), b_s = Scalar(0), e_s = Scalar(0), a_m = Scalar(0), b_m = Scalar(0), e_m = Scalar(0);
       int bad = 0;  // ticks with a cell not valid in the three windows
       for (int t = 0; t < m; ++t) {
-        const int ia = index_of(first - t), ib = index_of(first + 1 + t), ie = index_of(first + 1 + m + t);
+        const int ia = index_of(last - t), ib = index_of(last + 1 + t), ie = index_of(last + 1 + m + t);
         a_s += ring_sum_[ia];
         b_s += ring_sum_[ib];
         e_s += ring_sum_[ie];
@@ -681,18 +694,13 @@ class ContactSensing {
         e_m += ring_moment_[ie];
         bad += (ring_ok_[ia] ? 0 : 1) + (ring_ok_[ib] ? 0 : 1) + (ring_ok_[ie] ? 0 : 1);
       }
-      const Scalar prior = cell_prior - log_of(Scalar(candidates));
-      for (int age = first;; --age) {
+      // The signature y and its no-step log-density at every age from `last` down to m.
+      for (int age = last;; --age) {
+        sig_ok_[age] = bad == 0;
         if (bad == 0) {
-          Eigen::Matrix<Scalar, 2, 1> y;
-          y << (a_s - Scalar(2) * b_s + e_s) / Scalar(m), (a_m - Scalar(2) * b_m + e_m) / Scalar(m);
-          const Scalar base = mixture_log(g_core, g_wide, y);
-          for (int j = 0; j < points; ++j) {
-            Eigen::Matrix<Scalar, 2, 1> d = y;
-            d(0) -= delta;
-            d(1) -= delta * geometry_.position(j);
-            log_w[j] = log_add(log_w[j], prior + mixture_log(j_core[j], j_wide[j], d) - base);
-          }
+          sig_(0, age) = (a_s - Scalar(2) * b_s + e_s) / Scalar(m);
+          sig_(1, age) = (a_m - Scalar(2) * b_m + e_m) / Scalar(m);
+          sig_base_[age] = mixture_log(g_core, g_wide, sig_.col(age));
         }
         if (age == m) break;
         // age -> age - 1: A gains age - m, loses age; B gains age, loses age + m; E gains age + m, loses age + 2m.
@@ -704,6 +712,26 @@ class ContactSensing {
         b_m += ring_moment_[i_a] - ring_moment_[i_b];
         e_m += ring_moment_[i_b] - ring_moment_[i_e];
         bad += (ring_ok_[i_new] ? 0 : 1) - (ring_ok_[i_e] ? 0 : 1);
+      }
+      const Scalar prior = cell_prior - log_of(Scalar(candidates));
+      const int at[3] = {0, half, -m};  // the evidence's ages relative to the step's
+      const Scalar gain[3] = {Scalar(1), kappa, Scalar(-1)};
+      for (int age = first; age >= m; --age) {
+        for (int j = 0; j < points; ++j) {
+          Scalar lr = Scalar(0);
+          int used = 0;
+          for (int p = 0; p < 3; ++p) {
+            const int e = age + at[p];
+            if (e < m || e > last || !sig_ok_[e]) continue;
+            Eigen::Matrix<Scalar, 2, 1> d = sig_.col(e);
+            d(0) -= gain[p] * delta;
+            d(1) -= gain[p] * delta * geometry_.position(j);
+            const int k = p == 1 ? 1 : 0;
+            lr += mixture_log(j_core[k][j], j_wide[k][j], d) - sig_base_[e];
+            ++used;
+          }
+          if (used > 0 && sig_ok_[age]) log_w[j] = log_add(log_w[j], prior + lr);
+        }
       }
     }
     if (candidates == 0)  // the onset is out of the ring: nothing locates the step
@@ -874,6 +902,10 @@ class ContactSensing {
   Scalar ring_sum_[ring] = {};     // the force sum of each tick (its valid cells) [N]
   Scalar ring_moment_[ring] = {};  // its moment about the origin [N m]
   bool ring_ok_[ring] = {};        // every cell valid
+  // The step signatures by age at an alarm (locate_and_apply's scratch).
+  Eigen::Matrix<Scalar, 2, ring> sig_ = Eigen::Matrix<Scalar, 2, ring>::Zero();
+  Scalar sig_base_[ring] = {};
+  bool sig_ok_[ring] = {};
   int head_ = 0, filled_ = 0;
   Scalar block_sum_ = Scalar(0);
   int block_sum_n_ = 0;
