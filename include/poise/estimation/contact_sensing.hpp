@@ -679,58 +679,50 @@ class ContactSensing {
     const int oldest = int(age_start < ring ? age_start : ring) + last_block_;  // the first tick searched
     int first = oldest < filled_ - 2 * m ? oldest : filled_ - 2 * m;
     if (first >= m) candidates = first - m + 1;
-    const int last = first + half < filled_ - 2 * m ? first + half : filled_ - 2 * m;  // the oldest signature
     if (candidates > 0) {
-      // The three windows of m ticks slide by one tick per age (O(1) each).
-      Scalar a_s = Scalar(0), b_s = Scalar(0), e_s = Scalar(0), a_m = Scalar(0), b_m = Scalar(0), e_m = Scalar(0);
-      int bad = 0;  // ticks with a cell not valid in the three windows
-      for (int t = 0; t < m; ++t) {
-        const int ia = index_of(last - t), ib = index_of(last + 1 + t), ie = index_of(last + 1 + m + t);
-        a_s += ring_sum_[ia];
-        b_s += ring_sum_[ib];
-        e_s += ring_sum_[ie];
-        a_m += ring_moment_[ia];
-        b_m += ring_moment_[ib];
-        e_m += ring_moment_[ie];
-        bad += (ring_ok_[ia] ? 0 : 1) + (ring_ok_[ib] ? 0 : 1) + (ring_ok_[ie] ? 0 : 1);
-      }
-      // The signature y and its no-step log-density at every age from `last` down to m.
-      for (int age = last;; --age) {
-        sig_ok_[age] = bad == 0;
-        if (bad == 0) {
-          sig_(0, age) = (a_s - Scalar(2) * b_s + e_s) / Scalar(m);
-          sig_(1, age) = (a_m - Scalar(2) * b_m + e_m) / Scalar(m);
-          sig_base_[age] = mixture_log(g_core, g_wide, sig_.col(age));
+      // Three windows slide down from the oldest candidate, one per tick of the evidence:
+      // at the step (w0), m/2 before it (w1, once its windows are in the ring) and m after
+      // it (w2, while it is at least m ticks old).
+      const int oldest_sig = filled_ - 2 * m;  // the oldest age whose three blocks are in the ring
+      Slide w0, w1, w2;
+      slide_init(w0, first, m);
+      if (first - m >= m) slide_init(w2, first - m, m);
+      const Scalar prior = cell_prior - log_of(Scalar(candidates));
+      const Slide* at[3] = {&w0, &w1, &w2};
+      const Scalar gain[3] = {Scalar(1), kappa, Scalar(-1)};
+      for (int age = first;; --age) {
+        if (w1.age < 0 && age + half <= oldest_sig) slide_init(w1, age + half, m);
+        Eigen::Matrix<Scalar, 2, 1> y[3];
+        Scalar base[3];
+        bool have[3];
+        for (int p = 0; p < 3; ++p) {
+          have[p] = at[p]->age >= m && at[p]->bad == 0;
+          if (!have[p]) continue;
+          y[p] << (at[p]->a_s - Scalar(2) * at[p]->b_s + at[p]->e_s) / Scalar(m),
+              (at[p]->a_m - Scalar(2) * at[p]->b_m + at[p]->e_m) / Scalar(m);
+          base[p] = mixture_log(g_core, g_wide, y[p]);
+        }
+        if (have[0]) {
+          for (int j = 0; j < points; ++j) {
+            Scalar lr = Scalar(0);
+            for (int p = 0; p < 3; ++p) {
+              if (!have[p]) continue;
+              Eigen::Matrix<Scalar, 2, 1> d = y[p];
+              d(0) -= gain[p] * delta;
+              d(1) -= gain[p] * delta * geometry_.position(j);
+              const int k = p == 1 ? 1 : 0;
+              lr += mixture_log(j_core[k][j], j_wide[k][j], d) - base[p];
+            }
+            log_w[j] = log_add(log_w[j], prior + lr);
+          }
         }
         if (age == m) break;
-        // age -> age - 1: A gains age - m, loses age; B gains age, loses age + m; E gains age + m, loses age + 2m.
-        const int i_new = index_of(age - m), i_a = index_of(age), i_b = index_of(age + m), i_e = index_of(age + 2 * m);
-        a_s += ring_sum_[i_new] - ring_sum_[i_a];
-        b_s += ring_sum_[i_a] - ring_sum_[i_b];
-        e_s += ring_sum_[i_b] - ring_sum_[i_e];
-        a_m += ring_moment_[i_new] - ring_moment_[i_a];
-        b_m += ring_moment_[i_a] - ring_moment_[i_b];
-        e_m += ring_moment_[i_b] - ring_moment_[i_e];
-        bad += (ring_ok_[i_new] ? 0 : 1) - (ring_ok_[i_e] ? 0 : 1);
-      }
-      const Scalar prior = cell_prior - log_of(Scalar(candidates));
-      const int at[3] = {0, half, -m};  // the evidence's ages relative to the step's
-      const Scalar gain[3] = {Scalar(1), kappa, Scalar(-1)};
-      for (int age = first; age >= m; --age) {
-        for (int j = 0; j < points; ++j) {
-          Scalar lr = Scalar(0);
-          int used = 0;
-          for (int p = 0; p < 3; ++p) {
-            const int e = age + at[p];
-            if (e < m || e > last || !sig_ok_[e]) continue;
-            Eigen::Matrix<Scalar, 2, 1> d = sig_.col(e);
-            d(0) -= gain[p] * delta;
-            d(1) -= gain[p] * delta * geometry_.position(j);
-            const int k = p == 1 ? 1 : 0;
-            lr += mixture_log(j_core[k][j], j_wide[k][j], d) - sig_base_[e];
-            ++used;
-          }
-          if (used > 0 && sig_ok_[age]) log_w[j] = log_add(log_w[j], prior + lr);
+        slide_step(w0);
+        if (w1.age > m) slide_step(w1);
+        if (w2.age > m) {
+          slide_step(w2);
+        } else {
+          w2.age = -1;
         }
       }
     }
@@ -789,6 +781,42 @@ class ContactSensing {
   }
 
   /// The ring index of the reading `age` ticks ago (age 1: the newest).
+  /// The step signature's three blocks of m ticks at one age of the ring (A the most recent,
+  /// then B, then E), their sums of the force sum and of its moment, and how many ticks in
+  /// them had a cell not valid. age -1: not in use.
+  struct Slide {
+    Scalar a_s = Scalar(0), b_s = Scalar(0), e_s = Scalar(0), a_m = Scalar(0), b_m = Scalar(0), e_m = Scalar(0);
+    int bad = 0, age = -1, m = 1;
+  };
+  void slide_init(Slide& w, int age, int m) const noexcept {
+    w = Slide{};
+    w.age = age;
+    w.m = m;
+    for (int t = 0; t < m; ++t) {
+      const int ia = index_of(age - t), ib = index_of(age + 1 + t), ie = index_of(age + 1 + m + t);
+      w.a_s += ring_sum_[ia];
+      w.b_s += ring_sum_[ib];
+      w.e_s += ring_sum_[ie];
+      w.a_m += ring_moment_[ia];
+      w.b_m += ring_moment_[ib];
+      w.e_m += ring_moment_[ie];
+      w.bad += (ring_ok_[ia] ? 0 : 1) + (ring_ok_[ib] ? 0 : 1) + (ring_ok_[ie] ? 0 : 1);
+    }
+  }
+  /// age -> age - 1 (age > m): A gains age - m, loses age; B gains age, loses age + m; E gains
+  /// age + m, loses age + 2m.
+  void slide_step(Slide& w) const noexcept {
+    const int age = w.age, m = w.m;
+    const int i_new = index_of(age - m), i_a = index_of(age), i_b = index_of(age + m), i_e = index_of(age + 2 * m);
+    w.a_s += ring_sum_[i_new] - ring_sum_[i_a];
+    w.b_s += ring_sum_[i_a] - ring_sum_[i_b];
+    w.e_s += ring_sum_[i_b] - ring_sum_[i_e];
+    w.a_m += ring_moment_[i_new] - ring_moment_[i_a];
+    w.b_m += ring_moment_[i_a] - ring_moment_[i_b];
+    w.e_m += ring_moment_[i_b] - ring_moment_[i_e];
+    w.bad += (ring_ok_[i_new] ? 0 : 1) - (ring_ok_[i_e] ? 0 : 1);
+    --w.age;
+  }
   int index_of(int age) const noexcept {
     int i = head_ - age;
     while (i < 0) i += ring;
@@ -902,10 +930,6 @@ class ContactSensing {
   Scalar ring_sum_[ring] = {};     // the force sum of each tick (its valid cells) [N]
   Scalar ring_moment_[ring] = {};  // its moment about the origin [N m]
   bool ring_ok_[ring] = {};        // every cell valid
-  // The step signatures by age at an alarm (locate_and_apply's scratch).
-  Eigen::Matrix<Scalar, 2, ring> sig_ = Eigen::Matrix<Scalar, 2, ring>::Zero();
-  Scalar sig_base_[ring] = {};
-  bool sig_ok_[ring] = {};
   int head_ = 0, filled_ = 0;
   Scalar block_sum_ = Scalar(0);
   int block_sum_n_ = 0;
