@@ -692,9 +692,10 @@ class ContactSensing {
       const Scalar gain[3] = {Scalar(1), kappa, Scalar(-1)};
       for (int age = first;; --age) {
         if (w1.age < 0 && age + half <= oldest_sig) slide_init(w1, age + half, m);
-        Eigen::Matrix<Scalar, 2, 1> y[3];
-        Scalar base[3];
-        bool have[3];
+        Eigen::Matrix<Scalar, 2, 1> y[3] = {Eigen::Matrix<Scalar, 2, 1>::Zero(), Eigen::Matrix<Scalar, 2, 1>::Zero(),
+                                            Eigen::Matrix<Scalar, 2, 1>::Zero()};
+        Scalar base[3] = {Scalar(0), Scalar(0), Scalar(0)};
+        bool have[3] = {false, false, false};
         for (int p = 0; p < 3; ++p) {
           have[p] = at[p]->age >= m && at[p]->bad == 0;
           if (!have[p]) continue;
