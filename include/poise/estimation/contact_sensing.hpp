@@ -827,7 +827,6 @@ class ContactSensing {
     const Scalar lo = a < b ? a : b, hi = a < b ? b : a;
     return c < lo ? lo : (c > hi ? hi : c);
   }
-  static Scalar sign(const Scalar& v) noexcept { return v < Scalar(0) ? Scalar(-1) : Scalar(1); }
   /// A zero-mean normal density in two dimensions: its inverse and log-determinant.
   struct Gauss2 {
     Eigen::Matrix<Scalar, 2, 2> inv;
