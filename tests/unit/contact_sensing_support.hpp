@@ -155,7 +155,6 @@ BatchComparison<L<double>::points> compare_with_batch(const L<double>& geo, cons
   int air_n[P] = {};
   // The blocks take each tick before's readings (the filter aligns the sum with the CoG
   // velocity's median of three, and applies the caller's verdict on a reading a tick late).
-  double prev_sum = 0;
   Eigen::Matrix<double, P, 1> prev_forces = Eigen::Matrix<double, P, 1>::Zero();
   std::uint32_t prev_air = 0u;
   bool have_prev = false;
@@ -165,7 +164,7 @@ BatchComparison<L<double>::points> compare_with_batch(const L<double>& geo, cons
     in.single_support = t.single;
     est.update(in, 0.001, out);
     if (have_prev) {
-      sum_acc += prev_sum;
+      sum_acc += prev_forces.sum();
       ++sum_n;
     }
     for (int i = 0; i < P; ++i)
@@ -173,7 +172,6 @@ BatchComparison<L<double>::points> compare_with_batch(const L<double>& geo, cons
         air_acc(i) += prev_forces(i);
         ++air_n[i];
       }
-    prev_sum = t.forces.sum();
     prev_forces = t.forces;
     prev_air = t.air;
     have_prev = true;

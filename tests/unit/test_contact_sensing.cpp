@@ -78,13 +78,17 @@ struct FaultResult {
 /// The CoG's motion: bumps of `bump` m in the walk (SyntheticWalk::bump), its velocity given
 /// to the estimator when `cog`, with a one-tick outlier of `spike` m/s every 0.37 s; a
 /// one-tick `glitch` N on cell 2 every 1009 ticks, which the caller's valid_mask rejects on
-/// the next tick when `verdict` (as the controller passes the monitor's verdict, a tick late).
+/// the next tick when `verdict` (as the controller passes the monitor's verdict, a tick late);
+/// a load transient of `pulse` N on cell 0 for `pulse_ticks` ticks, `pulse_delay` ticks after
+/// the onset.
 struct Dynamics {
   double bump = 0;
   bool cog = false;
   double spike = 0;
   double glitch = 0;
   bool verdict = false;
+  double pulse = 0;
+  int pulse_delay = 0, pulse_ticks = 0;
 };
 
 /// One seeded fault: `size` N on `cell` from `onset` s, noise `sigma`; runs until two
@@ -112,6 +116,8 @@ FaultResult run_fault(const L<S>& geo, int cell, double size, double onset, doub
     for (int i = 0; i < P; ++i)
       in.forces(i) = S(tk.force(i) + sigma * noise(rng) + ((i == cell && t >= onset) ? size : 0.0));
     if (k % 1009 == 500) in.forces(2) = S(dyn.glitch == 0.0 ? double(in.forces(2)) : dyn.glitch);
+    const long long since = k - (long long)std::llround(1000.0 * onset);
+    if (since >= dyn.pulse_delay && since < dyn.pulse_delay + dyn.pulse_ticks) in.forces(0) += S(dyn.pulse);
     in.valid_mask = (dyn.verdict && dyn.glitch != 0.0 && k % 1009 == 501) ? ~4u : ~0u;
     in.air_mask = tk.air;
     in.single_support = tk.single;
@@ -246,29 +252,14 @@ TEST_CASE_TEMPLATE("contact sensing: a transient after a jump does not take its 
   // none of the other two. 0.8 s later, before any swing: the jump is on LI. (Taken at one
   // tick only, as before, the evidence put 0.76 N on LI and 2.3 N on the right foot.)
   const Layout<S> geo(S(0.07), poise::EdgePair<S>(S(0.02)));
-  poise_test::SyntheticWalk<S, Layout> walk(geo);
-  poise::ContactSensingConfig<S> c;
-  c.enabled = true;
-  typename Run<S, Layout>::Sensing est(geo, c);
-  typename Run<S, Layout>::Input in;
-  typename Run<S, Layout>::Estimate out;
-  const long long onset = 8400;
-  for (long long k = 0; k < 9200; ++k) {
-    const auto tk = walk.at(k);
-    for (int i = 0; i < 4; ++i) in.forces(i) = S(tk.force(i));
-    if (k >= onset) in.forces(2) += S(3);
-    if (k >= onset + 18 && k < onset + 26) in.forces(0) += S(8);
-    in.air_mask = tk.air;
-    in.single_support = tk.single;
-    in.cog_known = true;
-    in.cog_velocity = S(tk.cog_velocity);
-    est.update(in, S(0.001), out);
-  }
-  CHECK(std::abs(double(out.offsets(2)) - 3.0) < 0.3);
-  for (const int i : {0, 1, 3}) {
-    CAPTURE(i);
-    CHECK(std::abs(double(out.offsets(i))) < 0.3);
-  }
+  Dynamics transient;
+  transient.cog = true;
+  transient.pulse = 8.0;
+  transient.pulse_delay = 18;
+  transient.pulse_ticks = 8;
+  const auto r = run_fault<S, Layout>(geo, 2, 3.0, 8.4, 0.0, 45, 9.2, transient);
+  CHECK(r.finite);
+  CHECK(r.max_offset_error < 0.3);  // every cell: LI within 0.3 N of 3 N, the others of 0
 }
 
 TEST_CASE("contact sensing: the three-cell sole (LoadCells) too") {
